@@ -1,0 +1,39 @@
+"""gaussqp — every robot controller as "meet the task exactly with the least motor effort under a metric N".
+
+Peters, Mistry, Udwadia, Cory, Nakanishi & Schaal, *A unifying methodology for the control of
+robotic systems* (2005): ``u = u1 + L (A M⁻¹ D L)⁺ (b − A M⁻¹ (F + D u1))`` with ``L Lᵀ = N⁻¹``.
+"""
+
+from .closed_form import Solution, TaskResidualWarning, closed_form
+from .controller import Command, Controller
+from .errors import (
+    GaussQPError,
+    InfeasibleTaskError,
+    MetricError,
+    NonFiniteError,
+    ScenarioError,
+    ShapeError,
+    UnknownFrameError,
+    UnknownRobotError,
+)
+from .joint_laws import GravityCompensation, JointLaw, RestPosture, paper_joint_law
+from .metrics import Metric, as_metric, torque_limited
+from .robot import Robot, RobotState, load_robot
+from .sim import SimulationResult, simulate
+from .tasks import FramePoseTask, FramePositionTask, JointTrajectoryTask, Task
+from .trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory, figure_eight
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "closed_form", "Solution", "TaskResidualWarning",
+    "Controller", "Command",
+    "GaussQPError", "InfeasibleTaskError", "MetricError", "NonFiniteError", "ScenarioError", "ShapeError",
+    "UnknownFrameError", "UnknownRobotError",
+    "JointLaw", "GravityCompensation", "RestPosture", "paper_joint_law",
+    "Metric", "as_metric", "torque_limited",
+    "Robot", "RobotState", "load_robot",
+    "simulate", "SimulationResult",
+    "Task", "JointTrajectoryTask", "FramePositionTask", "FramePoseTask",
+    "Trajectory", "Constant", "Sinusoid", "MinimumJerk", "FigureEight", "figure_eight",
+]

@@ -1,0 +1,126 @@
+"""Theorems 1 and 3 of the paper, with an actuation matrix, as pure functions on arrays.
+
+Problem (eq. 13, with eq. 19's ``D``)::
+
+    minimise (u − u1)ᵀ N (u − u1)   subject to   A M⁻¹ (D u + F) = b
+
+Solution (Theorem 3, eq. 12, written with a factor ``L Lᵀ = N⁻¹`` instead of ``N^{-1/2}``)::
+
+    u = u1 + L (A M⁻¹ D L)⁺ (b − A M⁻¹ (F + D u1))
+
+``M⁻¹`` is applied through a Cholesky solve, the pseudo-inverse is an SVD with tolerance
+``rcond``; an inconsistent task (more rows than reachable directions, or a singular Jacobian)
+yields the least-squares task acceleration and its residual ``‖A q̈ − b‖``.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InfeasibleTaskError, ShapeError
+from .linalg import RCOND, SPDSolver, as_matrix, as_vector, pinv_solve, symmetrize
+from .metrics import factor_of
+
+#: Residual ``‖A q̈ − b‖`` (relative to ``1 + ‖b‖``) above which a task counts as not met.
+RESIDUAL_TOL = 1e-8
+
+
+class TaskResidualWarning(UserWarning):
+    """``closed_form`` met the task only in the least-squares sense."""
+
+
+@dataclass
+class Solution:
+    """The answer of Theorem 3 and what it achieves."""
+
+    u: np.ndarray  #: motor command
+    qdd: np.ndarray  #: predicted acceleration M⁻¹ (D u + F)
+    residual: float  #: ‖A q̈ − b‖ of that acceleration
+    rank: int  #: numerical rank of A M⁻¹ D L
+
+    def met(self, b: np.ndarray) -> bool:
+        return self.residual <= RESIDUAL_TOL * (1.0 + float(np.linalg.norm(b)))
+
+
+def solve(
+    M_solver: SPDSolver,
+    F: np.ndarray,
+    A: np.ndarray,
+    b: np.ndarray,
+    L: np.ndarray | None,
+    u1: np.ndarray | None,
+    D: np.ndarray | None,
+    rcond: float = RCOND,
+) -> Solution:
+    """Theorem 3 on pre-validated arrays: ``u = u1 + L (A M⁻¹ D L)⁺ (b − A M⁻¹ (F + D u1))``.
+
+    ``L = None`` stands for ``L = I`` (``N = I``), ``D = None`` for ``D = I``, ``u1 = None``
+    for ``u1 = 0``. This is the kernel used on every control tick.
+    """
+    AMinv = M_solver.solve(A.T).T  # A M⁻¹ via a Cholesky solve (M symmetric)
+    f = F if u1 is None else F + (u1 if D is None else D @ u1)
+    r = b - AMinv @ f
+    B = AMinv if D is None else AMinv @ D
+    if L is not None:
+        B = B @ L
+    z, rank = pinv_solve(B, r, rcond)
+    du = z if L is None else L @ z
+    u = du if u1 is None else u1 + du
+    qdd = M_solver.solve((u if D is None else D @ u) + F)
+    residual = float(np.linalg.norm(B @ z - r))
+    return Solution(u=u, qdd=qdd, residual=residual, rank=rank)
+
+
+def closed_form(
+    M: np.ndarray,
+    F: np.ndarray,
+    A: np.ndarray,
+    b: np.ndarray,
+    N: np.ndarray | None = None,
+    u1: np.ndarray | None = None,
+    D: np.ndarray | None = None,
+    *,
+    rcond: float = RCOND,
+    exact: bool = False,
+) -> np.ndarray:
+    """The ``u`` minimising ``(u − u1)ᵀ N (u − u1)`` subject to ``A M⁻¹ (D u + F) = b`` (Theorem 3).
+
+    Parameters
+    ----------
+    M: ``n × n`` SPD inertia matrix (symmetrised here).
+    F: ``n`` generalised forces other than the motor command (``−(C + G)``).
+    A, b: task ``A q̈ = b`` with ``A`` of shape ``k × n``.
+    N: ``m × m`` SPD metric (default ``I``), ``m`` = columns of ``D``.
+    u1: ``m`` joint-space command the answer stays closest to (default 0).
+    D: ``n × m`` actuation matrix (default ``I``).
+    rcond: relative singular-value cut-off of the pseudo-inverse.
+    exact: raise :class:`InfeasibleTaskError` instead of warning when the task can only be met
+        in the least-squares sense.
+
+    Returns
+    -------
+    ``u`` (size ``m``). A task that cannot be met gives the least-squares answer and a
+    :class:`TaskResidualWarning` stating the residual (or the error if ``exact``).
+    """
+    M = symmetrize(as_matrix(M, (None, None), "M"))
+    n = M.shape[0]
+    if M.shape != (n, n):
+        raise ShapeError(f"M must be square, got {M.shape}")
+    F = as_vector(F, n, "F")
+    A = as_matrix(A, (None, n), "A")
+    b = as_vector(b, A.shape[0], "b")
+    D = None if D is None else as_matrix(D, (n, None), "D")
+    m = n if D is None else D.shape[1]
+    L = None if N is None else factor_of(as_matrix(N, (m, m), "N"), "N")
+    u1 = None if u1 is None else as_vector(u1, m, "u1")
+    sol = solve(SPDSolver(M, "M"), F, A, b, L, u1, D, rcond)
+    if not sol.met(b):
+        msg = (f"task A q̈ = b cannot be met exactly (rank {sol.rank} of {A.shape[0]} rows): "
+               f"least-squares residual ‖A q̈ − b‖ = {sol.residual:.3e}")
+        if exact:
+            raise InfeasibleTaskError(msg, sol.residual)
+        warnings.warn(msg, TaskResidualWarning, stacklevel=2)
+    return sol.u

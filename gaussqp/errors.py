@@ -1,0 +1,52 @@
+"""Every error gaussqp raises, rooted at :class:`GaussQPError`.
+
+Each exception names its culprit (robot, frame, task, input, metric) in its message so that a
+user can act on it without reading a traceback into the library.
+"""
+
+from __future__ import annotations
+
+
+class GaussQPError(Exception):
+    """Base class of all gaussqp errors."""
+
+
+class UnknownRobotError(GaussQPError, KeyError):
+    """A robot name that is neither shipped, in example-robot-data, nor a URDF path."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class UnknownFrameError(GaussQPError, KeyError):
+    """A frame (or joint) name the robot model does not have."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+class ShapeError(GaussQPError, ValueError):
+    """An array whose shape does not fit the problem."""
+
+
+class NonFiniteError(GaussQPError, ValueError):
+    """NaN or inf in a state, target or model quantity."""
+
+
+class MetricError(GaussQPError, ValueError):
+    """A metric N that is not symmetric positive definite (or not the right size)."""
+
+
+class InfeasibleTaskError(GaussQPError):
+    """The task cannot be met exactly (``A q̈ = b`` has no solution) and exactness was asked for.
+
+    ``residual`` holds ``‖A q̈ − b‖`` of the least-squares answer.
+    """
+
+    def __init__(self, message: str, residual: float) -> None:
+        super().__init__(message)
+        self.residual = residual
+
+
+class ScenarioError(GaussQPError, ValueError):
+    """A scenario or command-line request that cannot be carried out."""

@@ -1,0 +1,82 @@
+"""Joint-space laws ``u1`` of Theorem 3: the command the answer stays closest to (eq. 13).
+
+A law returns a generalised force ``τ1`` (size ``nv``); the controller maps it to the actuators
+with ``u1 = D⁺ τ1`` (identity for a fully actuated arm). Laws add up with ``+``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .linalg import as_vector
+from .robot import Robot, RobotState
+
+
+class JointLaw:
+    """Base class: ``torque(state) -> τ1``; ``law_a + law_b`` sums two laws."""
+
+    def bind(self, robot: Robot) -> None:
+        """Check sizes against ``robot``."""
+
+    def torque(self, state: RobotState) -> np.ndarray:
+        raise NotImplementedError
+
+    def __add__(self, other: "JointLaw") -> "SumLaw":
+        return SumLaw(self, other)
+
+
+class SumLaw(JointLaw):
+    """``τ1 = Σ τ_i`` of its parts."""
+
+    def __init__(self, *laws: JointLaw) -> None:
+        self.laws = [part for law in laws for part in (law.laws if isinstance(law, SumLaw) else [law])]
+
+    def bind(self, robot: Robot) -> None:
+        for law in self.laws:
+            law.bind(robot)
+
+    def torque(self, state: RobotState) -> np.ndarray:
+        return sum(law.torque(state) for law in self.laws)
+
+    def __repr__(self) -> str:
+        return " + ".join(map(repr, self.laws))
+
+
+class GravityCompensation(JointLaw):
+    """``τ1 = C(q, q̇) + G(q) = −F`` — with it the task part reduces to eq. (14)."""
+
+    def torque(self, state: RobotState) -> np.ndarray:
+        return state.h
+
+    def __repr__(self) -> str:
+        return "GravityCompensation()"
+
+
+class RestPosture(JointLaw):
+    """The evaluation's null-space PD: ``u0 = M (K_P0 (q_rest − q) − K_D0 q̇)``.
+
+    ``q_rest`` defaults to the robot's reference posture (SRDF); ``q_rest − q`` is
+    ``pinocchio.difference(q, q_rest)``. ``kd`` defaults to ``2 √kp``.
+    """
+
+    def __init__(self, kp: float = 10.0, kd: float | None = None, q_rest: np.ndarray | None = None) -> None:
+        self.kp = float(kp)
+        self.kd = 2.0 * np.sqrt(self.kp) if kd is None else float(kd)
+        self._q_rest = q_rest
+
+    def bind(self, robot: Robot) -> None:
+        self.q_rest = robot.q_rest if self._q_rest is None else as_vector(self._q_rest, robot.nq, "q_rest")
+        self._model = robot.model
+
+    def torque(self, state: RobotState) -> np.ndarray:
+        err = pin.difference(self._model, state.q, self.q_rest)
+        return state.M @ (self.kp * err - self.kd * state.v)
+
+    def __repr__(self) -> str:
+        return f"RestPosture(kp={self.kp}, kd={self.kd})"
+
+
+def paper_joint_law(kp: float = 10.0, kd: float | None = None) -> SumLaw:
+    """The evaluation's ``u1 = u0 + C + G`` (rest-posture PD plus gravity/Coriolis compensation)."""
+    return RestPosture(kp, kd) + GravityCompensation()

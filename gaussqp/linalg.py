@@ -1,0 +1,97 @@
+"""Small numerical kernels shared by the whole library.
+
+No explicit inverse is formed anywhere: systems are solved through Cholesky factors, and the
+pseudo-inverse is an SVD with an explicit, user-visible tolerance (rank-revealing).
+"""
+
+from __future__ import annotations
+
+import eigenpy
+import numpy as np
+from scipy.linalg import solve_triangular
+
+from .errors import MetricError, NonFiniteError, ShapeError
+
+#: Relative singular-value cut-off of :func:`pinv_solve`: singular values below
+#: ``RCOND * σ_max`` are treated as zero.
+RCOND = 1e-10
+
+
+def as_matrix(x, shape: tuple[int | None, int | None], name: str) -> np.ndarray:
+    """Return ``x`` as a finite float matrix of ``shape`` (``None`` = any), or raise naming it."""
+    a = np.asarray(x, dtype=float)
+    if a.ndim != 2 or any(s is not None and s != d for s, d in zip(shape, a.shape)):
+        want = "×".join("?" if s is None else str(s) for s in shape)
+        raise ShapeError(f"{name} must be a {want} matrix, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise NonFiniteError(f"{name} contains NaN or inf")
+    return a
+
+
+def as_vector(x, size: int | None, name: str) -> np.ndarray:
+    """Return ``x`` as a finite float vector of ``size`` (``None`` = any), or raise naming it."""
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.ndim == 1 and (size is None or x.size == size):
+        if not np.isfinite(x).all():  # the per-tick fast path: one check, no copy
+            raise NonFiniteError(f"{name} contains NaN or inf: {x}")
+        return x
+    a = np.asarray(x, dtype=float)
+    if a.ndim == 0 or (a.ndim == 2 and 1 in a.shape):
+        a = a.reshape(-1)
+    if a.ndim != 1 or (size is not None and a.shape[0] != size):
+        raise ShapeError(f"{name} must be a vector of size {size}, got shape {np.shape(x)}")
+    if not np.all(np.isfinite(a)):
+        raise NonFiniteError(f"{name} contains NaN or inf: {a}")
+    return a
+
+
+def symmetrize(a: np.ndarray) -> np.ndarray:
+    """Return ``(a + aᵀ) / 2`` — exact symmetry for a matrix that should be symmetric."""
+    return 0.5 * (a + a.T)
+
+
+def spd_lower_factor(a: np.ndarray, name: str, tol: float = 1e-9) -> np.ndarray:
+    """Lower Cholesky factor ``R`` (``a = R Rᵀ``); :class:`MetricError` unless ``a`` is symmetric positive definite."""
+    scale = max(1.0, float(np.abs(a).max()))
+    if not np.allclose(a, a.T, rtol=0.0, atol=tol * scale):
+        raise MetricError(f"{name} is not symmetric (max |N - Nᵀ| = {np.abs(a - a.T).max():.3g})")
+    return SPDSolver(a, name).lower()
+
+
+class SPDSolver:
+    """Cholesky factorisation ``a = R Rᵀ`` of an SPD matrix (Eigen's LLT): the replacement of ``inv``."""
+
+    __slots__ = ("_llt",)
+
+    def __init__(self, a: np.ndarray, name: str = "M") -> None:
+        self._llt = eigenpy.LLT(a)
+        if self._llt.info() != eigenpy.ComputationInfo.Success:
+            raise MetricError(f"{name} is not positive definite")
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """``a⁻¹ rhs`` for a vector or matrix right-hand side (same shape as ``rhs``)."""
+        # eigenpy returns an n × 1 matrix solve as a 1-D array: restore the caller's shape
+        return self._llt.solve(rhs).reshape(rhs.shape)
+
+    def lower(self) -> np.ndarray:
+        """The lower factor ``R`` (``a = R Rᵀ``)."""
+        return self._llt.matrixL()
+
+
+_SVD_OPTIONS = int(eigenpy.DecompositionOptions.ComputeThinU) | int(eigenpy.DecompositionOptions.ComputeThinV)
+
+
+def pinv_solve(a: np.ndarray, rhs: np.ndarray, rcond: float = RCOND) -> tuple[np.ndarray, int]:
+    """Minimum-norm least-squares solution ``a⁺ rhs`` and the numerical rank of ``a``.
+
+    An SVD (Eigen's column-pivoting Jacobi SVD); singular values ``<= rcond · σ_max`` are
+    discarded, so a task at a kinematic singularity gets the least-squares answer instead of
+    an exploding one.
+    """
+    svd = eigenpy.ColPivHhJacobiSVD(a, _SVD_OPTIONS)
+    svd.setThreshold(rcond)
+    return svd.solve(rhs), svd.rank()
+
+
+def lower_inverse_transpose_apply(r: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``R⁻ᵀ x`` for a lower-triangular ``R`` (a triangular solve, no inverse)."""
+    return solve_triangular(r, x, lower=True, trans="T", check_finite=False)

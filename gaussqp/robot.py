@@ -1,0 +1,297 @@
+"""Robots: a Pinocchio model with its actuation, limits and one ``update`` per control tick.
+
+The dynamics are those of the paper's eq. (19), ``M(q) q̈ = D u + F(q, q̇)`` with
+``F = −h = −(C + G)`` (Pinocchio's ``nonLinearEffects``) and ``D`` the ``n × m`` actuation
+matrix (identity for a fully actuated arm, a selection for a floating base, muscle moment arms
+for an overactuated arm).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import ScenarioError, UnknownFrameError, UnknownRobotError
+from .linalg import SPDSolver, as_vector
+
+_HERE = Path(__file__).resolve().parent
+#: Folders searched for the robots gaussqp ships: inside the installed package (wheel), then
+#: the repository's ``robots/`` (source checkout or editable install).
+SHIPPED_ROBOT_DIRS = (_HERE / "robots", _HERE.parent / "robots")
+
+#: example-robot-data robots with the frame used as their end effector and the joints to lock.
+_ERD_ROBOTS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "panda": ("panda_hand", ("panda_finger_joint1", "panda_finger_joint2")),
+    "ur5": ("tool0", ()),
+    "kinova": ("j2s6s200_end_effector", ()),
+    "talos": ("gripper_left_base_link", ()),
+}
+
+
+@dataclass
+class RobotState:
+    """Everything one control tick needs, computed once by :meth:`Robot.update`."""
+
+    q: np.ndarray
+    v: np.ndarray
+    M: np.ndarray  #: joint-space inertia, exactly symmetric
+    h: np.ndarray  #: C(q, q̇) + G(q) = −F
+    M_solver: SPDSolver  #: Cholesky factor of ``M`` (solves, never an inverse)
+    robot: "Robot"
+
+    @property
+    def F(self) -> np.ndarray:
+        """The paper's ``F = −(C + G)``."""
+        return -self.h
+
+
+class Robot:
+    """A Pinocchio model plus actuation matrix ``D``, actuator limits and a rest posture.
+
+    Parameters
+    ----------
+    model:
+        Pinocchio model (its ``armature`` is the rotor inertia used by ``crba`` and ``aba``).
+    name:
+        Human-readable name used in messages.
+    q_rest:
+        Reference (rest) configuration; defaults to ``pinocchio.neutral``.
+    D:
+        ``nv × nu`` actuation matrix. Defaults to the identity for a fixed base and to the
+        selection of the non-floating joints for a free-flyer root.
+    u_max:
+        Actuator limits (size ``nu``); defaults to the model's effort limits.
+    end_effector:
+        Default frame for task-space examples.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        name: str,
+        q_rest: np.ndarray | None = None,
+        D: np.ndarray | None = None,
+        u_max: np.ndarray | None = None,
+        end_effector: str | None = None,
+        visual_model: pin.GeometryModel | None = None,
+    ) -> None:
+        self.model = model
+        self.data = model.createData()
+        self.name = name
+        self.visual_model = visual_model
+        self.end_effector = end_effector
+        self.q_rest = pin.neutral(model) if q_rest is None else as_vector(q_rest, model.nq, "q_rest")
+        floating = model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
+        if D is None:
+            D = np.eye(model.nv)[:, 6:] if floating else np.eye(model.nv)
+        self.D = np.asarray(D, dtype=float)
+        if self.D.ndim != 2 or self.D.shape[0] != model.nv:
+            raise ScenarioError(f"robot {name!r}: D must have {model.nv} rows, got {self.D.shape}")
+        self.fully_actuated = self.D.shape == (model.nv, model.nv) and np.array_equal(
+            self.D, np.eye(model.nv)
+        )
+        #: Minimum-norm map from generalised forces to actuator commands (``D⁺``).
+        self.D_pinv = np.linalg.pinv(self.D)
+        if u_max is None:
+            if self.fully_actuated:
+                u_max = model.effortLimit
+            elif floating and self.D.shape[1] == model.nv - 6:
+                u_max = model.effortLimit[6:]
+            else:  # a general actuation matrix: no limits unless the caller gives them
+                u_max = np.full(self.nu, np.inf)
+        u_max = np.asarray(u_max, dtype=float)
+        if u_max.shape != (self.nu,) or np.any(np.isnan(u_max)) or np.any(u_max <= 0):
+            raise ScenarioError(f"robot {name!r}: u_max must be {self.nu} positive values, got {u_max}")
+        #: Actuator limits ``|u_i| <= u_max_i`` (URDF effort limits by default; inf = none).
+        self.u_max = np.where(u_max > 1e300, np.inf, u_max)
+        self._frame_ids: dict[str, int] = {}
+        self._mirror_M = not _crba_fills_lower_triangle(model)
+
+    # -- sizes ---------------------------------------------------------------------------------
+    @property
+    def nq(self) -> int:
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        return self.model.nv
+
+    @property
+    def nu(self) -> int:
+        """Number of actuators (columns of ``D``)."""
+        return self.D.shape[1]
+
+    @property
+    def armature(self) -> np.ndarray:
+        """Rotor inertia added to the diagonal of ``M`` (``model.armature``)."""
+        return self.model.armature.copy()
+
+    def with_armature(self, armature: float | np.ndarray) -> "Robot":
+        """A copy whose model has rotor inertia ``armature`` (scalar or per joint) added to ``M``."""
+        other = self._copy()
+        arm = np.broadcast_to(np.asarray(armature, dtype=float), (self.nv,)).copy()
+        if np.any(arm < 0) or not np.all(np.isfinite(arm)):
+            raise ScenarioError(f"armature must be finite and >= 0, got {armature}")
+        if self.model.njoints > 1 and self.model.joints[1].shortname() == "JointModelFreeFlyer":
+            arm[:6] = 0.0
+        other.model.armature = arm
+        other.data = other.model.createData()
+        return other
+
+    # -- frames --------------------------------------------------------------------------------
+    def frame_id(self, frame: str) -> int:
+        """Index of ``frame`` in the model, or :class:`UnknownFrameError` naming close matches."""
+        fid = self._frame_ids.get(frame)
+        if fid is None:
+            if not self.model.existFrame(frame):
+                names = [f.name for f in self.model.frames]
+                hint = [n for n in names if frame.lower() in n.lower() or n.lower() in frame.lower()]
+                raise UnknownFrameError(
+                    f"robot {self.name!r} has no frame {frame!r}"
+                    + (f"; did you mean one of {hint[:5]}?" if hint else f"; it has {names[-5:]} …")
+                )
+            fid = self.model.getFrameId(frame)
+            self._frame_ids[frame] = fid
+        return fid
+
+    # -- one tick ------------------------------------------------------------------------------
+    def update(self, q: np.ndarray, v: np.ndarray) -> RobotState:
+        """Compute ``M`` (symmetrised), ``h = C + G``, joint Jacobians and frame placements.
+
+        Uses one ``computeAllTerms`` pass; frame Jacobians and ``J̇q̇`` are then read from
+        :meth:`frame_jacobian` and :meth:`frame_drift` at the cost of a lookup.
+        """
+        model, data = self.model, self.data
+        pin.computeAllTerms(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        # Pinocchio 4.1 fills M whole and exactly symmetric; older releases only the upper
+        # triangle, which is then mirrored (decided once per model, see _crba_fills_lower_triangle).
+        M = np.triu(data.M) + np.triu(data.M, 1).T if self._mirror_M else data.M.copy()
+        self._drift_ready = False
+        self._q, self._v = q, v
+        return RobotState(q=q, v=v, M=M, h=data.nle.copy(), M_solver=SPDSolver(M, f"M of {self.name}"), robot=self)
+
+    def frame_placement(self, fid: int) -> pin.SE3:
+        """World placement of frame ``fid`` at the last :meth:`update`."""
+        return self.data.oMf[fid]
+
+    def frame_jacobian(self, fid: int) -> np.ndarray:
+        """6 × nv Jacobian of frame ``fid`` (linear; angular), world-aligned at the frame origin."""
+        return pin.getFrameJacobian(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED)
+
+    def frame_drift(self, fid: int) -> np.ndarray:
+        """``J̇ q̇`` of frame ``fid`` (6, world-aligned): its classical acceleration at ``q̈ = 0``."""
+        if not self._drift_ready:
+            pin.forwardKinematics(self.model, self.data, self._q, self._v, np.zeros(self.nv))
+            self._drift_ready = True
+        return pin.getFrameClassicalAcceleration(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED).vector
+
+    # -- model error ---------------------------------------------------------------------------
+    def perturbed(self, seed: int, mass: float = 0.0, com: float = 0.0, inertia: float = 0.0) -> "Robot":
+        """A copy with wrong inertial parameters, reproducible from ``seed``.
+
+        Each link's mass is scaled by ``1 + mass·U(−1, 1)``, its centre of mass moved by
+        ``com·U(−1, 1)`` metres along each axis and its rotational inertia scaled by
+        ``1 + inertia·U(−1, 1)`` (fractions, so ``mass=0.2`` means ±20 %).
+        """
+        for name, val in (("mass", mass), ("inertia", inertia)):
+            if not 0.0 <= val < 1.0:
+                raise ScenarioError(f"perturbed(): {name} must be a fraction in [0, 1), got {val}")
+        if com < 0.0:
+            raise ScenarioError(f"perturbed(): com must be >= 0 metres, got {com}")
+        rng = np.random.default_rng(seed)
+        other = self._copy()
+        for i in range(1, other.model.njoints):
+            old = other.model.inertias[i]
+            scale_m = 1.0 + mass * rng.uniform(-1.0, 1.0)
+            lever = old.lever + com * rng.uniform(-1.0, 1.0, 3)
+            scale_i = 1.0 + inertia * rng.uniform(-1.0, 1.0)
+            other.model.inertias[i] = pin.Inertia(old.mass * scale_m, lever, old.inertia * scale_i * scale_m)
+        other.data = other.model.createData()
+        other.name = f"{self.name} (perturbed, seed {seed})"
+        return other
+
+    def _copy(self) -> "Robot":
+        other = copy.copy(self)
+        other.model = pin.Model(self.model)
+        other.data = other.model.createData()
+        other._frame_ids = dict(self._frame_ids)
+        return other
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, nu={self.nu})"
+
+
+def _crba_fills_lower_triangle(model: pin.Model) -> bool:
+    """Whether this Pinocchio's ``crba`` returns an exactly symmetric M (true from 4.1 on)."""
+    data = model.createData()
+    q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq)) if model.nq else pin.neutral(model)
+    M = pin.crba(model, data, q)
+    return bool(np.array_equal(M, M.T))
+
+
+def _load_erd(name: str) -> Robot:
+    import example_robot_data
+
+    frame, locked = _ERD_ROBOTS.get(name, (None, ()))
+    wrapper = example_robot_data.load(name)
+    model, visual, q0 = wrapper.model, wrapper.visual_model, np.array(wrapper.q0, dtype=float)
+    if locked:
+        ids = [model.getJointId(j) for j in locked]
+        model, visual = pin.buildReducedModel(model, visual, ids, q0)
+        keep = [i for i in range(wrapper.model.nq) if not any(
+            wrapper.model.idx_qs[j] <= i < wrapper.model.idx_qs[j] + wrapper.model.nqs[j] for j in ids)]
+        q0 = q0[keep]
+    return Robot(model, name, q_rest=q0, end_effector=frame, visual_model=visual)
+
+
+def shipped_robot_path(name: str) -> Path | None:
+    """Path of the URDF of a robot shipped in ``robots/``, or ``None``."""
+    for folder in SHIPPED_ROBOT_DIRS:
+        path = folder / f"{name}.urdf"
+        if path.is_file():
+            return path
+    return None
+
+
+def _load_urdf(path: Path, name: str) -> Robot:
+    try:
+        model = pin.buildModelFromUrdf(str(path))
+    except Exception as exc:  # pinocchio raises bare RuntimeError/ValueError
+        raise UnknownRobotError(f"cannot read URDF {path}: {exc}") from exc
+    end_effector = model.frames[model.nframes - 1].name if model.nframes > 1 else None
+    return Robot(model, name, end_effector=end_effector)
+
+
+def load_robot(name: str | Path, armature: float | np.ndarray | None = None) -> Robot:
+    """Load a robot by name or URDF path.
+
+    Resolution order: a robot shipped in ``robots/`` (``"prismatic2"``, the paper's Example 1),
+    an example-robot-data robot (``"panda"`` as a 7-DOF arm with the fingers locked, ``"ur5"``,
+    ``"kinova"``, ``"talos"`` and the rest of its catalogue), then a path to a ``.urdf`` file.
+    ``armature`` (kg·m², scalar or per joint) adds rotor inertia to the model.
+    """
+    text = str(name)
+    shipped = shipped_robot_path(text)
+    if shipped is not None:
+        robot = _load_urdf(shipped, text)
+    elif text.endswith(".urdf"):
+        path = Path(text)
+        if not path.is_file():
+            raise UnknownRobotError(f"URDF file {path} does not exist")
+        robot = _load_urdf(path, path.stem)
+    else:
+        import example_robot_data
+
+        if text not in example_robot_data.ROBOTS:
+            ships = sorted(p.stem for d in SHIPPED_ROBOT_DIRS if d.is_dir() for p in d.glob("*.urdf"))
+            raise UnknownRobotError(
+                f"unknown robot {text!r}: not shipped by gaussqp ({ships}), not in example-robot-data "
+                f"(e.g. {sorted(_ERD_ROBOTS)}), and not a path to a .urdf file"
+            )
+        robot = _load_erd(text)
+    return robot if armature is None else robot.with_armature(armature)

@@ -1,0 +1,178 @@
+"""Closed-loop simulation: the plant is the true robot, the controller may hold a wrong model.
+
+Plant dynamics: ``q̈ = aba(q, q̇, D u)`` (Pinocchio's articulated-body algorithm, with the
+plant model's rotor armature). The command is held constant between control ticks (zero-order
+hold). Integrators: semi-implicit Euler (``v ← v + h q̈``, then ``q ← q ⊕ h v``) or classical
+RK4 on the tangent space. Task positions and targets are logged from the plant's true state.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .controller import Controller
+from .errors import NonFiniteError, ScenarioError
+from .linalg import as_vector
+from .robot import Robot
+
+INTEGRATORS = ("euler", "rk4")
+
+
+@dataclass
+class SimulationResult:
+    """Logs of one run, sampled at every control tick, and its task errors."""
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    u: np.ndarray
+    task_position: dict[str, np.ndarray]
+    task_target: dict[str, np.ndarray]
+    wall_s: float
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def rms_errors(self) -> dict[str, float]:
+        """RMS over time of ``‖x_d − x‖`` for every task (task units: metres for positions)."""
+        return {k: float(np.sqrt(np.mean(np.sum((self.task_target[k] - x) ** 2, axis=1))))
+                for k, x in self.task_position.items()}
+
+    @property
+    def rms_task_error(self) -> float:
+        """RMS error of the first task."""
+        return next(iter(self.rms_errors.values()))
+
+    @property
+    def realtime_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return float(self.t[-1] - self.t[0]) / self.wall_s if self.wall_s > 0 else float("inf")
+
+    def save(self, path: str | Path) -> Path:
+        """Write every log to ``path`` (``.npz``), with ``meta`` and RMS errors as JSON inside."""
+        path = Path(path)
+        arrays = {"t": self.t, "q": self.q, "v": self.v, "u": self.u}
+        for k in self.task_position:
+            arrays[f"task_position/{k}"] = self.task_position[k]
+            arrays[f"task_target/{k}"] = self.task_target[k]
+        info = dict(self.meta, rms_errors=self.rms_errors, wall_s=self.wall_s)
+        np.savez_compressed(path, meta=np.array(json.dumps(info)), **arrays)
+        return path if path.suffix == ".npz" else path.with_suffix(path.suffix + ".npz")
+
+    @classmethod
+    def load(cls, path: str | Path) -> "SimulationResult":
+        with np.load(path) as z:
+            info = json.loads(str(z["meta"]))
+            pos = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("task_position/")}
+            tgt = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("task_target/")}
+            return cls(z["t"], z["q"], z["v"], z["u"], pos, tgt, info.pop("wall_s"),
+                       {k: v for k, v in info.items() if k != "rms_errors"})
+
+
+def _step_euler(model, data, q, v, tau, h):
+    a = pin.aba(model, data, q, v, tau)
+    v = v + h * a
+    return pin.integrate(model, q, h * v), v
+
+
+def _step_rk4(model, data, q, v, tau, h):
+    def f(dq_scale, k_v):
+        qk = pin.integrate(model, q, dq_scale) if dq_scale is not None else q
+        return pin.aba(model, data, qk, k_v, tau)
+
+    a1 = f(None, v)
+    v2 = v + 0.5 * h * a1
+    a2 = f(0.5 * h * v, v2)
+    v3 = v + 0.5 * h * a2
+    a3 = f(0.5 * h * v2, v3)
+    v4 = v + h * a3
+    a4 = f(h * v3, v4)
+    dq = h / 6.0 * (v + 2 * v2 + 2 * v3 + v4)
+    return pin.integrate(model, q, dq), v + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+
+
+def simulate(
+    controller: Controller,
+    duration: float,
+    *,
+    plant: Robot | None = None,
+    q0=None,
+    v0=None,
+    dt: float = 1e-3,
+    control_dt: float | None = None,
+    integrator: str = "euler",
+    sensor_noise: tuple[float, float] = (0.0, 0.0),
+    seed: int = 0,
+    progress: bool = False,
+) -> SimulationResult:
+    """Run ``controller`` in closed loop on ``plant`` for ``duration`` seconds.
+
+    Parameters
+    ----------
+    plant: the true robot (default: the controller's own model, i.e. a perfect model).
+    q0, v0: initial state (default: the plant's rest posture, at rest).
+    dt: integration step; control_dt: control period (default ``dt``; a multiple of ``dt``).
+    integrator: ``"euler"`` (semi-implicit) or ``"rk4"``.
+    sensor_noise: standard deviations (rad, rad/s) of Gaussian noise on the measured q and v.
+    progress: show a progress bar (tqdm).
+    """
+    plant = controller.robot if plant is None else plant
+    if plant.nv != controller.robot.nv or plant.nu != controller.robot.nu:
+        raise ScenarioError(f"plant {plant.name!r} and controller model {controller.robot.name!r} differ in size")
+    if integrator not in INTEGRATORS:
+        raise ScenarioError(f"unknown integrator {integrator!r}; choose one of {INTEGRATORS}")
+    control_dt = dt if control_dt is None else control_dt
+    ratio = int(round(control_dt / dt))
+    if not (dt > 0 and duration > 0) or ratio < 1 or abs(ratio * dt - control_dt) > 1e-9 * control_dt:
+        raise ScenarioError(f"need duration > 0, dt > 0 and control_dt a multiple of dt (got {duration}, {dt}, {control_dt})")
+    step = _step_euler if integrator == "euler" else _step_rk4
+    model, data = plant.model, plant.model.createData()
+    q = plant.q_rest.copy() if q0 is None else as_vector(q0, plant.nq, "q0").copy()
+    v = np.zeros(plant.nv) if v0 is None else as_vector(v0, plant.nv, "v0").copy()
+    rng = np.random.default_rng(seed)
+    sq, sv = sensor_noise
+    n_ticks = int(round(duration / control_dt))
+    log_t, log_q, log_v, log_u = (np.empty(n_ticks), np.empty((n_ticks, plant.nq)),
+                                  np.empty((n_ticks, plant.nv)), np.empty((n_ticks, plant.nu)))
+    ticks = range(n_ticks)
+    if progress:
+        from tqdm import tqdm
+
+        ticks = tqdm(ticks, desc=f"simulate {controller.metric.name}", unit="tick", leave=False)
+    start = time.perf_counter()
+    for k in ticks:
+        t = k * control_dt
+        q_meas = q if sq == 0 else pin.integrate(model, q, rng.normal(0.0, sq, plant.nv))
+        v_meas = v if sv == 0 else v + rng.normal(0.0, sv, plant.nv)
+        u = controller.compute(q_meas, v_meas, t).u
+        log_t[k], log_q[k], log_v[k], log_u[k] = t, q, v, u
+        tau = u if plant.fully_actuated else plant.D @ u
+        for _ in range(ratio):
+            q, v = step(model, data, q, v, tau, dt)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            raise NonFiniteError(f"plant state became non-finite at t = {t + control_dt:g} s "
+                                 f"({controller!r}); the closed loop is unstable")
+    wall = time.perf_counter() - start
+    pos, tgt = _task_logs(controller, plant, log_t, log_q, log_v)
+    meta = {"robot": plant.name, "controller_model": controller.robot.name, "metric": controller.metric.name,
+            "duration": duration, "dt": dt, "control_dt": control_dt, "integrator": integrator,
+            "sensor_noise": list(sensor_noise), "seed": seed}
+    return SimulationResult(log_t, log_q, log_v, log_u, pos, tgt, wall, meta)
+
+
+def _task_logs(controller: Controller, plant: Robot, t, q, v):
+    """Each task's position and target along the run, evaluated on the plant's true state."""
+    pos = {task.name: [] for task in controller.tasks}
+    tgt = {task.name: [] for task in controller.tasks}
+    for tk, qk, vk in zip(t, q, v):
+        state = plant.update(qk, vk)
+        for task in controller.tasks:
+            eq = task.evaluate(state, float(tk))
+            pos[task.name].append(eq.position)
+            tgt[task.name].append(eq.target)
+    return {k: np.array(x) for k, x in pos.items()}, {k: np.array(x) for k, x in tgt.items()}

@@ -1,0 +1,8 @@
+"""Tasks ``A(q, q̇, t) q̈ = b(q, q̇, t)`` (eq. 3), made attractors through eq. (9). One per module."""
+
+from .base import Task, TaskEquation
+from .frame_pose import FramePoseTask
+from .frame_position import FramePositionTask
+from .joint import JointTrajectoryTask
+
+__all__ = ["Task", "TaskEquation", "JointTrajectoryTask", "FramePositionTask", "FramePoseTask"]

@@ -1,0 +1,80 @@
+"""The task interface and the attractor of eq. (9) shared by every task."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import NonFiniteError, ScenarioError, ShapeError
+from ..robot import Robot, RobotState
+from ..trajectories import Constant, Sample, Trajectory
+
+
+@dataclass
+class TaskEquation:
+    """One task evaluated at one instant: ``A q̈ = b`` plus what to log."""
+
+    A: np.ndarray
+    b: np.ndarray
+    position: np.ndarray  #: current task-space position x = f(q) (for logs and RMS)
+    target: np.ndarray  #: desired position x_d(t)
+    error: np.ndarray  #: task error used by the attractor (x_d − x, or the SO(3) log for rotations)
+
+
+def gain_matrix(gain, dim: int, name: str) -> np.ndarray:
+    """A scalar, vector (diagonal) or ``dim × dim`` gain as a matrix; must be finite and ≥ 0."""
+    g = np.asarray(gain, dtype=float)
+    if g.ndim == 0 or g.ndim == 1:
+        g = np.diag(np.broadcast_to(g, (dim,)))
+    if g.shape != (dim, dim):
+        raise ShapeError(f"{name} must be a scalar, {dim}-vector or {dim}×{dim} matrix, got shape {g.shape}")
+    if not np.all(np.isfinite(g)):
+        raise NonFiniteError(f"{name} contains NaN or inf")
+    return g
+
+
+def as_trajectory(target, dim: int, name: str) -> Trajectory:
+    """A :class:`Trajectory` of positions of size ``dim`` (a constant array is wrapped)."""
+    traj = target if isinstance(target, Trajectory) else Constant(target)
+    if traj.dim != dim:
+        raise ShapeError(f"task {name!r}: target has dimension {traj.dim}, the task needs {dim}")
+    return traj
+
+
+def describe_nonfinite(task: "Task", t: float) -> str:
+    """Say which part of a task's target is NaN or inf at ``t`` (for error messages)."""
+    parts = [p for p, x in zip(("position", "velocity", "acceleration"), task.trajectory(t)) if not np.all(np.isfinite(x))]
+    where = f"its target {'/'.join(parts)} at t = {t:g}" if parts else f"its equation at t = {t:g} (state or gains)"
+    return f"task {task.name!r}: NaN or inf in {where}"
+
+
+class Task:
+    """A task ``A q̈ = b`` made an attractor (eq. 9): ``ẍ* = ẍ_d + K_D (ẋ_d − ẋ) + K_P (x_d − x)``.
+
+    Subclasses implement :meth:`bind` (check names against the robot) and :meth:`evaluate`.
+    ``kd`` defaults to critical damping ``2 √K_P``.
+    """
+
+    dim: int
+
+    def __init__(self, name: str, dim: int, kp, kd=None) -> None:
+        self.name = name
+        self.dim = dim
+        self.Kp = gain_matrix(kp, dim, f"task {name!r} kp")
+        if np.any(np.linalg.eigvalsh(0.5 * (self.Kp + self.Kp.T)) < 0):
+            raise ScenarioError(f"task {name!r}: kp must be positive semi-definite")
+        self.Kd = gain_matrix(2.0 * np.sqrt(np.diag(self.Kp)) if kd is None else kd, dim, f"task {name!r} kd")
+
+    def attractor(self, sample: Sample, error: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+        """``ẍ_d + K_D (ẋ_d − ẋ) + K_P e`` (eq. 9 with e = x_d − x)."""
+        return sample.acc + self.Kd @ (sample.vel - velocity) + self.Kp @ error
+
+    def bind(self, robot: Robot) -> None:
+        """Resolve names against ``robot``; raise a :class:`~gaussqp.GaussQPError` naming what is missing."""
+
+    def evaluate(self, state: RobotState, t: float) -> TaskEquation:
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r})"

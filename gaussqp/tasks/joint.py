@@ -1,0 +1,38 @@
+"""Joint-space trajectory tracking (eqs. 15–17)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ScenarioError
+from ..robot import Robot, RobotState
+from .base import Task, TaskEquation, as_trajectory
+
+
+class JointTrajectoryTask(Task):
+    """Track ``q_d(t)`` on all joints (``A = I``, eq. 16) with
+
+    ``b = q̈_d + K_D (q̇_d − q̇) + K_P (q_d − q)`` — eq. (17) with its ``K_P`` sign corrected
+    (the paper prints ``− K_P(q_d − q)``, which is unstable). Configurations are compared with
+    ``pinocchio.difference``.
+    """
+
+    def __init__(self, target, kp=100.0, kd=None, name: str = "joints") -> None:
+        trajectory = as_trajectory(target, np.size(target) if not hasattr(target, "dim") else target.dim, name)
+        super().__init__(name, trajectory.dim, kp, kd)
+        self.trajectory = trajectory
+
+    def bind(self, robot: Robot) -> None:
+        if robot.nq != robot.nv:
+            raise ScenarioError(f"task {self.name!r}: robot {robot.name!r} has nq = {robot.nq} ≠ nv = {robot.nv} "
+                                "(continuous joints or a floating base); joint tracking needs nq = nv")
+        if self.dim != robot.nv:
+            raise ScenarioError(f"task {self.name!r}: target has {self.dim} joints, robot {robot.name!r} has {robot.nv}")
+        self._A = np.eye(robot.nv)
+        self._model = robot.model
+
+    def evaluate(self, state: RobotState, t: float) -> TaskEquation:
+        sample = self.trajectory(t)
+        error = pin.difference(self._model, state.q, sample.pos)
+        return TaskEquation(self._A, self.attractor(sample, error, state.v), state.q, sample.pos, error)

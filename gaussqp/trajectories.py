@@ -1,0 +1,122 @@
+"""Reference trajectories: each gives position, velocity and acceleration at time ``t``.
+
+They feed the attractor of eq. (9): ``ẍ = ẍ_d + K_D (ẋ_d − ẋ) + K_P (x_d − x)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from .errors import ScenarioError
+from .linalg import as_vector
+
+
+class Sample(NamedTuple):
+    """Desired position, velocity and acceleration at one instant."""
+
+    pos: np.ndarray
+    vel: np.ndarray
+    acc: np.ndarray
+
+
+class Trajectory:
+    """Base class: ``trajectory(t) -> Sample``; ``dim`` is the size of a position."""
+
+    dim: int
+
+    def __call__(self, t: float) -> Sample:
+        raise NotImplementedError
+
+
+class Constant(Trajectory):
+    """A fixed target: zero velocity and acceleration."""
+
+    def __init__(self, value) -> None:
+        self.value = as_vector(value, None, "constant target")
+        self.dim = self.value.size
+        self._zero = np.zeros(self.dim)
+
+    def __call__(self, t: float) -> Sample:
+        return Sample(self.value, self._zero, self._zero)
+
+
+class Sinusoid(Trajectory):
+    """``x(t) = offset + amplitude ∘ sin(2π t / period + phase)`` (element-wise)."""
+
+    def __init__(self, offset, amplitude, period: float, phase=0.0) -> None:
+        self.offset = as_vector(offset, None, "sinusoid offset")
+        self.dim = self.offset.size
+        self.amplitude = np.broadcast_to(as_vector(amplitude, None, "sinusoid amplitude"), (self.dim,)).copy()
+        self.phase = np.broadcast_to(np.asarray(phase, dtype=float), (self.dim,)).copy()
+        if not period > 0:
+            raise ScenarioError(f"sinusoid period must be > 0, got {period}")
+        self.omega = 2.0 * np.pi / period
+
+    def __call__(self, t: float) -> Sample:
+        arg = self.omega * t + self.phase
+        s, c = np.sin(arg), np.cos(arg)
+        a, w = self.amplitude, self.omega
+        return Sample(self.offset + a * s, a * w * c, -a * w * w * s)
+
+
+class MinimumJerk(Trajectory):
+    """Minimum-jerk move from ``start`` to ``goal`` in ``duration`` seconds, then rest at ``goal``."""
+
+    def __init__(self, start, goal, duration: float, t0: float = 0.0) -> None:
+        self.start = as_vector(start, None, "minimum-jerk start")
+        self.goal = as_vector(goal, self.start.size, "minimum-jerk goal")
+        if not duration > 0:
+            raise ScenarioError(f"minimum-jerk duration must be > 0, got {duration}")
+        self.dim, self.duration, self.t0 = self.start.size, float(duration), float(t0)
+
+    def __call__(self, t: float) -> Sample:
+        T = self.duration
+        s = min(max((t - self.t0) / T, 0.0), 1.0)
+        p = 10 * s**3 - 15 * s**4 + 6 * s**5
+        dp = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
+        ddp = (60 * s - 180 * s**2 + 120 * s**3) / T**2
+        delta = self.goal - self.start
+        return Sample(self.start + p * delta, dp * delta, ddp * delta)
+
+
+@dataclass
+class FigureEight(Trajectory):
+    """A figure-eight ("8") in the plane spanned by ``horizontal`` and ``vertical`` through ``center``.
+
+    ``x(t) = c + a_h sin(2ωt) ê_h + a_v sin(ωt) ê_v`` with ``ω = 2π/period`` — a lemniscate of
+    Gerono standing upright: one cycle per ``period``, half width ``a_h``, half height ``a_v``. The paper's evaluation uses 8 s (slow) and 4 s (fast) per cycle in a vertical plane.
+    """
+
+    center: np.ndarray
+    period: float
+    half_width: float = 0.1
+    half_height: float = 0.15
+    horizontal: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    vertical: tuple[float, float, float] = (0.0, 0.0, 1.0)
+
+    def __post_init__(self) -> None:
+        self.center = as_vector(self.center, 3, "figure-eight center")
+        if not self.period > 0:
+            raise ScenarioError(f"figure-eight period must be > 0, got {self.period}")
+        self._eh = self.half_width * np.asarray(self.horizontal, dtype=float)
+        self._ev = self.half_height * np.asarray(self.vertical, dtype=float)
+        self.dim = 3
+        self.omega = 2.0 * np.pi / self.period
+
+    def __call__(self, t: float) -> Sample:
+        w, eh, ev = self.omega, self._eh, self._ev  # eh, ev carry the half width and height
+        s1, c1, s2, c2 = math.sin(w * t), math.cos(w * t), math.sin(2 * w * t), math.cos(2 * w * t)
+        pos = self.center + s2 * eh + s1 * ev
+        vel = (2 * w * c2) * eh + (w * c1) * ev
+        acc = (-4 * w * w * s2) * eh + (-w * w * s1) * ev
+        return Sample(pos, vel, acc)
+
+
+def figure_eight(center, period: float, half_width: float = 0.1, half_height: float = 0.15,
+                 horizontal=(0.0, 1.0, 0.0), vertical=(0.0, 0.0, 1.0)) -> FigureEight:
+    """Build a :class:`FigureEight` (a vertical y–z plane by default)."""
+    return FigureEight(np.asarray(center, dtype=float), period, half_width, half_height, horizontal, vertical)
