@@ -103,6 +103,8 @@ class Robot:
                 u_max = model.effortLimit[6:]
             else:  # a general actuation matrix: no limits unless the caller gives them
                 u_max = np.full(self.nu, np.inf)
+            # URDFs write effort="0" for "not specified": that is no limit, not a zero one
+            u_max = np.where(np.asarray(u_max) > 0, u_max, np.inf)
         u_max = np.asarray(u_max, dtype=float)
         if u_max.shape != (self.nu,) or np.any(np.isnan(u_max)) or np.any(u_max <= 0):
             raise ScenarioError(f"robot {name!r}: u_max must be {self.nu} positive values, got {u_max}")
