@@ -1,0 +1,135 @@
+"""The paper's evaluation, re-run in simulation: figure-eight tracking with laws (29), (30), (31).
+
+Setting (the paper's "Evaluations" section, transposed to a simulated Franka Panda):
+
+* the hand (``panda_hand``) tracks a figure-eight in the vertical y–z plane through its rest
+  position, at 8 s (slow) and 4 s (fast) per cycle, two cycles each;
+* the three end-effector laws share every gain: task ``K_P = 100``, ``K_D = 20``; null-space PD
+  to the SRDF rest posture ``u0 = M (K_P0 (q_rest − q) − K_D0 q̇)`` with ``K_P0 = 10``,
+  ``K_D0 = 2√10``; plus ``C + G`` compensation, so ``u1 = u0 + C + G``;
+* the plant models rotor armature ``ARMATURE`` on every joint (reflected rotor inertia of a
+  geared drive, about rotor 1e-5 kg·m² × gear ratio 100²); without it ``N = I`` turns the light
+  last link into a reaction wheel (:func:`reaction_wheel_case`);
+* two model conditions: ``perfect`` (controller model = plant) and ``perturbed`` (controller
+  model = ``plant.perturbed(seed=PERTURB_SEED, **PERTURBATION)``);
+* 1 kHz control, semi-implicit Euler at 1 ms; the arm starts on the path with the path's
+  velocity (``q̇0 = J⁺ ẋ_d(0)``), so the RMS measures tracking, not a start-up transient.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .controller import Controller
+from .joint_laws import paper_joint_law
+from .robot import Robot, load_robot
+from .sim import SimulationResult, simulate
+from .tasks import FramePositionTask
+from .trajectories import FigureEight, figure_eight
+
+#: The paper's Table 1: RMS task error [m] (slow 8 s, fast 4 s) measured on the Sarcos arm.
+PAPER_TABLE1 = {"M^-2": (0.0122, 0.0130), "M^-1": (0.0126, 0.0136), "I": (0.0130, 0.0140)}
+METRICS = ("M^-2", "M^-1", "I")
+CYCLES_S = (8.0, 4.0)
+ARMATURE = 0.1  # kg·m² on every joint of the plant (and of the controller's model)
+PERTURB_SEED = 0
+PERTURBATION = {"mass": 0.2, "com": 0.01, "inertia": 0.2}
+TASK_KP, TASK_KD = 100.0, 20.0
+REST_KP = 10.0
+HAND = "panda_hand"
+
+
+@dataclass
+class Run:
+    """One row of the reproduction."""
+
+    metric: str
+    cycle_s: float
+    model: str
+    result: SimulationResult
+
+    def row(self) -> dict:
+        return {"metric": self.metric, "cycle_s": self.cycle_s, "model": self.model,
+                "rms_m": self.result.rms_task_error, "realtime_factor": self.result.realtime_factor,
+                "max_abs_u": float(np.abs(self.result.u).max()),
+                "paper_rms_m": PAPER_TABLE1[self.metric][CYCLES_S.index(self.cycle_s)]
+                if self.metric in PAPER_TABLE1 and self.cycle_s in CYCLES_S else None}
+
+
+def hand_path(robot: Robot, period: float) -> FigureEight:
+    """The figure-eight through the hand's rest position (y–z plane, 0.1 m half width, 0.15 m half height)."""
+    robot.update(robot.q_rest, np.zeros(robot.nv))
+    return figure_eight(robot.frame_placement(robot.frame_id(HAND)).translation.copy(), period)
+
+
+def figure_eight_controller(model: Robot, metric: str, path: FigureEight) -> Controller:
+    """The evaluation's controller for one metric: hand on ``path``, ``u1 = u0 + C + G``."""
+    task = FramePositionTask(HAND, path, kp=TASK_KP, kd=TASK_KD, name="hand")
+    return Controller(model, [task], metric=metric, joint_law=paper_joint_law(REST_KP))
+
+
+def start_on_path(robot: Robot, path: FigureEight) -> tuple[np.ndarray, np.ndarray]:
+    """Rest posture with the minimum-norm joint velocity that matches the path's initial velocity."""
+    q0 = robot.q_rest.copy()
+    robot.update(q0, np.zeros(robot.nv))
+    J = robot.frame_jacobian(robot.frame_id(HAND))[:3]
+    return q0, np.linalg.lstsq(J, path(0.0).vel, rcond=None)[0]
+
+
+def run_figure_eight(plant: Robot, model: Robot, metric: str, period: float, cycles: float = 2.0,
+                     progress: bool = False, **sim_options) -> SimulationResult:
+    """Simulate one metric on one speed; ``model`` is the controller's (maybe perturbed) robot."""
+    path = hand_path(plant, period)
+    q0, v0 = start_on_path(plant, path)
+    ctrl = figure_eight_controller(model, metric, path)
+    return simulate(ctrl, cycles * period, plant=plant, q0=q0, v0=v0, progress=progress, **sim_options)
+
+
+def reproduce(quick: bool = False, progress: bool = False) -> list[Run]:
+    """All rows: 3 metrics × 2 speeds × {perfect, perturbed}. ``quick`` runs half a cycle each."""
+    plant = load_robot("panda", armature=ARMATURE)
+    models = {"perfect": plant, "perturbed": plant.perturbed(seed=PERTURB_SEED, **PERTURBATION)}
+    cycles = 0.5 if quick else 2.0
+    runs = []
+    for model_name, model in models.items():
+        for period in CYCLES_S:
+            for metric in METRICS:
+                res = run_figure_eight(plant, model, metric, period, cycles, progress=progress)
+                runs.append(Run(metric, period, model_name, res))
+    return runs
+
+
+def reaction_wheel_case(duration: float = 2.0) -> dict[str, dict]:
+    """``N = I`` on a perfect model, fast cycle, with and without armature: the wrist's spin.
+
+    Returns, per case, the largest ``|q̇7|`` (rad/s), the final ``|q7 − q7_rest|`` (rad) and
+    the hand's RMS error, or the time at which the simulation blew up.
+    """
+    out = {}
+    for label, armature in (("armature 0.1", ARMATURE), ("no armature", None)):
+        robot = load_robot("panda", armature=armature)
+        try:
+            res = run_figure_eight(robot, robot, "I", 4.0, cycles=duration / 4.0)
+            out[label] = {"max_abs_v7": float(np.abs(res.v[:, 6]).max()),
+                          "final_q7_offset": float(abs(res.q[-1, 6] - robot.q_rest[6])),
+                          "rms_m": res.rms_task_error}
+        except Exception as exc:  # the unstable case may diverge: that is the finding
+            out[label] = {"diverged": str(exc)}
+    return out
+
+
+def table(runs: list[Run]) -> str:
+    """Table 1's layout (slow / fast RMS per metric) for each model condition, beside the paper's."""
+    lines = []
+    for model_name in dict.fromkeys(r.model for r in runs):
+        lines.append(f"Model: {model_name}")
+        lines.append(f"{'Metric':<8} {'Slow RMS [m]':>13} {'Fast RMS [m]':>13}   {'paper slow':>10} {'paper fast':>10}")
+        for metric in METRICS:
+            cells = {r.cycle_s: r.result.rms_task_error for r in runs if r.model == model_name and r.metric == metric}
+            paper = PAPER_TABLE1[metric]
+            lines.append(f"N = {metric:<4} {cells.get(8.0, float('nan')):>13.4g} {cells.get(4.0, float('nan')):>13.4g}"
+                         f"   {paper[0]:>10.4f} {paper[1]:>10.4f}")
+        lines.append("")
+    return "\n".join(lines)
