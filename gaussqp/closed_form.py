@@ -15,6 +15,7 @@ yields the least-squares task acceleration and its residual ``‖A q̈ − b‖`
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -40,6 +41,7 @@ class Solution:
     qdd: np.ndarray  #: predicted acceleration M⁻¹ (D u + F)
     residual: float  #: ‖A q̈ − b‖ of that acceleration
     rank: int  #: numerical rank of A M⁻¹ D L
+    task_error: np.ndarray  #: A q̈ − b (zero when the task is met)
 
     def met(self, b: np.ndarray) -> bool:
         return self.residual <= RESIDUAL_TOL * (1.0 + float(np.linalg.norm(b)))
@@ -70,8 +72,9 @@ def solve(
     du = z if L is None else L @ z
     u = du if u1 is None else u1 + du
     qdd = M_solver.solve((u if D is None else D @ u) + F)
-    residual = float(np.linalg.norm(B @ z - r))
-    return Solution(u=u, qdd=qdd, residual=residual, rank=rank)
+    task_error = B @ z - r  # = A M⁻¹ (D u + F) − b
+    residual = math.sqrt(float(task_error @ task_error))
+    return Solution(u=u, qdd=qdd, residual=residual, rank=rank, task_error=task_error)
 
 
 def closed_form(

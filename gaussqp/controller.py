@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -10,7 +11,7 @@ import numpy as np
 from .closed_form import solve as theorem3
 from .errors import InfeasibleTaskError, NonFiniteError, ScenarioError
 from .joint_laws import JointLaw
-from .linalg import RCOND, as_vector
+from .linalg import RCOND, all_finite, as_vector
 from .metrics import MetricLike, as_metric
 from .robot import Robot
 from .tasks import Task, TaskEquation
@@ -73,16 +74,16 @@ class Controller:
         eqs = [task.evaluate(state, t) for task in self.tasks]
         A = eqs[0].A if len(eqs) == 1 else np.vstack([e.A for e in eqs])
         b = eqs[0].b if len(eqs) == 1 else np.concatenate([e.b for e in eqs])
-        if not np.isfinite(b).all():
-            bad = next(task for task, e in zip(self.tasks, eqs) if not np.isfinite(e.b).all())
+        if not all_finite(b):
+            bad = next(task for task, e in zip(self.tasks, eqs) if not all_finite(e.b))
             raise NonFiniteError(describe_nonfinite(bad, t))
         u1 = None
         if self.joint_law is not None:
             tau1 = self.joint_law.torque(state)
             u1 = tau1 if self._D is None else robot.D_pinv @ tau1
         sol = theorem3(state.M_solver, -state.h, A, b, self.metric.factor(state), u1, self._D, self.rcond)
-        residuals = {task.name: float(np.linalg.norm(e.A @ sol.qdd - e.b)) for task, e in zip(self.tasks, eqs)}
-        if not np.all(np.isfinite(sol.u)):
+        residuals = self._split_residual(sol.task_error, eqs)
+        if not all_finite(sol.u):
             raise NonFiniteError(f"controller produced non-finite torques at t = {t:g} (q = {q}, v = {v})")
         if self.exact and not sol.met(b):
             worst = max(residuals, key=residuals.get)
@@ -90,6 +91,15 @@ class Controller:
                 f"tasks cannot all be met at t = {t:g}: rank {sol.rank} for {b.size} rows; "
                 f"largest residual in task {worst!r}: {residuals[worst]:.3e}", sol.residual)
         return Command(sol.u, sol.qdd, residuals, eqs, sol.rank, time.perf_counter() - start)
+
+    def _split_residual(self, error: np.ndarray, eqs: list[TaskEquation]) -> dict[str, float]:
+        """``‖A_i q̈ − b_i‖`` per task from the stacked task error ``A q̈ − b``."""
+        out, row = {}, 0
+        for task, e in zip(self.tasks, eqs):
+            part = error[row:row + e.b.size]
+            out[task.name] = math.sqrt(float(part @ part))
+            row += e.b.size
+        return out
 
     def __repr__(self) -> str:
         return f"Controller({self.robot.name!r}, tasks={[t.name for t in self.tasks]}, metric={self.metric.name!r})"

@@ -37,7 +37,10 @@ class SumLaw(JointLaw):
             law.bind(robot)
 
     def torque(self, state: RobotState) -> np.ndarray:
-        return sum(law.torque(state) for law in self.laws)
+        tau = self.laws[0].torque(state)
+        for law in self.laws[1:]:
+            tau = tau + law.torque(state)
+        return tau
 
     def __repr__(self) -> str:
         return " + ".join(map(repr, self.laws))

@@ -6,6 +6,8 @@ pseudo-inverse is an SVD with an explicit, user-visible tolerance (rank-revealin
 
 from __future__ import annotations
 
+import math
+
 import eigenpy
 import numpy as np
 from scipy.linalg import solve_triangular
@@ -28,10 +30,15 @@ def as_matrix(x, shape: tuple[int | None, int | None], name: str) -> np.ndarray:
     return a
 
 
+def all_finite(x: np.ndarray) -> bool:
+    """Whether every entry is finite: one dot product on the hot path, the full check only on doubt."""
+    return math.isfinite(float(x.ravel() @ x.ravel())) or bool(np.isfinite(x).all())
+
+
 def as_vector(x, size: int | None, name: str) -> np.ndarray:
     """Return ``x`` as a finite float vector of ``size`` (``None`` = any), or raise naming it."""
     if type(x) is np.ndarray and x.dtype == np.float64 and x.ndim == 1 and (size is None or x.size == size):
-        if not np.isfinite(x).all():  # the per-tick fast path: one check, no copy
+        if not all_finite(x):  # the per-tick fast path: one check, no copy
             raise NonFiniteError(f"{name} contains NaN or inf: {x}")
         return x
     a = np.asarray(x, dtype=float)

@@ -3,7 +3,9 @@
 Plant dynamics: ``q̈ = aba(q, q̇, D u)`` (Pinocchio's articulated-body algorithm, with the
 plant model's rotor armature). The command is held constant between control ticks (zero-order
 hold). Integrators: semi-implicit Euler (``v ← v + h q̈``, then ``q ← q ⊕ h v``) or classical
-RK4 on the tangent space. Task positions and targets are logged from the plant's true state.
+RK4 on the tangent space. Task positions and targets are logged at the plant's true state:
+read from the controller's own task evaluation when it saw that state (no sensor noise, same
+kinematics), evaluated again on the plant otherwise.
 """
 
 from __future__ import annotations
@@ -144,13 +146,18 @@ def simulate(
         from tqdm import tqdm
 
         ticks = tqdm(ticks, desc=f"simulate {controller.metric.name}", unit="tick", leave=False)
+    from_commands = sq == 0 and sv == 0 and same_kinematics(controller.robot, plant)
+    logged: list = []
     start = time.perf_counter()
     for k in ticks:
         t = k * control_dt
         q_meas = q if sq == 0 else pin.integrate(model, q, rng.normal(0.0, sq, plant.nv))
         v_meas = v if sv == 0 else v + rng.normal(0.0, sv, plant.nv)
-        u = controller.compute(q_meas, v_meas, t).u
+        cmd = controller.compute(q_meas, v_meas, t)
+        u = cmd.u
         log_t[k], log_q[k], log_v[k], log_u[k] = t, q, v, u
+        if from_commands:
+            logged.append(cmd.equations)
         tau = u if plant.fully_actuated else plant.D @ u
         for _ in range(ratio):
             q, v = step(model, data, q, v, tau, dt)
@@ -158,11 +165,26 @@ def simulate(
             raise NonFiniteError(f"plant state became non-finite at t = {t + control_dt:g} s "
                                  f"({controller!r}); the closed loop is unstable")
     wall = time.perf_counter() - start
-    pos, tgt = _task_logs(controller, plant, log_t, log_q, log_v)
+    if from_commands:
+        pos = {task.name: np.array([eqs[i].position for eqs in logged]) for i, task in enumerate(controller.tasks)}
+        tgt = {task.name: np.array([eqs[i].target for eqs in logged]) for i, task in enumerate(controller.tasks)}
+    else:
+        pos, tgt = _task_logs(controller, plant, log_t, log_q, log_v)
     meta = {"robot": plant.name, "controller_model": controller.robot.name, "metric": controller.metric.name,
             "duration": duration, "dt": dt, "control_dt": control_dt, "integrator": integrator,
             "sensor_noise": list(sensor_noise), "seed": seed}
     return SimulationResult(log_t, log_q, log_v, log_u, pos, tgt, wall, meta)
+
+
+def same_kinematics(a: Robot, b: Robot) -> bool:
+    """Whether two robots share joints, joint placements and frames (inertias may differ)."""
+    ma, mb = a.model, b.model
+    if (ma.nq, ma.nv, ma.njoints, ma.nframes) != (mb.nq, mb.nv, mb.njoints, mb.nframes):
+        return False
+    joints = all(ja.shortname() == jb.shortname() and pa.isApprox(pb, 1e-12)
+                 for ja, jb, pa, pb in zip(ma.joints, mb.joints, ma.jointPlacements, mb.jointPlacements))
+    return joints and all(fa.parentJoint == fb.parentJoint and fa.placement.isApprox(fb.placement, 1e-12)
+                          for fa, fb in zip(ma.frames, mb.frames))
 
 
 def _task_logs(controller: Controller, plant: Robot, t, q, v):

@@ -102,18 +102,18 @@ class FigureEight(Trajectory):
         self.center = as_vector(self.center, 3, "figure-eight center")
         if not self.period > 0:
             raise ScenarioError(f"figure-eight period must be > 0, got {self.period}")
-        self._eh = self.half_width * np.asarray(self.horizontal, dtype=float)
-        self._ev = self.half_height * np.asarray(self.vertical, dtype=float)
+        # rows: half-width × horizontal axis, half-height × vertical axis
+        self._basis = np.array([self.half_width * np.asarray(self.horizontal, dtype=float),
+                                self.half_height * np.asarray(self.vertical, dtype=float)])
         self.dim = 3
         self.omega = 2.0 * np.pi / self.period
 
     def __call__(self, t: float) -> Sample:
-        w, eh, ev = self.omega, self._eh, self._ev  # eh, ev carry the half width and height
+        w = self.omega
         s1, c1, s2, c2 = math.sin(w * t), math.cos(w * t), math.sin(2 * w * t), math.cos(2 * w * t)
-        pos = self.center + s2 * eh + s1 * ev
-        vel = (2 * w * c2) * eh + (w * c1) * ev
-        acc = (-4 * w * w * s2) * eh + (-w * w * s1) * ev
-        return Sample(pos, vel, acc)
+        coef = np.array([[s2, s1], [2 * w * c2, w * c1], [-4 * w * w * s2, -w * w * s1]])
+        pos, vel, acc = coef @ self._basis  # one product for position, velocity, acceleration
+        return Sample(self.center + pos, vel, acc)
 
 
 def figure_eight(center, period: float, half_width: float = 0.1, half_height: float = 0.15,
