@@ -133,3 +133,41 @@ def table(runs: list[Run]) -> str:
                          f"   {paper[0]:>10.4f} {paper[1]:>10.4f}")
         lines.append("")
     return "\n".join(lines)
+
+
+EXAMPLE1_TARGET_X = 0.5
+
+
+def example1(duration: float = 10.0) -> list[dict]:
+    """The paper's Example 1: two parallel prismatic links, task ``x = q1 + q2`` (``A = [1, 1]``).
+
+    Bare Theorem 1 (``u1 = 0``) against Theorem 3 with a joint-space PD ``u1 = M(K_P0(q_rest − q)
+    − K_D0 q̇)`` to ``q_rest = (0.25, 0.25)`` (on the task, internal coordinate 0), for ``N = I`` and ``N = M⁻¹``, from three starts: the paper's (on the task, at
+    rest), with an internal velocity along ``(1, −1)``, and tracking a moving target. Reports the
+    internal coordinate ``s = (q1 − q2)/2`` (its final value and largest excursion) and the task RMS.
+    """
+    from .joint_laws import RestPosture
+    from .trajectories import Constant, Sinusoid
+
+    robot = load_robot("prismatic2")
+    targets = {"hold x_d": Constant([EXAMPLE1_TARGET_X]),
+               "sinusoid x_d": Sinusoid([EXAMPLE1_TARGET_X], 0.2, period=2.0)}
+    q_rest = np.array([0.25, 0.25])
+    starts = {"on task, at rest": (q_rest, np.zeros(2)),
+              "internal velocity 0.1 m/s": (np.array([0.25, 0.25]), np.array([0.1, -0.1]))}
+    rows = []
+    for target_name, target in targets.items():
+        for start_name, (q0, v0) in starts.items():
+            if target_name == "sinusoid x_d":  # start on the moving target with its velocity
+                v0 = v0 + 0.5 * target(0.0).vel[0]
+            for metric in ("I", "M^-1"):
+                for law_name, law in (("Theorem 1 (u1 = 0)", None), ("Theorem 3, PD u1", RestPosture(10.0, q_rest=q_rest))):
+                    task = FramePositionTask("end_effector", target, kp=TASK_KP, kd=TASK_KD, name="x", axes="x")
+                    ctrl = Controller(robot, [task], metric=metric, joint_law=law)
+                    res = simulate(ctrl, duration, q0=q0, v0=v0)
+                    s = 0.5 * (res.q[:, 0] - res.q[:, 1])
+                    rows.append({"target": target_name, "start": start_name, "metric": metric, "law": law_name,
+                                 "internal_final_m": float(s[-1]), "internal_max_abs_m": float(np.abs(s).max()),
+                                 "internal_velocity_final": float(0.5 * (res.v[-1, 0] - res.v[-1, 1])),
+                                 "task_rms_m": res.rms_task_error})
+    return rows

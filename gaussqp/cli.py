@@ -1,0 +1,88 @@
+"""The ``gaussqp`` command: ``reproduce`` (the paper's evaluation, Example 1) and ``bench``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .errors import GaussQPError
+
+
+def _write_json(path: str | None, payload) -> None:
+    if path:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(json.dumps(payload, indent=2))
+        print(f"wrote {path}")
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from . import evaluation
+
+    if args.case == "example1":
+        rows = evaluation.example1(duration=3.0 if args.quick else 10.0)
+        print("Example 1: two prismatic links, task x = q1 + q2; internal coordinate s = (q1 - q2)/2")
+        print(f"{'target':<13} {'start':<27} {'N':<5} {'law':<20} {'s final [m]':>12} {'max |s|':>9} {'ṡ final':>9} {'task RMS [m]':>13}")
+        for r in rows:
+            print(f"{r['target']:<13} {r['start']:<27} {r['metric']:<5} {r['law']:<20} "
+                  f"{r['internal_final_m']:>12.4g} {r['internal_max_abs_m']:>9.3g} {r['internal_velocity_final']:>9.3g} {r['task_rms_m']:>13.3g}")
+        _write_json(args.json, rows)
+        return 0
+    runs = evaluation.reproduce(quick=args.quick, progress=not args.no_progress)
+    print("Table 1 (simulated Panda; paper: Sarcos Master Arm)")
+    print(evaluation.table(runs))
+    wheel = evaluation.reaction_wheel_case(duration=1.0 if args.quick else 2.0)
+    print("N = I, fast cycle, perfect model — why the plant needs rotor armature:")
+    for label, info in wheel.items():
+        print(f"  {label:<13} " + ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k}: {v}"
+                                            for k, v in info.items()))
+    if not args.no_figures:
+        from .plots import write_figures
+
+        for path in write_figures(runs, Path(args.figures)):
+            print(f"wrote {path}")
+    _write_json(args.json, [r.row() for r in runs] + [{"case": "reaction_wheel", **{k: v for k, v in wheel.items()}}])
+    return 0
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from . import bench
+
+    rows = bench.bench_tick(n_states=args.states, repeats=args.repeats)
+    print(bench.format_tick(rows))
+    _write_json(args.json, rows)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="gaussqp", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    rep = sub.add_parser("reproduce", help="re-run the paper's evaluation (Table 1, Figs. 2-4) or Example 1")
+    rep.add_argument("case", nargs="?", choices=["table1", "example1"], default="table1")
+    rep.add_argument("--quick", action="store_true", help="short runs (CI): half a cycle per row")
+    rep.add_argument("--json", metavar="PATH", help="write every number as JSON")
+    rep.add_argument("--figures", metavar="DIR", default="gaussqp-figures", help="where the PNG figures go")
+    rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    rep.add_argument("--no-progress", action="store_true", help="no progress bars")
+    rep.set_defaults(func=_reproduce)
+    ben = sub.add_parser("bench", help="benchmarks")
+    ben.add_argument("what", choices=["tick"])
+    ben.add_argument("--json", metavar="PATH")
+    ben.add_argument("--states", type=int, default=400, help="states sampled from a closed-loop run")
+    ben.add_argument("--repeats", type=int, default=5)
+    ben.set_defaults(func=_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except GaussQPError as exc:
+        print(f"gaussqp: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,69 @@
+"""Matplotlib figures of the paper's evaluation (Figs. 2–4), written as PNG files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only, no display needed
+import matplotlib.pyplot as plt  # noqa: E402
+
+from .evaluation import Run  # noqa: E402
+
+_STYLE = {"M^-2": dict(color="tab:blue"), "M^-1": dict(color="tab:orange"), "I": dict(color="tab:green")}
+
+
+def hand_paths(runs: list[Run], cycle_s: float, model: str, path: Path) -> Path:
+    """Figs. 2 / 3: the hand's x–z and y–z paths for the three laws against the desired path."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.5))
+    chosen = [r for r in runs if r.cycle_s == cycle_s and r.model == model]
+    for run in chosen:
+        x = run.result.task_position["hand"]
+        for ax, (i, j) in zip(axes, ((0, 2), (1, 2))):
+            ax.plot(x[:, i], x[:, j], label=f"N = {run.metric}", lw=1.2, **_STYLE[run.metric])
+    if chosen:
+        xd = chosen[0].result.task_target["hand"]
+        for ax, (i, j), lab in zip(axes, ((0, 2), (1, 2)), ("x", "y")):
+            ax.plot(xd[:, i], xd[:, j], "k-", lw=0.6, label="desired")
+            ax.set_xlabel(f"{lab} [m]")
+            ax.set_ylabel("z [m]")
+            ax.set_aspect("equal", adjustable="datalim")
+            ax.grid(alpha=0.3)
+    axes[0].set_title("x–z plane")
+    axes[1].set_title("y–z plane")
+    axes[1].legend(loc="best", fontsize=8)
+    fig.suptitle(f"Figure-eight at {cycle_s:g} s per cycle ({model} model)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def major_joints(runs: list[Run], cycle_s: float, model: str, path: Path) -> Path:
+    """Fig. 4: the four major joints (panda joints 1–4) over time for the three laws."""
+    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    for run in (r for r in runs if r.cycle_s == cycle_s and r.model == model):
+        for j, ax in enumerate(axes):
+            ax.plot(run.result.t, run.result.q[:, j], label=f"N = {run.metric}", lw=1.2, **_STYLE[run.metric])
+    for j, ax in enumerate(axes):
+        ax.set_ylabel(f"q{j + 1} [rad]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(f"Major joints, {cycle_s:g} s per cycle ({model} model)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def write_figures(runs: list[Run], folder: Path) -> list[Path]:
+    """All figures of the reproduction into ``folder``: Figs. 2/3 per model, Fig. 4 (fast) per model."""
+    folder.mkdir(parents=True, exist_ok=True)
+    out = []
+    for model in dict.fromkeys(r.model for r in runs):
+        out.append(hand_paths(runs, 8.0, model, folder / f"fig2_slow_{model}.png"))
+        out.append(hand_paths(runs, 4.0, model, folder / f"fig3_fast_{model}.png"))
+        out.append(major_joints(runs, 4.0, model, folder / f"fig4_joints_fast_{model}.png"))
+    return out
