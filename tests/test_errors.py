@@ -1,0 +1,136 @@
+"""Bad input: every error is a GaussQPError naming the culprit; never NaN torques."""
+
+import numpy as np
+import pytest
+
+import gaussqp
+from gaussqp import closed_form
+
+
+@pytest.fixture
+def hand_controller(panda):
+    task = gaussqp.FramePositionTask("panda_hand", gaussqp.figure_eight([0.3, 0, 0.5], 4.0))
+    return gaussqp.Controller(panda, [task], metric="M^-1", joint_law=gaussqp.paper_joint_law())
+
+
+def test_unknown_robot():
+    with pytest.raises(gaussqp.UnknownRobotError, match="no_such_bot"):
+        gaussqp.load_robot("no_such_bot")
+    with pytest.raises(gaussqp.UnknownRobotError, match="does not exist"):
+        gaussqp.load_robot("/nowhere/robot.urdf")
+
+
+def test_unknown_frame(panda):
+    task = gaussqp.FramePositionTask("panda_hnad", [0.3, 0, 0.5])
+    with pytest.raises(gaussqp.UnknownFrameError, match="panda_hnad"):
+        gaussqp.Controller(panda, [task])
+
+
+def test_wrong_shapes(panda, hand_controller):
+    with pytest.raises(gaussqp.ShapeError, match="q must be a vector of size 7"):
+        hand_controller.compute(np.zeros(6), np.zeros(7), 0.0)
+    with pytest.raises(gaussqp.ShapeError, match="target has dimension 2"):
+        gaussqp.FramePositionTask("panda_hand", [0.3, 0.0])
+    with pytest.raises(gaussqp.ShapeError, match="A must be"):
+        closed_form(np.eye(3), np.zeros(3), np.ones((2, 4)), np.zeros(2))
+    with pytest.raises(gaussqp.ShapeError, match="b must be"):
+        closed_form(np.eye(3), np.zeros(3), np.ones((2, 3)), np.zeros(3))
+    with pytest.raises(gaussqp.ShapeError, match="kp"):
+        gaussqp.FramePositionTask("panda_hand", [0.3, 0, 0.5], kp=np.ones((2, 2)))
+
+
+@pytest.mark.parametrize("N,match", [
+    (np.diag([1.0, -1.0, 1.0]), "not positive definite"),
+    (np.array([[1.0, 0.5, 0], [0.0, 1.0, 0], [0, 0, 1.0]]), "not symmetric"),
+])
+def test_metric_not_spd(N, match):
+    with pytest.raises(gaussqp.MetricError, match=match):
+        closed_form(np.eye(3), np.zeros(3), np.ones((1, 3)), np.zeros(1), N=N)
+
+
+def test_metric_of_wrong_size():
+    with pytest.raises(gaussqp.ShapeError, match="N must be a 3×3"):
+        closed_form(np.eye(3), np.zeros(3), np.ones((1, 3)), np.zeros(1), N=np.eye(2))
+
+
+def test_unknown_metric_and_joint_torque_metric_on_muscles(panda):
+    with pytest.raises(gaussqp.MetricError, match=r"unknown metric 'M\^-3'"):
+        gaussqp.Controller(panda, [gaussqp.JointTrajectoryTask(panda.q_rest)], metric="M^-3")
+    muscles = gaussqp.Robot(gaussqp.load_robot("double_pendulum").model, "muscle pendulum",
+                            D=np.array([[-0.05, 0.05, 0, 0], [0, 0, -0.05, 0.05]]))
+    with pytest.raises(gaussqp.MetricError, match="D ≠ I"):
+        gaussqp.Controller(muscles, [gaussqp.JointTrajectoryTask(np.zeros(2))], metric="M^-1")
+
+
+def test_non_spd_inertia():
+    with pytest.raises(gaussqp.MetricError, match="M is not positive definite"):
+        closed_form(-np.eye(3), np.zeros(3), np.ones((1, 3)), np.zeros(1))
+
+
+@pytest.mark.parametrize("which", ["q", "v"])
+def test_nan_state(hand_controller, panda, which):
+    q, v = panda.q_rest.copy(), np.zeros(7)
+    (q if which == "q" else v)[2] = np.nan
+    with pytest.raises(gaussqp.NonFiniteError, match=f"^{which} contains NaN"):
+        hand_controller.compute(q, v, 0.0)
+
+
+def test_nan_in_inputs_of_closed_form():
+    with pytest.raises(gaussqp.NonFiniteError, match="F contains"):
+        closed_form(np.eye(2), [np.inf, 0], np.ones((1, 2)), [0.0])
+
+
+def test_nan_target_names_the_task(panda):
+    class Broken(gaussqp.Trajectory):
+        dim = 3
+
+        def __call__(self, t):
+            return gaussqp.trajectories.Sample(np.array([0.3, np.nan, 0.5]), np.zeros(3), np.zeros(3))
+
+    ctrl = gaussqp.Controller(panda, [gaussqp.FramePositionTask("panda_hand", Broken(), name="reach")])
+    with pytest.raises(gaussqp.NonFiniteError, match="task 'reach'.*target position"):
+        ctrl.compute(panda.q_rest, np.zeros(7), 0.5)
+
+
+def test_singular_jacobian_least_squares_or_raise(panda):
+    """Two contradictory position tasks on one frame: least squares with residuals, or an error when exact."""
+    a = gaussqp.FramePositionTask("panda_hand", [0.3, 0.0, 0.5], name="here")
+    b = gaussqp.FramePositionTask("panda_hand", [0.3, 0.2, 0.5], name="there")
+    ctrl = gaussqp.Controller(panda, [a, b], metric="M^-1")
+    cmd = ctrl.compute(panda.q_rest, np.zeros(7), 0.0)
+    assert np.all(np.isfinite(cmd.u))
+    assert cmd.rank == 3
+    assert cmd.residuals["here"] > 1.0 and cmd.residuals["there"] > 1.0
+    exact = gaussqp.Controller(panda, [a, b], metric="M^-1", exact=True)
+    with pytest.raises(gaussqp.InfeasibleTaskError, match="cannot all be met"):
+        exact.compute(panda.q_rest, np.zeros(7), 0.0)
+
+
+def test_kinematic_singularity_gives_finite_torques():
+    """The UR5 stretched out (a singular wrist): finite torques and an honest residual."""
+    ur5 = gaussqp.load_robot("ur5")
+    task = gaussqp.FramePoseTask("tool0", [0.5, 0.2, 0.3], np.eye(3))
+    ctrl = gaussqp.Controller(ur5, [task], metric="I")
+    cmd = ctrl.compute(np.zeros(6), np.zeros(6), 0.0)  # all joints zero: arm stretched, singular
+    assert np.all(np.isfinite(cmd.u))
+    assert cmd.rank < 6
+    assert cmd.residuals["tool0"] > 0.0
+
+
+def test_bad_scenarios(panda):
+    with pytest.raises(gaussqp.ScenarioError, match="at least one task"):
+        gaussqp.Controller(panda, [])
+    t = gaussqp.FramePositionTask("panda_hand", [0.3, 0, 0.5])
+    with pytest.raises(gaussqp.ScenarioError, match="unique"):
+        gaussqp.Controller(panda, [t, t])
+    with pytest.raises(gaussqp.ScenarioError, match="mass must be a fraction"):
+        panda.perturbed(seed=0, mass=1.5)
+    ctrl = gaussqp.Controller(panda, [t])
+    with pytest.raises(gaussqp.ScenarioError, match="integrator"):
+        gaussqp.simulate(ctrl, 0.1, integrator="leapfrog")
+
+
+def test_all_errors_derive_from_base():
+    for cls in (gaussqp.UnknownRobotError, gaussqp.UnknownFrameError, gaussqp.ShapeError, gaussqp.NonFiniteError,
+                gaussqp.MetricError, gaussqp.InfeasibleTaskError, gaussqp.ScenarioError):
+        assert issubclass(cls, gaussqp.GaussQPError)

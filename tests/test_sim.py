@@ -1,0 +1,95 @@
+"""The closed-loop simulator, and the paper's evaluation in small."""
+
+import numpy as np
+import pytest
+
+import gaussqp
+from gaussqp import evaluation
+
+
+@pytest.fixture(scope="module")
+def path(panda):
+    return evaluation.hand_path(panda, 4.0)
+
+
+def test_perfect_model_tracks_figure_eight(panda, path):
+    res = evaluation.run_figure_eight(panda, panda, "M^-1", 4.0, cycles=0.5)
+    assert res.rms_task_error < 2e-4
+    assert res.t.shape == (2000,) and res.q.shape == (2000, 7) and res.u.shape == (2000, 7)
+    np.testing.assert_allclose(res.task_target["hand"][0], path(0.0).pos)
+
+
+def test_perturbed_model_errs_more(panda):
+    wrong = panda.perturbed(seed=0, **evaluation.PERTURBATION)
+    good = evaluation.run_figure_eight(panda, panda, "M^-2", 4.0, cycles=0.25)
+    bad = evaluation.run_figure_eight(panda, wrong, "M^-2", 4.0, cycles=0.25)
+    assert bad.rms_task_error > 10 * good.rms_task_error
+
+
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+def test_integrators_and_control_rate(panda, integrator):
+    res = evaluation.run_figure_eight(panda, panda, "M^-2", 4.0, cycles=0.25, integrator=integrator,
+                                      dt=5e-4, control_dt=1e-3)
+    assert res.t.size == 1000 and res.rms_task_error < 3e-4
+    assert res.meta["integrator"] == integrator
+
+
+def test_rk4_is_more_accurate_than_euler():
+    """Free motion of the prismatic pair under a constant force: exact solution is a parabola."""
+    robot = gaussqp.load_robot("prismatic2")
+    task = gaussqp.JointTrajectoryTask(gaussqp.MinimumJerk([0.0, 0.0], [0.3, -0.2], 1.0), kp=400, kd=40)
+    ctrl = gaussqp.Controller(robot, [task], metric="I")
+    fine = gaussqp.simulate(ctrl, 1.0, dt=1e-5, control_dt=1e-3, integrator="rk4")
+    errs = {}
+    for integrator in ("euler", "rk4"):
+        res = gaussqp.simulate(ctrl, 1.0, dt=1e-3, integrator=integrator)
+        errs[integrator] = np.abs(res.q - fine.q).max()
+    assert errs["rk4"] < errs["euler"]
+
+
+def test_sensor_noise_is_seeded(panda):
+    task = gaussqp.JointTrajectoryTask(panda.q_rest, kp=100)
+    ctrl = gaussqp.Controller(panda, [task], metric="M^-1")
+    a = gaussqp.simulate(ctrl, 0.05, sensor_noise=(1e-3, 1e-2), seed=5)
+    b = gaussqp.simulate(ctrl, 0.05, sensor_noise=(1e-3, 1e-2), seed=5)
+    c = gaussqp.simulate(ctrl, 0.05, sensor_noise=(1e-3, 1e-2), seed=6)
+    np.testing.assert_array_equal(a.u, b.u)
+    assert not np.allclose(a.u, c.u)
+    assert a.rms_task_error > 0  # logged at the true state, which the noise has moved
+
+
+def test_result_saves_and_loads(panda, tmp_path):
+    res = evaluation.run_figure_eight(panda, panda, "I", 4.0, cycles=0.05)
+    path = res.save(tmp_path / "run.npz")
+    back = gaussqp.SimulationResult.load(path)
+    np.testing.assert_array_equal(back.q, res.q)
+    np.testing.assert_array_equal(back.task_position["hand"], res.task_position["hand"])
+    assert back.rms_task_error == pytest.approx(res.rms_task_error)
+    assert back.meta["metric"] == "I"
+
+
+def test_identity_metric_needs_armature_reaction_wheel():
+    """equations.md: without rotor inertia N = I spins the Panda's wrist away; with it, it does not."""
+    case = evaluation.reaction_wheel_case(duration=1.0)
+    assert case["no armature"].get("max_abs_v7", np.inf) > 5.0
+    assert case["armature 0.1"]["max_abs_v7"] < 1.0
+
+
+def test_example1_internal_motion():
+    """Bare Theorem 1: no drift from the paper's start, linear drift when excited; PD u1 stabilises
+    it and leaves the task error unchanged."""
+    rows = {(r["target"], r["start"], r["metric"], r["law"]): r for r in evaluation.example1(duration=3.0)}
+    bare, pd = "Theorem 1 (u1 = 0)", "Theorem 3, PD u1"
+    for metric in ("I", "M^-1"):
+        rest = rows[("hold x_d", "on task, at rest", metric, bare)]
+        assert rest["internal_max_abs_m"] < 1e-12
+        kicked = rows[("hold x_d", "internal velocity 0.1 m/s", metric, bare)]
+        # s(t) = 0.1 t exactly (free double integrator), sampled at the last tick t = 3 − 1 ms
+        assert kicked["internal_final_m"] == pytest.approx(0.1 * (3.0 - 1e-3), rel=1e-6)
+        assert kicked["internal_velocity_final"] == pytest.approx(0.1, rel=1e-9)
+        stab = rows[("hold x_d", "internal velocity 0.1 m/s", metric, pd)]
+        assert abs(stab["internal_final_m"]) < 1e-3
+        for target in ("hold x_d", "sinusoid x_d"):
+            for start in ("on task, at rest", "internal velocity 0.1 m/s"):
+                a, b = rows[(target, start, metric, bare)], rows[(target, start, metric, pd)]
+                assert abs(a["task_rms_m"] - b["task_rms_m"]) < 1e-9
