@@ -153,8 +153,8 @@ def example1(duration: float = 10.0) -> list[dict]:
     targets = {"hold x_d": Constant([EXAMPLE1_TARGET_X]),
                "sinusoid x_d": Sinusoid([EXAMPLE1_TARGET_X], 0.2, period=2.0)}
     q_rest = np.array([0.25, 0.25])
-    starts = {"on task, at rest": (q_rest, np.zeros(2)),
-              "internal velocity 0.1 m/s": (np.array([0.25, 0.25]), np.array([0.1, -0.1]))}
+    starts = {"on task, ṡ = 0": (q_rest, np.zeros(2)),
+              "on task, ṡ = 0.1 m/s": (np.array([0.25, 0.25]), np.array([0.1, -0.1]))}
     rows = []
     for target_name, target in targets.items():
         for start_name, (q0, v0) in starts.items():

@@ -81,15 +81,15 @@ def test_example1_internal_motion():
     rows = {(r["target"], r["start"], r["metric"], r["law"]): r for r in evaluation.example1(duration=3.0)}
     bare, pd = "Theorem 1 (u1 = 0)", "Theorem 3, PD u1"
     for metric in ("I", "M^-1"):
-        rest = rows[("hold x_d", "on task, at rest", metric, bare)]
+        rest = rows[("hold x_d", "on task, ṡ = 0", metric, bare)]
         assert rest["internal_max_abs_m"] < 1e-12
-        kicked = rows[("hold x_d", "internal velocity 0.1 m/s", metric, bare)]
+        kicked = rows[("hold x_d", "on task, ṡ = 0.1 m/s", metric, bare)]
         # s(t) = 0.1 t exactly (free double integrator), sampled at the last tick t = 3 − 1 ms
         assert kicked["internal_final_m"] == pytest.approx(0.1 * (3.0 - 1e-3), rel=1e-6)
         assert kicked["internal_velocity_final"] == pytest.approx(0.1, rel=1e-9)
-        stab = rows[("hold x_d", "internal velocity 0.1 m/s", metric, pd)]
+        stab = rows[("hold x_d", "on task, ṡ = 0.1 m/s", metric, pd)]
         assert abs(stab["internal_final_m"]) < 1e-3
         for target in ("hold x_d", "sinusoid x_d"):
-            for start in ("on task, at rest", "internal velocity 0.1 m/s"):
+            for start in ("on task, ṡ = 0", "on task, ṡ = 0.1 m/s"):
                 a, b = rows[(target, start, metric, bare)], rows[(target, start, metric, pd)]
                 assert abs(a["task_rms_m"] - b["task_rms_m"]) < 1e-9
