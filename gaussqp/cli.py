@@ -34,15 +34,18 @@ def _reproduce(args: argparse.Namespace) -> int:
     print(evaluation.table(runs))
     wheel = evaluation.reaction_wheel_case(duration=1.0 if args.quick else 2.0)
     print("N = I, fast cycle, perfect model — why the plant needs rotor armature:")
-    for label, info in wheel.items():
-        print(f"  {label:<13} " + ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k}: {v}"
-                                            for k, v in info.items()))
+    for row in wheel:
+        if row["rms_m"] is None:
+            print(f"  armature {row['armature_kg_m2']:g} kg·m²: diverged — {row['diverged']}")
+        else:
+            print(f"  armature {row['armature_kg_m2']:<3g} kg·m²: max |q̇7| = {row['max_abs_v7']:.3g} rad/s, "
+                  f"final |q7 − q7_rest| = {row['final_q7_offset']:.3g} rad, hand RMS = {row['rms_m']:.3g} m")
     if not args.no_figures:
         from .plots import write_figures
 
         for path in write_figures(runs, Path(args.figures)):
             print(f"wrote {path}")
-    _write_json(args.json, [r.row() for r in runs] + [{"case": "reaction_wheel", **{k: v for k, v in wheel.items()}}])
+    _write_json(args.json, [r.row() for r in runs] + wheel)
     return 0
 
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .controller import Controller
+from .errors import NonFiniteError
 from .joint_laws import paper_joint_law
 from .robot import Robot, load_robot
 from .sim import SimulationResult, simulate
@@ -51,7 +52,7 @@ class Run:
     result: SimulationResult
 
     def row(self) -> dict:
-        return {"metric": self.metric, "cycle_s": self.cycle_s, "model": self.model,
+        return {"case": "table1", "metric": self.metric, "cycle_s": self.cycle_s, "model": self.model,
                 "rms_m": self.result.rms_task_error, "realtime_factor": self.result.realtime_factor,
                 "max_abs_u": float(np.abs(self.result.u).max()),
                 "paper_rms_m": PAPER_TABLE1[self.metric][CYCLES_S.index(self.cycle_s)]
@@ -101,23 +102,26 @@ def reproduce(quick: bool = False, progress: bool = False) -> list[Run]:
     return runs
 
 
-def reaction_wheel_case(duration: float = 2.0) -> dict[str, dict]:
+def reaction_wheel_case(duration: float = 2.0) -> list[dict]:
     """``N = I`` on a perfect model, fast cycle, with and without armature: the wrist's spin.
 
-    Returns, per case, the largest ``|q̇7|`` (rad/s), the final ``|q7 − q7_rest|`` (rad) and
-    the hand's RMS error, or the time at which the simulation blew up.
+    One row per plant (same keys as the Table 1 rows, ``case = "reaction_wheel"``) with the
+    largest ``|q̇7|`` (rad/s), the final ``|q7 − q7_rest|`` (rad) and the hand's RMS error — or,
+    should the closed loop blow up, the error that says when (``rms_m`` is then ``None``).
     """
-    out = {}
-    for label, armature in (("armature 0.1", ARMATURE), ("no armature", None)):
+    rows = []
+    for armature in (ARMATURE, 0.0):
         robot = load_robot("panda", armature=armature)
+        row = {"case": "reaction_wheel", "metric": "I", "cycle_s": 4.0, "model": "perfect",
+               "armature_kg_m2": armature}
         try:
             res = run_figure_eight(robot, robot, "I", 4.0, cycles=duration / 4.0)
-            out[label] = {"max_abs_v7": float(np.abs(res.v[:, 6]).max()),
-                          "final_q7_offset": float(abs(res.q[-1, 6] - robot.q_rest[6])),
-                          "rms_m": res.rms_task_error}
-        except Exception as exc:  # the unstable case may diverge: that is the finding
-            out[label] = {"diverged": str(exc)}
-    return out
+            row.update(rms_m=res.rms_task_error, max_abs_v7=float(np.abs(res.v[:, 6]).max()),
+                       final_q7_offset=float(abs(res.q[-1, 6] - robot.q_rest[6])))
+        except NonFiniteError as exc:  # the unstable case may diverge: that is the finding
+            row.update(rms_m=None, diverged=str(exc))
+        rows.append(row)
+    return rows
 
 
 def table(runs: list[Run]) -> str:

@@ -11,8 +11,11 @@ def test_reproduce_quick_writes_table_json_and_figures(tmp_path, capsys):
     out = tmp_path / "rows.json"
     assert main(["reproduce", "--quick", "--json", str(out), "--figures", str(tmp_path / "figs"), "--no-progress"]) == 0
     text = capsys.readouterr().out
-    assert "Slow RMS [m]" in text and "0.0122" in text and "no armature" in text
-    rows = [r for r in json.loads(out.read_text()) if "metric" in r]
+    assert "Slow RMS [m]" in text and "0.0122" in text and "armature 0 " in text
+    every = json.loads(out.read_text())
+    assert all({"metric", "cycle_s", "model", "rms_m"} <= set(r) for r in every)
+    rows = [r for r in every if r["case"] == "table1"]
+    assert len(rows) == 12 and [r["armature_kg_m2"] for r in every if r["case"] == "reaction_wheel"] == [0.1, 0.0]
     assert {(r["metric"], r["cycle_s"], r["model"]) for r in rows} == {
         (m, c, mod) for m in ("M^-2", "M^-1", "I") for c in (8.0, 4.0) for mod in ("perfect", "perturbed")}
     assert all(0 < r["rms_m"] < 0.05 for r in rows)

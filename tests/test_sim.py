@@ -70,9 +70,10 @@ def test_result_saves_and_loads(panda, tmp_path):
 
 def test_identity_metric_needs_armature_reaction_wheel():
     """equations.md: without rotor inertia N = I spins the Panda's wrist away; with it, it does not."""
-    case = evaluation.reaction_wheel_case(duration=1.0)
-    assert case["no armature"].get("max_abs_v7", np.inf) > 5.0
-    assert case["armature 0.1"]["max_abs_v7"] < 1.0
+    geared, bare = evaluation.reaction_wheel_case(duration=1.0)
+    assert (geared["armature_kg_m2"], bare["armature_kg_m2"]) == (0.1, 0.0)
+    assert bare.get("max_abs_v7", np.inf) > 5.0
+    assert geared["max_abs_v7"] < 1.0
 
 
 def test_example1_internal_motion():
@@ -93,3 +94,22 @@ def test_example1_internal_motion():
             for start in ("on task, ṡ = 0", "on task, ṡ = 0.1 m/s"):
                 a, b = rows[(target, start, metric, bare)], rows[(target, start, metric, pd)]
                 assert abs(a["task_rms_m"] - b["task_rms_m"]) < 1e-9
+
+
+def test_frame_pose_task_converges(panda):
+    """6-D pose task: from the rest posture to a pose 5 cm away and rotated 0.3 rad about z."""
+    import pinocchio as pin
+
+    panda.update(panda.q_rest, np.zeros(7))
+    start = panda.frame_placement(panda.frame_id("panda_hand"))
+    goal_R = pin.exp3(np.array([0.0, 0.0, 0.3])) @ start.rotation
+    goal_p = start.translation + np.array([0.05, 0.0, -0.05])
+    task = gaussqp.FramePoseTask("panda_hand", goal_p, goal_R, kp=50.0)
+    ctrl = gaussqp.Controller(panda, [task], metric="M^-1", joint_law=gaussqp.paper_joint_law())
+    res = gaussqp.simulate(ctrl, 1.5)
+    pos_err = np.linalg.norm(res.task_target["panda_hand"][:, :3] - res.task_position["panda_hand"][:, :3], axis=1)
+    assert pos_err[0] == pytest.approx(np.sqrt(2) * 0.05)
+    assert pos_err[-1] < 1e-3
+    panda.update(res.q[-1], res.v[-1])
+    final = panda.frame_placement(panda.frame_id("panda_hand"))
+    assert np.linalg.norm(pin.log3(goal_R @ final.rotation.T)) < 1e-3
