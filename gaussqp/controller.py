@@ -1,4 +1,4 @@
-"""The controller: robot state → tasks → Theorem 3 → a :class:`Command`, once per tick."""
+"""The controller: robot state → tasks → one problem → one solver → a :class:`Command`, per tick."""
 
 from __future__ import annotations
 
@@ -8,14 +8,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import qp as qpmod
+from . import solvers
+from .closed_form import RESIDUAL_TOL
 from .closed_form import solve as theorem3
+from .constraints import Constraint, Rows
 from .errors import InfeasibleTaskError, NonFiniteError, ScenarioError
 from .joint_laws import JointLaw
 from .linalg import RCOND, all_finite, as_vector
 from .metrics import MetricLike, as_metric
-from .robot import Robot
+from .robot import Robot, RobotState
 from .tasks import Task, TaskEquation
 from .tasks.base import describe_nonfinite
+
+SOLVERS = ("auto", "closed-form")
+ON_INFEASIBLE = ("raise", "relax")
 
 
 @dataclass
@@ -24,29 +31,45 @@ class Command:
 
     u: np.ndarray  #: actuator command (size nu)
     qdd: np.ndarray  #: accelerations the controller's model predicts, M⁻¹ (D u + F)
-    residuals: dict[str, float]  #: ‖A_i q̈ − b_i‖ per task
+    residuals: dict[str, float]  #: ‖A_i q̈ − b_i‖ per task (hard and soft)
     equations: list[TaskEquation] = field(repr=False)  #: the evaluated tasks (positions, targets)
-    rank: int  #: numerical rank of the stacked A M⁻¹ D L
+    rank: int  #: numerical rank of the hard stack's A M⁻¹ D L (0 when it went through a QP)
     time_s: float  #: wall time of :meth:`Controller.compute`
+    path: str = "closed-form"  #: "closed-form" or the QP backend that produced u
+    iterations: int | None = None  #: QP iterations, where the backend reports them
+    relaxed: bool = False  #: hard tasks were turned into heavily weighted soft ones
 
 
 class Controller:
-    """``u = u1 + L (A M⁻¹ D L)⁺ (b − A M⁻¹ (F + D u1))`` for a stack of tasks (Theorem 3).
+    """Least motor effort under a metric ``N`` subject to the tasks (Theorem 3, or its QP).
+
+    Without inequalities or soft tasks, ``u = u1 + L (A M⁻¹ D L)⁺ (b − A M⁻¹ (F + D u1))``.
+    With them, the same problem as a QP (:mod:`gaussqp.qp`).
 
     Parameters
     ----------
     robot: the controller's model of the robot (may be :meth:`Robot.perturbed`).
-    tasks: tasks whose rows are stacked into one ``A q̈ = b`` (all met exactly when consistent).
+    tasks: hard tasks (``weight=None``) are met exactly; soft ones add ``w ‖A q̈ − b‖²``.
     metric: ``"M^-2"``, ``"M^-1"``, ``"I"``, ``"torque-limited"``, an SPD array or a callable.
     joint_law: ``u1`` as a :class:`JointLaw` (e.g. ``RestPosture() + GravityCompensation()``);
         ``None`` means ``u1 = 0`` (bare Theorem 1).
-    exact: raise :class:`InfeasibleTaskError` when the stacked task can only be met in the
+    constraints: inequalities (:mod:`gaussqp.constraints`), e.g. ``[TorqueBounds()]``.
+    solver: ``"auto"`` (closed form first; if it violates an inequality, the QP with
+        ``qp_backend``, warm-started), ``"closed-form"`` (refuses inequalities), or a backend
+        name (``"daqp"``, ``"quadprog"``, ``"proxqp"``, ``"osqp"``, ``"clarabel"``,
+        ``"proxsuite"`` — native, warm-started), which always solves the QP.
+    on_infeasible: ``"raise"`` an :class:`~gaussqp.qp.InfeasibleProblemError` naming the
+        conflicting tasks and bounds, or ``"relax"`` the hard tasks into soft ones of weight
+        :data:`~gaussqp.qp.RELAX_WEIGHT` and return the best bounded answer with its residuals.
+    exact: raise :class:`InfeasibleTaskError` when the hard stack can only be met in the
         least-squares sense, instead of returning that answer with its residuals.
     rcond: pseudo-inverse cut-off (relative to the largest singular value).
     """
 
     def __init__(self, robot: Robot, tasks: list[Task] | Task, metric: MetricLike = "M^-1",
-                 joint_law: JointLaw | None = None, *, exact: bool = False, rcond: float = RCOND) -> None:
+                 joint_law: JointLaw | None = None, *, constraints: list[Constraint] | None = None,
+                 solver: str = "auto", qp_backend: str = "daqp", on_infeasible: str = "raise",
+                 exact: bool = False, rcond: float = RCOND) -> None:
         self.robot = robot
         self.tasks = [tasks] if isinstance(tasks, Task) else list(tasks)
         if not self.tasks:
@@ -60,6 +83,18 @@ class Controller:
         self.joint_law = joint_law
         if joint_law is not None:
             joint_law.bind(robot)
+        self.constraints = list(constraints or [])
+        for con in self.constraints:
+            con.bind(robot)
+        if solver == "closed-form" and self.constraints:
+            raise ScenarioError("solver='closed-form' cannot honour inequalities "
+                                f"({[c.name for c in self.constraints]}); use solver='auto' or a QP backend")
+        if on_infeasible not in ON_INFEASIBLE:
+            raise ScenarioError(f"on_infeasible must be one of {ON_INFEASIBLE}, got {on_infeasible!r}")
+        self.solver, self.on_infeasible = solver, on_infeasible
+        self._backend = None if solver == "closed-form" else solvers.backend(qp_backend if solver == "auto" else solver)
+        self._hard = [t.weight is None for t in self.tasks]
+        self._closed_form_first = solver in SOLVERS and all(self._hard)
         self.exact = exact
         self.rcond = rcond
         self._D = None if robot.fully_actuated else robot.D
@@ -72,28 +107,99 @@ class Controller:
         v = as_vector(v, robot.nv, "v")
         state = robot.update(q, v)
         eqs = [task.evaluate(state, t) for task in self.tasks]
-        A = eqs[0].A if len(eqs) == 1 else np.vstack([e.A for e in eqs])
-        b = eqs[0].b if len(eqs) == 1 else np.concatenate([e.b for e in eqs])
-        if not all_finite(b):
-            bad = next(task for task, e in zip(self.tasks, eqs) if not all_finite(e.b))
-            raise NonFiniteError(describe_nonfinite(bad, t))
+        for task, e in zip(self.tasks, eqs):
+            if not all_finite(e.b):
+                raise NonFiniteError(describe_nonfinite(task, t))
         u1 = None
         if self.joint_law is not None:
             tau1 = self.joint_law.torque(state)
             u1 = tau1 if self._D is None else robot.D_pinv @ tau1
-        sol = theorem3(state.M_solver, -state.h, A, b, self.metric.factor(state), u1, self._D, self.rcond)
-        residuals = self._split_residual(sol.task_error, eqs)
-        if not all_finite(sol.u):
-            raise NonFiniteError(f"controller produced non-finite torques at t = {t:g} (q = {q}, v = {v})")
-        if self.exact and not sol.met(b):
-            worst = max(residuals, key=residuals.get)
+        L = self.metric.factor(state)
+        rows = [con.rows(state) for con in self.constraints]
+        if self._closed_form_first:
+            A = eqs[0].A if len(eqs) == 1 else np.vstack([e.A for e in eqs])
+            b = eqs[0].b if len(eqs) == 1 else np.concatenate([e.b for e in eqs])
+            sol = theorem3(state.M_solver, -state.h, A, b, L, u1, self._D, self.rcond)
+            if not rows or qpmod.satisfies(rows, sol.qdd, sol.u):
+                residuals = self._split_residual(sol.task_error, eqs)
+                self._check_exact(eqs, residuals, sol.rank, t)
+                return self._command(sol.u, sol.qdd, residuals, eqs, sol.rank, start, "closed-form")
+        return self._solve_qp(state, eqs, L, u1, rows, t, start)
+
+    # -- the QP path ---------------------------------------------------------------------------
+    def _split(self, eqs: list[TaskEquation]):
+        hard = [e for e, h in zip(eqs, self._hard) if h]
+        soft = [(task.weight, e) for task, e, h in zip(self.tasks, eqs, self._hard) if not h]
+        return hard, soft
+
+    def _solve_qp(self, state: RobotState, eqs, L, u1, rows: list[Rows], t: float, start: float) -> Command:
+        hard, soft = self._split(eqs)
+        problem = qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows)
+        if self._backend is None:  # closed-form with soft tasks: the equality-constrained optimum
+            z, rank = qpmod.equality_optimum(problem, self.rcond)
+            u, qdd = problem.answer(z)
+            residuals = self._residuals(eqs, qdd)
+            self._check_exact(eqs, residuals, rank, t)
+            return self._command(u, qdd, residuals, eqs, rank, start, "closed-form")
+        res = self._backend.solve(problem.P, problem.c, problem.E, problem.e, problem.G, problem.lo, problem.hi)
+        if res.found:
+            u, qdd = problem.answer(res.z)
+            return self._command(u, qdd, self._residuals(eqs, qdd), eqs, 0, start, self._backend.name,
+                                 res.iterations)
+        return self._infeasible(state, eqs, L, u1, rows, problem, res, t, start)
+
+    def _infeasible(self, state, eqs, L, u1, rows, problem, res, t, start) -> Command:
+        hard, soft = self._split(eqs)
+        z, _ = qpmod.equality_optimum(problem, self.rcond)
+        found = qpmod.violations(rows, *reversed(problem.answer(z)))
+        culprits: dict[str, list[str]] = {}
+        for task, eq, is_hard in zip(self.tasks, eqs, self._hard):
+            if not is_hard:
+                continue
+            alone = qpmod.build(state.M_solver, state.F, [eq], soft, L, u1, self._D, rows)
+            u_alone, qdd_alone = alone.answer(qpmod.equality_optimum(alone, self.rcond)[0])
+            for label, *_ in qpmod.violations(rows, qdd_alone, u_alone):
+                culprits.setdefault(label, []).append(repr(task.name))
+        if self.on_infeasible == "relax":
+            relaxed = qpmod.build(state.M_solver, state.F, [], soft + [(qpmod.RELAX_WEIGHT, e) for e in hard], L, u1, self._D, rows)
+            again = self._backend.solve(relaxed.P, relaxed.c, relaxed.E, relaxed.e, relaxed.G, relaxed.lo, relaxed.hi)
+            if again.found:
+                u, qdd = relaxed.answer(again.z)
+                return self._command(u, qdd, self._residuals(eqs, qdd), eqs, 0, start, self._backend.name,
+                                     again.iterations, relaxed=True)
+            res = again
+        message = qpmod.explain(found, culprits, res.status, self._backend.name)
+        raise qpmod.InfeasibleProblemError(f"at t = {t:g}: {message}", found, res.status)
+
+    # -- helpers -------------------------------------------------------------------------------
+    def _command(self, u, qdd, residuals, eqs, rank, start, path, iterations=None, relaxed=False) -> Command:
+        if not all_finite(u):
+            raise NonFiniteError(f"controller produced non-finite torques (path {path!r}); inputs were finite")
+        return Command(u, qdd, residuals, eqs, rank, time.perf_counter() - start, path, iterations, relaxed)
+
+    def _check_exact(self, eqs: list[TaskEquation], residuals: dict[str, float], rank: int, t: float) -> None:
+        """With ``exact=True``, raise unless every hard task is met (relative to ``1 + ‖b‖``)."""
+        if not self.exact:
+            return
+        hard = [(task.name, e) for task, e, h in zip(self.tasks, eqs, self._hard) if h]
+        residual = math.sqrt(sum(residuals[name] ** 2 for name, _ in hard))
+        scale = 1.0 + math.sqrt(sum(float(e.b @ e.b) for _, e in hard))
+        if residual > RESIDUAL_TOL * scale:
+            worst = max((name for name, _ in hard), key=residuals.get)
             raise InfeasibleTaskError(
-                f"tasks cannot all be met at t = {t:g}: rank {sol.rank} for {b.size} rows; "
-                f"largest residual in task {worst!r}: {residuals[worst]:.3e}", sol.residual)
-        return Command(sol.u, sol.qdd, residuals, eqs, sol.rank, time.perf_counter() - start)
+                f"tasks cannot all be met at t = {t:g}: rank {rank} for {sum(e.b.size for _, e in hard)} rows; "
+                f"largest residual in task {worst!r}: {residuals[worst]:.3e}", residual)
+
+    def _residuals(self, eqs: list[TaskEquation], qdd: np.ndarray) -> dict[str, float]:
+        """``‖A_i q̈ − b_i‖`` per task at the answer's acceleration."""
+        out = {}
+        for task, e in zip(self.tasks, eqs):
+            err = e.A @ qdd - e.b
+            out[task.name] = math.sqrt(float(err @ err))
+        return out
 
     def _split_residual(self, error: np.ndarray, eqs: list[TaskEquation]) -> dict[str, float]:
-        """``‖A_i q̈ − b_i‖`` per task from the stacked task error ``A q̈ − b``."""
+        """``‖A_i q̈ − b_i‖`` per task from the stacked task error ``A q̈ − b`` (all tasks hard)."""
         out, row = {}, 0
         for task, e in zip(self.tasks, eqs):
             part = error[row:row + e.b.size]

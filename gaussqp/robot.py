@@ -9,6 +9,7 @@ for an overactuated arm).
 from __future__ import annotations
 
 import copy
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -65,6 +66,8 @@ class Robot:
         selection of the non-floating joints for a free-flyer root.
     u_max:
         Actuator limits (size ``nu``); defaults to the model's effort limits.
+    u_min:
+        Lower actuator limits; defaults to ``−u_max`` (``0`` for muscles that only pull).
     end_effector:
         Default frame for task-space examples.
     """
@@ -76,8 +79,10 @@ class Robot:
         q_rest: np.ndarray | None = None,
         D: np.ndarray | None = None,
         u_max: np.ndarray | None = None,
+        u_min: np.ndarray | None = None,
         end_effector: str | None = None,
         visual_model: pin.GeometryModel | None = None,
+        actuator_names: list[str] | None = None,
     ) -> None:
         self.model = model
         self.data = model.createData()
@@ -110,6 +115,22 @@ class Robot:
             raise ScenarioError(f"robot {name!r}: u_max must be {self.nu} positive values, got {u_max}")
         #: Actuator limits ``|u_i| <= u_max_i`` (URDF effort limits by default; inf = none).
         self.u_max = np.where(u_max > 1e300, np.inf, u_max)
+        self.u_min = -self.u_max if u_min is None else np.broadcast_to(np.asarray(u_min, float), (self.nu,)).copy()
+        if np.any(np.isnan(self.u_min)) or np.any(self.u_min >= self.u_max):
+            raise ScenarioError(f"robot {name!r}: need u_min < u_max, got {self.u_min} and {self.u_max}")
+        #: Names of the velocity degrees of freedom (one per column of M) and of the actuators.
+        self.joint_names = [model.names[j] + (f"[{k}]" if model.nvs[j] > 1 else "")
+                            for j in range(1, model.njoints) for k in range(model.nvs[j])]
+        if self.fully_actuated:
+            self.actuator_names = list(self.joint_names)
+        elif floating and self.D.shape[1] == model.nv - 6:
+            self.actuator_names = self.joint_names[6:]
+        else:
+            self.actuator_names = [f"actuator {i}" for i in range(self.nu)]
+        if actuator_names is not None:
+            if len(actuator_names) != self.nu:
+                raise ScenarioError(f"robot {name!r}: {len(actuator_names)} actuator names for {self.nu} actuators")
+            self.actuator_names = list(actuator_names)
         self._frame_ids: dict[str, int] = {}
         self._mirror_M = not _crba_fills_lower_triangle(model)
 
@@ -251,6 +272,18 @@ def _load_erd(name: str) -> Robot:
     return Robot(model, name, q_rest=q0, end_effector=frame, visual_model=visual)
 
 
+def muscle_matrix(moment_arms) -> np.ndarray:
+    """The paper's eq. (20) for ``k`` joints: one antagonistic pair per joint,
+    ``D[j, 2j] = −l_j`` (extensor) and ``D[j, 2j + 1] = +l_j`` (flexor); ``D`` is ``k × 2k``."""
+    arms = np.asarray(moment_arms, dtype=float).reshape(-1)
+    if np.any(arms <= 0) or not np.all(np.isfinite(arms)):
+        raise ScenarioError(f"moment arms must be finite and > 0, got {arms}")
+    D = np.zeros((arms.size, 2 * arms.size))
+    for j, arm in enumerate(arms):
+        D[j, 2 * j], D[j, 2 * j + 1] = -arm, arm
+    return D
+
+
 def shipped_robot_path(name: str) -> Path | None:
     """Path of the URDF of a robot shipped in ``robots/``, or ``None``."""
     for folder in SHIPPED_ROBOT_DIRS:
@@ -261,18 +294,26 @@ def shipped_robot_path(name: str) -> Path | None:
 
 
 def _load_urdf(path: Path, name: str) -> Robot:
+    """A URDF, with the muscle actuation of a ``<name>.json`` beside it when there is one."""
     try:
         model = pin.buildModelFromUrdf(str(path))
     except Exception as exc:  # pinocchio raises bare RuntimeError/ValueError
         raise UnknownRobotError(f"cannot read URDF {path}: {exc}") from exc
     end_effector = model.frames[model.nframes - 1].name if model.nframes > 1 else None
-    return Robot(model, name, end_effector=end_effector)
+    sidecar = path.with_suffix(".json")
+    if not sidecar.is_file():
+        return Robot(model, name, end_effector=end_effector)
+    spec = json.loads(sidecar.read_text())
+    D = muscle_matrix(spec["moment_arms"])
+    return Robot(model, name, D=D, u_min=spec["force_min"], u_max=np.full(D.shape[1], float(spec["force_max"])),
+                 end_effector=end_effector, actuator_names=spec["muscles"])
 
 
 def load_robot(name: str | Path, armature: float | np.ndarray | None = None) -> Robot:
     """Load a robot by name or URDF path.
 
-    Resolution order: a robot shipped in ``robots/`` (``"prismatic2"``, the paper's Example 1),
+    Resolution order: a robot shipped in ``robots/`` (``"prismatic2"``, the paper's Example 1;
+    ``"muscle_arm"``, a planar two-joint arm driven by four muscles, eq. 20),
     an example-robot-data robot (``"panda"`` as a 7-DOF arm with the fingers locked, ``"ur5"``,
     ``"kinova"``, ``"talos"`` and the rest of its catalogue), then a path to a ``.urdf`` file.
     ``armature`` (kg·m², scalar or per joint) adds rotor inertia to the model.

@@ -53,14 +53,18 @@ class Task:
     """A task ``A q̈ = b`` made an attractor (eq. 9): ``ẍ* = ẍ_d + K_D (ẋ_d − ẋ) + K_P (x_d − x)``.
 
     Subclasses implement :meth:`bind` (check names against the robot) and :meth:`evaluate`.
-    ``kd`` defaults to critical damping ``2 √K_P``.
+    ``kd`` defaults to critical damping ``2 √K_P``. ``weight=None`` makes the task hard (met
+    exactly); a positive weight makes it soft (``w ‖A q̈ − b‖²`` in the QP's objective).
     """
 
     dim: int
 
-    def __init__(self, name: str, dim: int, kp, kd=None) -> None:
+    def __init__(self, name: str, dim: int, kp, kd=None, weight: float | None = None) -> None:
+        if weight is not None and not (np.isfinite(weight) and weight > 0):
+            raise ScenarioError(f"task {name!r}: weight must be None (hard) or a positive number, got {weight}")
         self.name = name
         self.dim = dim
+        self.weight = None if weight is None else float(weight)
         self.Kp = gain_matrix(kp, dim, f"task {name!r} kp")
         if np.any(np.linalg.eigvalsh(0.5 * (self.Kp + self.Kp.T)) < 0):
             raise ScenarioError(f"task {name!r}: kp must be positive semi-definite")

@@ -19,8 +19,9 @@ class FramePoseTask(Task):
     ``A = J_ω``, ``b = ω̇* − J̇_ω q̇`` (the angular part of eq. 25).
     """
 
-    def __init__(self, frame: str, position, rotation, kp=100.0, kd=None, name: str | None = None) -> None:
-        super().__init__(name or frame, 6, kp, kd)
+    def __init__(self, frame: str, position, rotation, kp=100.0, kd=None, name: str | None = None,
+                 weight: float | None = None) -> None:
+        super().__init__(name or frame, 6, kp, kd, weight)
         self.frame = frame
         self.trajectory = as_trajectory(position, 3, self.name)
         if isinstance(rotation, pin.SE3):

@@ -15,10 +15,11 @@ class FramePositionTask(Task):
     ``axes`` picks world axes (``"xyz"``, ``"xz"``, ``"x"`` …); the target has one entry per axis.
     """
 
-    def __init__(self, frame: str, target, kp=100.0, kd=None, name: str | None = None, axes: str = "xyz") -> None:
+    def __init__(self, frame: str, target, kp=100.0, kd=None, name: str | None = None, axes: str = "xyz",
+                 weight: float | None = None) -> None:
         if not axes or any(a not in "xyz" for a in axes) or len(set(axes)) != len(axes):
             raise ShapeError(f"task {name or frame!r}: axes must be distinct letters of 'xyz', got {axes!r}")
-        super().__init__(name or frame, len(axes), kp, kd)
+        super().__init__(name or frame, len(axes), kp, kd, weight)
         self.frame = frame
         self.axes = axes
         self._rows = ["xyz".index(a) for a in axes] if axes != "xyz" else slice(0, 3)

@@ -1,0 +1,45 @@
+"""The constraint interface: two-sided rows on accelerations and motor commands."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..robot import Robot, RobotState
+
+
+@dataclass
+class Rows:
+    """``lo ≤ G_q q̈ + G_u u ≤ hi``; ``G_q``/``G_u`` ``None`` means the term is absent, and
+    ``"identity"`` that it is the identity (a box on q̈ or u — the common, cheap case)."""
+
+    G_q: np.ndarray | str | None
+    G_u: np.ndarray | str | None
+    lo: np.ndarray
+    hi: np.ndarray
+    labels: list[str]  #: one human-readable name per row ("torque at 'panda_joint2' [N·m]")
+
+    def evaluate(self, qdd: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``G_q q̈ + G_u u`` at a candidate answer."""
+        out = np.zeros(self.lo.size)
+        for G, x in ((self.G_q, qdd), (self.G_u, u)):
+            if G is None:
+                continue
+            out = out + (x if isinstance(G, str) else G @ x)
+        return out
+
+
+class Constraint:
+    """Base class: ``bind(robot)`` once, then ``rows(state)`` every tick."""
+
+    name = "constraint"
+
+    def bind(self, robot: Robot) -> None:
+        """Check sizes and names against ``robot``."""
+
+    def rows(self, state: RobotState) -> Rows:
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r})"

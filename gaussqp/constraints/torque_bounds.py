@@ -1,0 +1,34 @@
+"""Actuator bounds ``u_min ≤ u ≤ u_max`` (torques, or muscle forces that only pull)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ScenarioError
+from ..robot import Robot, RobotState
+from .base import Constraint, Rows
+
+
+class TorqueBounds(Constraint):
+    """``u_min ≤ u ≤ u_max``; defaults to the robot's limits (URDF effort limits ``|u| ≤ u_max``,
+    or a shipped muscle arm's ``0 ≤ u ≤ f_max``).
+
+    ``u_min=0`` gives muscles that only pull. Scalars broadcast to every actuator.
+    """
+
+    name = "torque bounds"
+
+    def __init__(self, u_min=None, u_max=None) -> None:
+        self._u_min, self._u_max = u_min, u_max
+
+    def bind(self, robot: Robot) -> None:
+        hi = robot.u_max if self._u_max is None else np.broadcast_to(np.asarray(self._u_max, float), (robot.nu,))
+        lo = robot.u_min if self._u_min is None else np.broadcast_to(np.asarray(self._u_min, float), (robot.nu,))
+        if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
+            raise ScenarioError(f"torque bounds: need u_min <= u_max for every actuator, got {lo} and {hi}")
+        unit = "N·m" if robot.fully_actuated else "N"
+        self._rows = Rows(None, "identity", np.array(lo, float), np.array(hi, float),
+                          [f"actuator {name!r} [{unit}]" for name in robot.actuator_names])
+
+    def rows(self, state: RobotState) -> Rows:
+        return self._rows

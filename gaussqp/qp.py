@@ -1,0 +1,167 @@
+"""The problem every controller solves, as a QP, and what to say when it has no answer.
+
+At each tick, with ``x = (q̈, u)`` (architecture.md, "The problem every controller solves")::
+
+    minimise    (u − u1)ᵀ N (u − u1) + Σ_soft w_i ‖A_i q̈ − b_i‖²
+    subject to  M q̈ = D u + F,   A_hard q̈ = b_hard,   lo ≤ G_q q̈ + G_u u ≤ hi
+
+Condensation. With the metric's factor (``L Lᵀ = N⁻¹``) put ``u = u1 + L z``; the dynamics give
+``q̈ = q̈0 + Y z`` with ``q̈0 = M⁻¹(F + D u1)`` and ``Y = M⁻¹ D L`` (Cholesky solves). The solver
+then sees only ``z``::
+
+    minimise ‖z‖² + Σ w_i ‖C_i z − e_i‖²,   C_i = A_i Y,  e_i = b_i − A_i q̈0
+    subject to  B z = r  (B = A_hard Y, r = b_hard − A_hard q̈0),   lo − G x0 ≤ (G_q Y + G_u L) z ≤ hi − G x0
+
+Its Hessian ``2(I + Σ w CᵀC)`` is positive definite for every SPD ``N`` — no regularisation is
+needed or added. Without inequalities the optimum is closed form (:func:`equality_optimum`);
+with hard tasks only it is exactly Theorem 3 (``z = B⁺ r``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .constraints import Rows
+from .errors import GaussQPError
+from .linalg import RCOND, SPDSolver, pinv_solve
+from .tasks import TaskEquation
+
+#: Slack (absolute, in the row's units, scaled by 1 + |bound|) within which a row counts as satisfied.
+FEASIBILITY_TOL = 1e-7
+#: Weight given to hard tasks by ``on_infeasible="relax"`` (relative to the ‖z‖² effort term).
+RELAX_WEIGHT = 1e6
+
+
+class InfeasibleProblemError(GaussQPError):
+    """The hard tasks cannot be met within the inequalities (or the solver gave up).
+
+    ``violations`` lists, for the unbounded (closed-form) answer, each violated row:
+    ``(label, value, lo, hi, tasks)`` with the hard tasks that alone already violate it.
+    """
+
+    def __init__(self, message: str, violations: list, status: str = "") -> None:
+        super().__init__(message)
+        self.violations = violations
+        self.status = status
+
+
+@dataclass
+class CondensedQP:
+    """The QP in ``z``, with the maps back to ``u = u1 + L z`` and ``q̈ = q̈0 + Y z``."""
+
+    P: np.ndarray
+    c: np.ndarray
+    E: np.ndarray | None
+    e: np.ndarray | None
+    G: np.ndarray | None
+    lo: np.ndarray | None
+    hi: np.ndarray | None
+    L: np.ndarray | None
+    u1: np.ndarray
+    qdd0: np.ndarray
+    Y: np.ndarray
+    rows: list[Rows] = field(repr=False)
+
+    def answer(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(u, q̈)`` for a solution ``z``."""
+        return self.u1 + (z if self.L is None else self.L @ z), self.qdd0 + self.Y @ z
+
+
+def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: list[tuple[float, TaskEquation]],
+          L: np.ndarray | None, u1: np.ndarray | None, D: np.ndarray | None, rows: list[Rows]) -> CondensedQP:
+    """Assemble the condensed QP for one tick (see the module docstring).
+
+    ``M_solver`` factors ``M``; ``F = −(C + G)``; ``L``, ``u1``, ``D`` as in
+    :func:`gaussqp.closed_form.solve` (``None`` = identity / zero / identity).
+    """
+    n = F.size
+    m = n if D is None else D.shape[1]
+    u1 = np.zeros(m) if u1 is None else u1
+    DL = (np.eye(n) if D is None else D) if L is None else (L if D is None else D @ L)
+    Y = M_solver.solve(DL)
+    qdd0 = M_solver.solve(F + (u1 if D is None else D @ u1))
+    H = np.eye(Y.shape[1])
+    c = np.zeros(Y.shape[1])
+    for w, eq in soft:
+        C = eq.A @ Y
+        H += w * (C.T @ C)
+        c -= w * (C.T @ (eq.b - eq.A @ qdd0))
+    E = e = None
+    if hard:
+        A = np.vstack([eq.A for eq in hard])
+        E, e = A @ Y, np.concatenate([eq.b for eq in hard]) - A @ qdd0
+    G = lo = hi = None
+    if rows:
+        blocks, los, his = [], [], []
+        for r in rows:
+            Gz = np.zeros((r.lo.size, Y.shape[1]))
+            offset = np.zeros(r.lo.size)
+            if r.G_q is not None:
+                Gz += Y if isinstance(r.G_q, str) else r.G_q @ Y
+                offset += qdd0 if isinstance(r.G_q, str) else r.G_q @ qdd0
+            if r.G_u is not None:
+                Lm = np.eye(m) if L is None else L
+                Gz += Lm if isinstance(r.G_u, str) else r.G_u @ Lm
+                offset += u1 if isinstance(r.G_u, str) else r.G_u @ u1
+            blocks.append(Gz)
+            los.append(r.lo - offset)
+            his.append(r.hi - offset)
+        G, lo, hi = np.vstack(blocks), np.concatenate(los), np.concatenate(his)
+    return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows)
+
+
+def equality_optimum(qp: CondensedQP, rcond: float = RCOND) -> tuple[np.ndarray, int]:
+    """The QP's optimum without its inequalities, in closed form, and the rank of ``B``.
+
+    ``z = H⁻¹(g + Bᵀν)`` with ``(B H⁻¹ Bᵀ) ν = r − B H⁻¹ g`` (pseudo-inverse: an inconsistent
+    hard stack gets the least-squares answer), ``H = I + Σ w CᵀC``, ``g = −c/2``.
+    With no soft task (``H = I``, ``g = 0``) this is Theorem 3's ``z = B⁺ r``.
+    """
+    H, g = 0.5 * qp.P, -0.5 * qp.c
+    soft = not np.array_equal(H, np.eye(H.shape[0]))
+    if qp.E is None:
+        return (SPDSolver(H, "QP Hessian").solve(g) if soft else g), 0
+    if not soft:
+        return pinv_solve(qp.E, qp.e, rcond)
+    Hs = SPDSolver(H, "QP Hessian")
+    Hg, HBt = Hs.solve(g), Hs.solve(qp.E.T)
+    nu, rank = pinv_solve(qp.E @ HBt, qp.e - qp.E @ Hg, rcond)
+    return Hg + HBt @ nu, rank
+
+
+def _check(r: Rows, qdd: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    val = r.evaluate(qdd, u)
+    slack = FEASIBILITY_TOL * (1.0 + np.abs(np.where(np.isfinite(r.hi), r.hi, 0.0)))
+    return val, (val > r.hi + slack) | (val < r.lo - slack)
+
+
+def satisfies(rows: list[Rows], qdd: np.ndarray, u: np.ndarray) -> bool:
+    """Whether ``(q̈, u)`` meets every row (within :data:`FEASIBILITY_TOL`)."""
+    return not any(_check(r, qdd, u)[1].any() for r in rows)
+
+
+def violations(rows: list[Rows], qdd: np.ndarray, u: np.ndarray) -> list[tuple[str, float, float, float]]:
+    """Rows that ``(q̈, u)`` violates: ``(label, value, lo, hi)``."""
+    out = []
+    for r in rows:
+        val, bad = _check(r, qdd, u)
+        out.extend((r.labels[i], float(val[i]), float(r.lo[i]), float(r.hi[i])) for i in np.flatnonzero(bad))
+    return out
+
+
+def explain(found: list[tuple[str, float, float, float]], culprits: dict[str, list[str]], status: str,
+            backend: str) -> str:
+    """The message of :class:`InfeasibleProblemError`, in the user's terms."""
+    lines = [f"the hard tasks cannot be met within the bounds (QP backend {backend!r}: {status})."]
+    if not found:
+        lines.append("The unbounded answer satisfies every bound, so the solver failed on a feasible problem.")
+    for label, value, lo, hi in found[:8]:
+        limit = hi if value > hi else lo
+        who = culprits.get(label) or ["only all of them together"]
+        lines.append(f"  {label}: needs {value:.4g}, limit {limit:.4g} — needed by task(s) {', '.join(who)}")
+    if len(found) > 8:
+        lines.append(f"  … and {len(found) - 8} more rows")
+    lines.append("Pass on_infeasible='relax' to get the best bounded answer and each task's residual.")
+    return "\n".join(lines)

@@ -1,0 +1,167 @@
+"""QP backends: every ``qpsolvers`` backend by name, and proxsuite's native warm-started API.
+
+All solve the condensed problem of :mod:`gaussqp.qp`::
+
+    minimise ½ zᵀ P z + cᵀ z   subject to   E z = e,   lo ≤ G z ≤ hi
+
+Tolerances are set tight where a backend's default is loose (:data:`SETTINGS`), and
+:data:`ACCURACY` states, per backend, the agreement with an exact solution those settings buy
+(relative to the size of the answer); the equivalence tests hold each backend to it.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ScenarioError
+
+#: Keyword settings passed to each qpsolvers backend (tight tolerances, iteration caps).
+SETTINGS: dict[str, dict] = {
+    "daqp": {},
+    "quadprog": {},
+    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": 10_000},
+    "osqp": {"eps_abs": 1e-9, "eps_rel": 1e-9, "polishing": True, "max_iter": 40_000},
+    "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10, "max_iter": 200},
+}
+#: Relative agreement with the exact answer that each backend reaches with :data:`SETTINGS`.
+ACCURACY: dict[str, float] = {
+    "daqp": 1e-9, "quadprog": 1e-9, "proxqp": 1e-6, "osqp": 1e-5, "clarabel": 1e-7, "proxsuite": 1e-6,
+}
+NATIVE = "proxsuite"
+
+
+@dataclass
+class BackendResult:
+    """What a backend returned for one QP."""
+
+    z: np.ndarray | None  #: solution, or None when not found
+    found: bool
+    status: str
+    iterations: int | None
+
+
+class Backend:
+    """A QP solver with optional warm start across ticks."""
+
+    name: str
+
+    def solve(self, P, c, E, e, G, lo, hi) -> BackendResult:
+        raise NotImplementedError
+
+
+class QpsolversBackend(Backend):
+    """Any ``qpsolvers`` backend; two-sided rows become ``G z ≤ hi`` and ``−G z ≤ −lo``."""
+
+    def __init__(self, name: str) -> None:
+        import qpsolvers
+
+        if name not in qpsolvers.available_solvers:
+            raise ScenarioError(f"QP backend {name!r} is not installed; available: "
+                                f"{sorted(qpsolvers.available_solvers) + [NATIVE]}")
+        self.name = name
+        self._sparse = name in ("osqp", "clarabel")
+        self._last: np.ndarray | None = None
+
+    def solve(self, P, c, E, e, G, lo, hi) -> BackendResult:
+        from qpsolvers import Problem, solve_problem
+
+        Gs, hs = _one_sided(G, lo, hi)
+        mats = [P, Gs, E]
+        if self._sparse:
+            from scipy import sparse
+
+            mats = [None if x is None else sparse.csc_matrix(x) for x in mats]
+        problem = Problem(mats[0], c, mats[1], hs, mats[2], e)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # status is reported through BackendResult instead
+            sol = solve_problem(problem, solver=self.name, initvals=self._last, **SETTINGS.get(self.name, {}))
+        found = bool(sol.found) and sol.x is not None and bool(np.all(np.isfinite(sol.x)))
+        self._last = sol.x if found else None
+        return BackendResult(sol.x if found else None, found, _status(sol), _iterations(sol))
+
+
+class ProxsuiteBackend(Backend):
+    """proxsuite's dense ``proxqp`` API, kept across ticks and warm-started from the last answer.
+
+    Guards against two proxsuite 0.8.0 bugs: ``WARM_START_WITH_PREVIOUS_RESULT`` is never used
+    (explicit warm start with the previous primal/dual values instead), and ``update()`` is
+    called before every ``solve()``; ``box_constraints`` is off.
+    """
+
+    name = NATIVE
+
+    def __init__(self) -> None:
+        self._qp = None
+        self._shape: tuple[int, int, int] | None = None
+        self._warm: tuple | None = None
+
+    def solve(self, P, c, E, e, G, lo, hi) -> BackendResult:
+        from proxsuite import proxqp
+
+        n = P.shape[0]
+        shape = (n, 0 if E is None else E.shape[0], 0 if G is None else G.shape[0])
+        lo_f = None if G is None else np.maximum(lo, -1e20)
+        hi_f = None if G is None else np.minimum(hi, 1e20)
+        if self._qp is None or shape != self._shape:
+            self._qp = proxqp.dense.QP(*shape)
+            self._qp.settings.eps_abs = 1e-10
+            self._qp.settings.eps_rel = 0.0
+            self._qp.settings.max_iter = 10_000
+            self._qp.settings.verbose = False
+            self._qp.init(P, c, E, e, G, lo_f, hi_f)
+            self._shape, self._warm = shape, None
+        else:
+            self._qp.update(P, c, E, e, G, lo_f, hi_f)
+        if self._warm is None:
+            self._qp.settings.initial_guess = proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+            self._qp.solve()
+        else:
+            self._qp.settings.initial_guess = proxqp.InitialGuess.WARM_START
+            self._qp.solve(*self._warm)
+        res = self._qp.results
+        found = res.info.status == proxqp.QPSolverOutput.PROXQP_SOLVED and bool(np.all(np.isfinite(res.x)))
+        self._warm = (res.x.copy(), res.y.copy(), res.z.copy()) if found else None
+        return BackendResult(res.x.copy() if found else None, found, str(res.info.status).split(".")[-1],
+                             int(res.info.iter))
+
+
+def _one_sided(G, lo, hi):
+    if G is None:
+        return None, None
+    up, down = np.isfinite(hi), np.isfinite(lo)
+    Gs = np.vstack([G[up], -G[down]])
+    hs = np.concatenate([hi[up], -lo[down]])
+    return (Gs, hs) if hs.size else (None, None)
+
+
+def _status(sol) -> str:
+    extras = sol.extras or {}
+    status = getattr(extras.get("info"), "status", None) or extras.get("status")
+    if status is None:
+        return "solved" if sol.found else "not solved"
+    return str(status).split(".")[-1]
+
+
+def _iterations(sol) -> int | None:
+    extras = sol.extras or {}
+    info = extras.get("info")
+    if info is not None and hasattr(info, "iter"):
+        return int(info.iter)
+    if "iterations" in extras:
+        return int(np.asarray(extras["iterations"]).ravel()[0])
+    return None
+
+
+def backend(name: str) -> Backend:
+    """A fresh backend by name: ``"proxsuite"`` (native, warm-started) or a qpsolvers name."""
+    return ProxsuiteBackend() if name == NATIVE else QpsolversBackend(name)
+
+
+def available() -> list[str]:
+    """Installed backends usable by name."""
+    import qpsolvers
+
+    return sorted(set(qpsolvers.available_solvers) & set(SETTINGS)) + [NATIVE]
