@@ -1,4 +1,4 @@
-"""Benchmarks (never timed unit tests): control-tick cost against the Pinocchio floor.
+"""Benchmarks (never timed unit tests): control-tick cost against the Pinocchio floor, and QP solvers.
 
 ``tick``: for each metric, the figure-eight controller of the evaluation is timed on states
 visited by a real closed-loop run; in the same loop, interleaved state by state, the Pinocchio
@@ -12,12 +12,22 @@ from __future__ import annotations
 
 import statistics
 import time
+from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 import pinocchio as pin
 
-from .evaluation import ARMATURE, HAND, METRICS, figure_eight_controller, hand_path, run_figure_eight
-from .robot import load_robot
+from .constraints import TorqueBounds
+from .controller import Controller
+from .errors import GaussQPError
+from .evaluation import (ARMATURE, HAND, METRICS, figure_eight_controller, hand_path, run_figure_eight,
+                         start_on_path)
+from .joint_laws import GravityCompensation
+from .robot import Robot, load_robot
+from .sim import simulate
+from .tasks import FramePositionTask
+from .trajectories import Sinusoid
 
 
 def _percentile(xs: list[float], p: float) -> float:
@@ -69,3 +79,132 @@ def format_tick(rows: list[dict]) -> str:
                      f"{r['floor_us_median']:>8.1f} / {r['floor_us_p90']:<8.1f} {r['ratio']:>6.2f} "
                      f"{r['sim_realtime_factor']:>8.1f}")
     return "\n".join(lines)
+
+
+# -- solver comparison ---------------------------------------------------------------------------
+PAYLOAD_KG, PAYLOAD_CYCLE_S = 10.0, 2.0
+MUSCLE_START = np.array([0.3, 1.2])
+
+
+@dataclass
+class SolverProblem:
+    """One benchmark problem: a controller factory by solver name, and the states to solve at."""
+
+    name: str
+    make: Callable[[str], Controller]
+    states: list[tuple[np.ndarray, np.ndarray, float]]
+
+
+def _states(ctrl: Controller, plant: Robot, q0, v0, duration: float, n_states: int) -> list:
+    run = simulate(ctrl, duration, plant=plant, q0=q0, v0=v0)
+    step = max(1, run.t.size // n_states)
+    return [(run.q[i].copy(), run.v[i].copy(), float(run.t[i])) for i in range(0, run.t.size, step)][:n_states]
+
+
+def _panda_problem(name: str, plant: Robot, period: float, n_states: int) -> SolverProblem:
+    path = hand_path(plant, period)
+    q0, v0 = start_on_path(plant, path)
+
+    def make(solver: str) -> Controller:
+        base = figure_eight_controller(plant, "M^-1", path)
+        cons = [] if solver == "closed-form" else [TorqueBounds()]
+        return Controller(plant, base.tasks, metric="M^-1", joint_law=base.joint_law, constraints=cons,
+                          solver=solver, on_infeasible="relax")
+
+    return SolverProblem(name, make, _states(make(REFERENCE), plant, q0, v0, period, n_states))
+
+
+def _muscle_problem(n_states: int) -> SolverProblem:
+    arm = load_robot("muscle_arm")
+    arm.update(MUSCLE_START, np.zeros(2))
+    fid = arm.frame_id("hand")
+    centre = arm.frame_placement(fid).translation[[0, 2]].copy()
+    circle = Sinusoid(centre, 0.05, period=2.0, phase=[0.0, np.pi / 2])
+    J = arm.frame_jacobian(fid)[[0, 2]]
+    v0 = np.linalg.solve(J, circle(0.0).vel)
+
+    def make(solver: str) -> Controller:
+        task = FramePositionTask("hand", circle, kp=100, axes="xz", name="hand")
+        cons = [] if solver == "closed-form" else [TorqueBounds()]  # 0 ≤ u ≤ f_max: muscles only pull
+        return Controller(arm, [task], metric="I", joint_law=GravityCompensation(), constraints=cons,
+                          solver=solver, on_infeasible="relax")
+
+    return SolverProblem("muscle arm, 0 ≤ u", make, _states(make(REFERENCE), arm, MUSCLE_START, v0, 2.0, n_states))
+
+
+REFERENCE = "quadprog"  # an exact active-set solver: the deviation reference
+
+
+def solver_problems(n_states: int = 200) -> list[SolverProblem]:
+    """The three problems of ``gaussqp bench solvers``."""
+    plant = load_robot("panda", armature=ARMATURE)
+    heavy = plant.with_payload(PAYLOAD_KG)
+    return [_panda_problem("panda figure-eight, bounds inactive", plant, 4.0, n_states),
+            _panda_problem(f"panda + {PAYLOAD_KG:g} kg, {PAYLOAD_CYCLE_S:g} s cycle, bounds bind", heavy,
+                           PAYLOAD_CYCLE_S, n_states),
+            _muscle_problem(n_states)]
+
+
+def bench_solvers(n_states: int = 200, repeats: int = 3) -> list[dict]:
+    """Rows ``{problem, solver, us_median, us_p90, qp_share, iterations_median, max_deviation,
+    bound_violations, failures}``; all solvers are timed in rotation on each state."""
+    from . import solvers as backends
+
+    names = ["closed-form", "auto"] + backends.available()
+    rows = []
+    for problem in solver_problems(n_states):
+        ref_ctrl = problem.make(REFERENCE)
+        reference = [ref_ctrl.compute(q, v, t).u for q, v, t in problem.states]
+        bounds = ref_ctrl.constraints[0]
+        stats = {n: {"us": [], "qp": 0, "iters": [], "dev": 0.0, "viol": 0, "fail": 0} for n in names}
+        for _ in range(repeats):
+            ctrls = {n: problem.make(n) for n in names}
+            for (q, v, t), u_ref in zip(problem.states, reference):
+                for n in names:
+                    s = stats[n]
+                    t0 = time.perf_counter_ns()
+                    try:
+                        cmd = ctrls[n].compute(q, v, t)
+                    except GaussQPError:
+                        s["fail"] += 1
+                        continue
+                    s["us"].append((time.perf_counter_ns() - t0) / 1e3)
+                    s["qp"] += cmd.path != "closed-form"
+                    if cmd.iterations is not None:
+                        s["iters"].append(cmd.iterations)
+                    s["dev"] = max(s["dev"], float(np.linalg.norm(cmd.u - u_ref) / max(1.0, np.linalg.norm(u_ref))))
+                    rows_b = bounds.rows(None)
+                    s["viol"] += bool(np.any(cmd.u > rows_b.hi + 1e-6) or np.any(cmd.u < rows_b.lo - 1e-6))
+        total = repeats * len(problem.states)
+        for n in names:
+            s = stats[n]
+            rows.append({"problem": problem.name, "solver": n,
+                         "us_median": statistics.median(s["us"]) if s["us"] else None,
+                         "us_p90": _percentile(s["us"], 90) if s["us"] else None,
+                         "qp_share": s["qp"] / total, "iterations_median":
+                         statistics.median(s["iters"]) if s["iters"] else None,
+                         "max_deviation": s["dev"], "bound_violations": s["viol"] / total,
+                         "failures": s["fail"], "ticks": total})
+    return rows
+
+
+def format_solvers(rows: list[dict]) -> str:
+    lines = []
+    for problem in dict.fromkeys(r["problem"] for r in rows):
+        lines.append(problem)
+        lines.append(f"  {'solver':<12} {'µs med':>8} {'µs p90':>8} {'QP share':>9} {'iters':>6} "
+                     f"{'max dev':>9} {'violates':>9} {'fails':>6}")
+        for r in (r for r in rows if r["problem"] == problem):
+            fmt = lambda x, f: "—" if x is None else format(x, f)  # noqa: E731
+            lines.append(f"  {r['solver']:<12} {fmt(r['us_median'], '8.1f')} {fmt(r['us_p90'], '8.1f')} "
+                         f"{r['qp_share']:>9.1%} {fmt(r['iterations_median'], '6.0f')} {r['max_deviation']:>9.1e} "
+                         f"{r['bound_violations']:>9.1%} {r['failures']:>6d}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def plot_solvers(rows: list[dict], path) -> None:
+    """Grouped bars: median µs per tick, per problem and solver (log scale)."""
+    from .plots import solver_bars
+
+    solver_bars(rows, path)

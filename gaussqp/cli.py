@@ -52,8 +52,15 @@ def _reproduce(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace) -> int:
     from . import bench
 
-    rows = bench.bench_tick(n_states=args.states, repeats=args.repeats)
-    print(bench.format_tick(rows))
+    if args.what == "tick":
+        rows = bench.bench_tick(n_states=args.states, repeats=args.repeats)
+        print(bench.format_tick(rows))
+    else:
+        rows = bench.bench_solvers(n_states=min(args.states, 200), repeats=args.repeats)
+        print(bench.format_solvers(rows))
+        if args.plot:
+            bench.plot_solvers(rows, Path(args.plot))
+            print(f"wrote {args.plot}")
     _write_json(args.json, rows)
     return 0
 
@@ -70,10 +77,11 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--no-progress", action="store_true", help="no progress bars")
     rep.set_defaults(func=_reproduce)
     ben = sub.add_parser("bench", help="benchmarks")
-    ben.add_argument("what", choices=["tick"])
+    ben.add_argument("what", choices=["tick", "solvers"])
+    ben.add_argument("--plot", metavar="PNG", help="solvers: write a bar chart")
     ben.add_argument("--json", metavar="PATH")
     ben.add_argument("--states", type=int, default=400, help="states sampled from a closed-loop run")
-    ben.add_argument("--repeats", type=int, default=5)
+    ben.add_argument("--repeats", type=int, default=3)
     ben.set_defaults(func=_bench)
     return parser
 

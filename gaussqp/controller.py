@@ -56,8 +56,9 @@ class Controller:
     constraints: inequalities (:mod:`gaussqp.constraints`), e.g. ``[TorqueBounds()]``.
     solver: ``"auto"`` (closed form first; if it violates an inequality, the QP with
         ``qp_backend``, warm-started), ``"closed-form"`` (refuses inequalities), or a backend
-        name (``"daqp"``, ``"quadprog"``, ``"proxqp"``, ``"osqp"``, ``"clarabel"``,
-        ``"proxsuite"`` — native, warm-started), which always solves the QP.
+        name (``"daqp"``, ``"quadprog"``, ``"proxqp"``, ``"osqp"``, ``"clarabel"`` through
+        qpsolvers; ``"proxsuite"`` native and warm-started; ``"daqp-native"``), which always
+        solves the QP. ``qp_backend`` is the one ``"auto"`` falls back to.
     on_infeasible: ``"raise"`` an :class:`~gaussqp.qp.InfeasibleProblemError` naming the
         conflicting tasks and bounds, or ``"relax"`` the hard tasks into soft ones of weight
         :data:`~gaussqp.qp.RELAX_WEIGHT` and return the best bounded answer with its residuals.
@@ -68,7 +69,7 @@ class Controller:
 
     def __init__(self, robot: Robot, tasks: list[Task] | Task, metric: MetricLike = "M^-1",
                  joint_law: JointLaw | None = None, *, constraints: list[Constraint] | None = None,
-                 solver: str = "auto", qp_backend: str = "daqp", on_infeasible: str = "raise",
+                 solver: str = "auto", qp_backend: str = "daqp-native", on_infeasible: str = "raise",
                  exact: bool = False, rcond: float = RCOND) -> None:
         self.robot = robot
         self.tasks = [tasks] if isinstance(tasks, Task) else list(tasks)
@@ -95,6 +96,7 @@ class Controller:
         self._backend = None if solver == "closed-form" else solvers.backend(qp_backend if solver == "auto" else solver)
         self._hard = [t.weight is None for t in self.tasks]
         self._closed_form_first = solver in SOLVERS and all(self._hard)
+        self._bound_active = False  # "auto": an inequality was active at the last QP answer
         self.exact = exact
         self.rcond = rcond
         self._D = None if robot.fully_actuated else robot.D
@@ -116,7 +118,9 @@ class Controller:
             u1 = tau1 if self._D is None else robot.D_pinv @ tau1
         L = self.metric.factor(state)
         rows = [con.rows(state) for con in self.constraints]
-        if self._closed_form_first:
+        # "auto" tries the closed form first, except right after a tick whose QP answer had an
+        # active inequality: bounds bind on streaks of ticks, and the answer is the same either way.
+        if self._closed_form_first and not self._bound_active:
             A = eqs[0].A if len(eqs) == 1 else np.vstack([e.A for e in eqs])
             b = eqs[0].b if len(eqs) == 1 else np.concatenate([e.b for e in eqs])
             sol = theorem3(state.M_solver, -state.h, A, b, L, u1, self._D, self.rcond)
@@ -143,6 +147,7 @@ class Controller:
             return self._command(u, qdd, residuals, eqs, rank, start, "closed-form")
         res = self._backend.solve(problem.P, problem.c, problem.E, problem.e, problem.G, problem.lo, problem.hi)
         if res.found:
+            self._bound_active = qpmod.any_active(problem, res.z)
             u, qdd = problem.answer(res.z)
             return self._command(u, qdd, self._residuals(eqs, qdd), eqs, 0, start, self._backend.name,
                                  res.iterations)

@@ -67,3 +67,27 @@ def write_figures(runs: list[Run], folder: Path) -> list[Path]:
         out.append(hand_paths(runs, 4.0, model, folder / f"fig3_fast_{model}.png"))
         out.append(major_joints(runs, 4.0, model, folder / f"fig4_joints_fast_{model}.png"))
     return out
+
+
+def solver_bars(rows: list[dict], path: Path) -> Path:
+    """``gaussqp bench solvers``: median µs per tick for each solver, one group per problem."""
+    import numpy as np
+
+    problems = list(dict.fromkeys(r["problem"] for r in rows))
+    names = list(dict.fromkeys(r["solver"] for r in rows))
+    fig, ax = plt.subplots(figsize=(11, 4.5))
+    width = 0.8 / len(names)
+    for i, name in enumerate(names):
+        vals = [next((r["us_median"] or np.nan) for r in rows if r["problem"] == p and r["solver"] == name)
+                for p in problems]
+        ax.bar(np.arange(len(problems)) + i * width, vals, width, label=name)
+    ax.set_xticks(np.arange(len(problems)) + 0.4 - width / 2)
+    ax.set_xticklabels(problems, fontsize=8)
+    ax.set_yscale("log")
+    ax.set_ylabel("µs per control tick (median)")
+    ax.legend(fontsize=8, ncol=4)
+    ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -28,7 +28,7 @@ from .errors import GaussQPError
 from .linalg import RCOND, SPDSolver, pinv_solve
 from .tasks import TaskEquation
 
-#: Slack (absolute, in the row's units, scaled by 1 + |bound|) within which a row counts as satisfied.
+#: Slack (in the row's units, scaled by 1 + |value|) within which a row counts as satisfied.
 FEASIBILITY_TOL = 1e-7
 #: Weight given to hard tasks by ``on_infeasible="relax"`` (relative to the ‖z‖² effort term).
 RELAX_WEIGHT = 1e6
@@ -132,9 +132,9 @@ def equality_optimum(qp: CondensedQP, rcond: float = RCOND) -> tuple[np.ndarray,
 
 
 def _check(r: Rows, qdd: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Row values and which of them leave ``[lo, hi]`` by more than the tolerance."""
     val = r.evaluate(qdd, u)
-    slack = FEASIBILITY_TOL * (1.0 + np.abs(np.where(np.isfinite(r.hi), r.hi, 0.0)))
-    return val, (val > r.hi + slack) | (val < r.lo - slack)
+    return val, np.maximum(val - r.hi, r.lo - val) > FEASIBILITY_TOL * (1.0 + np.abs(val))
 
 
 def satisfies(rows: list[Rows], qdd: np.ndarray, u: np.ndarray) -> bool:
@@ -149,6 +149,15 @@ def violations(rows: list[Rows], qdd: np.ndarray, u: np.ndarray) -> list[tuple[s
         val, bad = _check(r, qdd, u)
         out.extend((r.labels[i], float(val[i]), float(r.lo[i]), float(r.hi[i])) for i in np.flatnonzero(bad))
     return out
+
+
+def any_active(qp: CondensedQP, z: np.ndarray) -> bool:
+    """Whether some inequality holds with equality (within :data:`FEASIBILITY_TOL`) at ``z``."""
+    if qp.G is None:
+        return False
+    gz = qp.G @ z
+    tol = FEASIBILITY_TOL * (1.0 + np.abs(gz))
+    return bool(np.any(gz >= qp.hi - tol) or np.any(gz <= qp.lo + tol))
 
 
 def explain(found: list[tuple[str, float, float, float]], culprits: dict[str, list[str]], status: str,

@@ -165,6 +165,18 @@ class Robot:
         other.data = other.model.createData()
         return other
 
+    def with_payload(self, mass: float, frame: str | None = None) -> "Robot":
+        """A copy carrying a point mass ``mass`` (kg) at ``frame`` (default: the end effector)."""
+        if not (np.isfinite(mass) and mass >= 0):
+            raise ScenarioError(f"payload mass must be finite and >= 0 kg, got {mass}")
+        other = self._copy()
+        fr = other.model.frames[other.frame_id(frame or self.end_effector or "")]
+        point = pin.Inertia(mass, fr.placement.translation, np.zeros((3, 3)))
+        other.model.inertias[fr.parentJoint] = other.model.inertias[fr.parentJoint] + point
+        other.data = other.model.createData()
+        other.name = f"{self.name} + {mass:g} kg at {fr.name}"
+        return other
+
     # -- frames --------------------------------------------------------------------------------
     def frame_id(self, frame: str) -> int:
         """Index of ``frame`` in the model, or :class:`UnknownFrameError` naming close matches."""

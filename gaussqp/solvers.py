@@ -1,4 +1,6 @@
-"""QP backends: every ``qpsolvers`` backend by name, and proxsuite's native warm-started API.
+"""QP backends: every ``qpsolvers`` backend by name, proxsuite's native warm-started API, and
+DAQP's native API (``"daqp-native"``, the default of ``solver="auto"``: qpsolvers' generic
+conversion costs about ten times DAQP's own solve on these small dense problems).
 
 All solve the condensed problem of :mod:`gaussqp.qp`::
 
@@ -29,8 +31,13 @@ SETTINGS: dict[str, dict] = {
 #: Relative agreement with the exact answer that each backend reaches with :data:`SETTINGS`.
 ACCURACY: dict[str, float] = {
     "daqp": 1e-9, "quadprog": 1e-9, "proxqp": 1e-6, "osqp": 1e-5, "clarabel": 1e-7, "proxsuite": 1e-6,
+    "daqp-native": 1e-9,
 }
 NATIVE = "proxsuite"
+DAQP_NATIVE = "daqp-native"
+#: DAQP exit flags (its documentation), as statuses.
+_DAQP_STATUS = {1: "optimal", 2: "soft optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
+                -4: "iteration limit", -5: "nonconvex", -6: "overdetermined initial working set"}
 
 
 @dataclass
@@ -128,6 +135,27 @@ class ProxsuiteBackend(Backend):
                              int(res.info.iter))
 
 
+class DaqpBackend(Backend):
+    """DAQP called directly: two-sided rows as they are, equalities flagged (sense 5)."""
+
+    name = DAQP_NATIVE
+
+    def solve(self, P, c, E, e, G, lo, hi) -> BackendResult:
+        import daqp
+
+        blocks = [x for x in (G, E) if x is not None]
+        A = np.vstack(blocks) if len(blocks) > 1 else (blocks[0] if blocks else np.zeros((0, P.shape[0])))
+        n_in = 0 if G is None else G.shape[0]
+        upper = np.concatenate([np.minimum(hi, 1e30) if G is not None else np.zeros(0), e if E is not None else np.zeros(0)])
+        lower = np.concatenate([np.maximum(lo, -1e30) if G is not None else np.zeros(0), e if E is not None else np.zeros(0)])
+        sense = np.zeros(upper.size, dtype=np.intc)
+        sense[n_in:] = 5  # equality rows
+        x, _, flag, info = daqp.solve(P, c, A, upper, lower, sense)
+        found = flag in (1, 2) and bool(np.all(np.isfinite(x)))
+        return BackendResult(np.asarray(x) if found else None, found, _DAQP_STATUS.get(flag, f"exit flag {flag}"),
+                             int(info.get("iterations", 0)) if isinstance(info, dict) else None)
+
+
 def _one_sided(G, lo, hi):
     if G is None:
         return None, None
@@ -156,12 +184,14 @@ def _iterations(sol) -> int | None:
 
 
 def backend(name: str) -> Backend:
-    """A fresh backend by name: ``"proxsuite"`` (native, warm-started) or a qpsolvers name."""
-    return ProxsuiteBackend() if name == NATIVE else QpsolversBackend(name)
+    """A fresh backend by name: ``"proxsuite"`` (native, warm-started), ``"daqp-native"``, or a qpsolvers name."""
+    if name == NATIVE:
+        return ProxsuiteBackend()
+    return DaqpBackend() if name == DAQP_NATIVE else QpsolversBackend(name)
 
 
 def available() -> list[str]:
     """Installed backends usable by name."""
     import qpsolvers
 
-    return sorted(set(qpsolvers.available_solvers) & set(SETTINGS)) + [NATIVE]
+    return sorted(set(qpsolvers.available_solvers) & set(SETTINGS)) + [NATIVE, DAQP_NATIVE]

@@ -22,12 +22,8 @@ class Rows:
 
     def evaluate(self, qdd: np.ndarray, u: np.ndarray) -> np.ndarray:
         """``G_q q̈ + G_u u`` at a candidate answer."""
-        out = np.zeros(self.lo.size)
-        for G, x in ((self.G_q, qdd), (self.G_u, u)):
-            if G is None:
-                continue
-            out = out + (x if isinstance(G, str) else G @ x)
-        return out
+        terms = [x if isinstance(G, str) else G @ x for G, x in ((self.G_q, qdd), (self.G_u, u)) if G is not None]
+        return terms[0] if len(terms) == 1 else terms[0] + terms[1]
 
 
 class Constraint:
