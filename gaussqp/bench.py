@@ -114,14 +114,19 @@ def _panda_problem(name: str, plant: Robot, period: float, n_states: int) -> Sol
     return SolverProblem(name, make, _states(make(REFERENCE), plant, q0, v0, period, n_states))
 
 
-def _muscle_problem(n_states: int) -> SolverProblem:
-    arm = load_robot("muscle_arm")
+def muscle_arm_circle(arm: Robot, radius: float = 0.05, period: float = 2.0) -> tuple[Sinusoid, np.ndarray]:
+    """A circle in the x–z plane that starts at the hand's position at ``MUSCLE_START``, and the
+    joint velocity that starts the arm on it (``q̇0 = J⁻¹ ẋ_d(0)``)."""
     arm.update(MUSCLE_START, np.zeros(2))
     fid = arm.frame_id("hand")
-    centre = arm.frame_placement(fid).translation[[0, 2]].copy()
-    circle = Sinusoid(centre, 0.05, period=2.0, phase=[0.0, np.pi / 2])
-    J = arm.frame_jacobian(fid)[[0, 2]]
-    v0 = np.linalg.solve(J, circle(0.0).vel)
+    start = arm.frame_placement(fid).translation[[0, 2]]
+    circle = Sinusoid(start - [0.0, radius], radius, period=period, phase=[0.0, np.pi / 2])
+    return circle, np.linalg.solve(arm.frame_jacobian(fid)[[0, 2]], circle(0.0).vel)
+
+
+def _muscle_problem(n_states: int) -> SolverProblem:
+    arm = load_robot("muscle_arm")
+    circle, v0 = muscle_arm_circle(arm)
 
     def make(solver: str) -> Controller:
         task = FramePositionTask("hand", circle, kp=100, axes="xz", name="hand")

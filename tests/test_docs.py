@@ -18,8 +18,12 @@ def test_readme_example_runs(capsys):
     assert capsys.readouterr().out.strip()
 
 
-@pytest.mark.parametrize("script,args", [("closed_form_muscles.py", []), ("figure_eight.py", ["--period", "1"])])
-def test_example_scripts(script, args, monkeypatch, capsys):
+@pytest.mark.parametrize("script,args,expect", [
+    ("closed_form_muscles.py", [], "N = I"),
+    ("figure_eight.py", ["--period", "1"], "N = I"),
+    ("muscle_arm.py", [], "closed loop"),
+])
+def test_example_scripts(script, args, expect, monkeypatch, capsys):
     monkeypatch.setattr(sys, "argv", [script, *args])
     runpy.run_path(str(ROOT / "examples" / script), run_name="__main__")
-    assert "N = I" in capsys.readouterr().out
+    assert expect in capsys.readouterr().out

@@ -233,3 +233,31 @@ def test_muscle_arm_closed_form_pushes_qp_pulls():
     assert cmd.u.min() >= -1e-7 and cmd.u.max() <= 800 + 1e-6
     assert cf.residuals["hand"] < 1e-8 and cmd.residuals["hand"] < 1e-6
     np.testing.assert_allclose(arm.D @ cmd.u, arm.D @ cf.u, rtol=1e-6, atol=1e-6)  # same joint torques
+
+
+def test_muscle_arm_closed_loop_pulls_only():
+    """Closed loop with the QP: the hand tracks its circle and no muscle ever pushes."""
+    from gaussqp.bench import MUSCLE_START, muscle_arm_circle
+
+    arm = gaussqp.load_robot("muscle_arm")
+    circle, v0 = muscle_arm_circle(arm)
+    task = gaussqp.FramePositionTask("hand", circle, kp=100, axes="xz", name="hand")
+    ctrl = gaussqp.Controller(arm, [task], metric="I", joint_law=gaussqp.GravityCompensation(),
+                              constraints=[TorqueBounds()])
+    res = gaussqp.simulate(ctrl, 2.0, q0=MUSCLE_START, v0=v0)
+    assert res.u.min() >= -1e-9 and res.u.max() <= 800.0
+    assert res.rms_task_error < 1e-3
+
+
+def test_bench_solvers_cli_small(tmp_path, capsys):
+    import json
+
+    from gaussqp.cli import main
+
+    out, png = tmp_path / "solvers.json", tmp_path / "solvers.png"
+    assert main(["bench", "solvers", "--states", "8", "--repeats", "1", "--json", str(out), "--plot", str(png)]) == 0
+    rows = json.loads(out.read_text())
+    assert {r["solver"] for r in rows} >= {"closed-form", "auto", "daqp-native", "proxsuite"}
+    assert len({r["problem"] for r in rows}) == 3
+    assert all(r["failures"] == 0 for r in rows)
+    assert png.read_bytes()[:4] == b"\x89PNG"
