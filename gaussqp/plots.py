@@ -85,7 +85,7 @@ def solver_bars(rows: list[dict], path: Path) -> Path:
     ax.set_xticklabels(problems, fontsize=8)
     ax.set_yscale("log")
     ax.set_ylabel("µs per control tick (median)")
-    ax.legend(fontsize=8, ncol=4)
+    ax.legend(fontsize=8, ncol=len(names), loc="upper center", bbox_to_anchor=(0.5, -0.1))
     ax.grid(alpha=0.3, axis="y")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
