@@ -261,3 +261,25 @@ def test_bench_solvers_cli_small(tmp_path, capsys):
     assert len({r["problem"] for r in rows}) == 3
     assert all(r["failures"] == 0 for r in rows)
     assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_muscle_arm_joint_tracking_eq22_and_bounded():
+    """Joint-space tracking through D on the shipped muscle arm: the controller with N = I and
+    u1 = 0 is eq. (22); with 0 ≤ u the QP meets the same joint accelerations with pulling muscles."""
+    import pinocchio as pin
+
+    arm = gaussqp.load_robot("muscle_arm")
+    target = gaussqp.Sinusoid([0.3, 1.2], 0.2, period=2.0)
+    task = gaussqp.JointTrajectoryTask(target, kp=100, kd=20, name="joints")
+    q, v, t = np.array([0.25, 1.1]), np.array([0.1, -0.2]), 0.4
+    cf = gaussqp.Controller(arm, [task], metric="I", solver="closed-form").compute(q, v, t)
+    data = arm.model.createData()
+    M = pin.crba(arm.model, data, q)
+    h = pin.nonLinearEffects(arm.model, data, q, v)
+    s = target(t)
+    printed = np.linalg.pinv(arm.D) @ (M @ (s.acc + 20 * (s.vel - v) + 100 * (s.pos - q)) + h)  # eq. (22)
+    assert rel(cf.u, printed) < 1e-9
+    assert cf.u.min() < 0
+    bounded = gaussqp.Controller(arm, [task], metric="I", constraints=[TorqueBounds()]).compute(q, v, t)
+    assert bounded.u.min() >= -1e-9
+    np.testing.assert_allclose(bounded.qdd, cf.qdd, rtol=1e-7, atol=1e-7)
