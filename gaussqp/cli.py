@@ -1,4 +1,5 @@
-"""The ``gaussqp`` command: ``reproduce`` (the paper's evaluation, Example 1) and ``bench``."""
+"""The ``gaussqp`` command: ``reproduce`` (the paper's evaluation, Example 1), ``run`` (a scenario
+file) and ``bench`` (tick cost, QP backends)."""
 
 from __future__ import annotations
 
@@ -6,6 +7,8 @@ import argparse
 import json
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from .errors import GaussQPError
 
@@ -65,6 +68,24 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run(args: argparse.Namespace) -> int:
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    result = scenario.run(duration=args.duration, progress=not args.no_progress)
+    ctrl = scenario.controller
+    print(f"{scenario.name}: {scenario.plant.name}, metric {ctrl.metric.name}, solver {ctrl.solver}, "
+          f"{result.t[-1] + result.meta['control_dt']:g} s simulated at {result.realtime_factor:.1f}× real time")
+    for name, rms in result.rms_errors.items():
+        print(f"  task {name!r}: RMS error {rms:.4g}")
+    print(f"  |u| max {np.abs(result.u).max():.4g}, u in [{result.u.min():.4g}, {result.u.max():.4g}]")
+    if args.save:
+        print(f"wrote {result.save(args.save)}")
+    _write_json(args.json, {"scenario": scenario.name, "rms_errors": result.rms_errors,
+                            "realtime_factor": result.realtime_factor, **result.meta})
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gaussqp", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -76,6 +97,13 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     rep.add_argument("--no-progress", action="store_true", help="no progress bars")
     rep.set_defaults(func=_reproduce)
+    run = sub.add_parser("run", help="simulate a scenario file (tasks/*.toml)")
+    run.add_argument("scenario", help="path to a .toml scenario")
+    run.add_argument("--duration", type=float, help="override [simulation].duration")
+    run.add_argument("--json", metavar="PATH")
+    run.add_argument("--save", metavar="NPZ", help="write the logs (t, q, v, u, task positions)")
+    run.add_argument("--no-progress", action="store_true")
+    run.set_defaults(func=_run)
     ben = sub.add_parser("bench", help="benchmarks")
     ben.add_argument("what", choices=["tick", "solvers"])
     ben.add_argument("--plot", metavar="PNG", help="solvers: write a bar chart")

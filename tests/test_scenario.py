@@ -1,0 +1,83 @@
+"""Scenario files (tasks/*.toml): every shipped file runs; bad files say what is wrong, where."""
+
+import numpy as np
+import pytest
+
+import gaussqp
+from gaussqp.cli import main
+from gaussqp.scenario import load_scenario, scenario_files
+
+FILES = scenario_files()
+
+
+def test_scenarios_are_shipped():
+    assert {p.stem for p in FILES} >= {"figure_eight", "panda_payload_bounds", "muscle_arm_circle",
+                                        "prismatic_example1"}
+
+
+@pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
+def test_scenario_runs(path):
+    scenario = load_scenario(path)
+    result = scenario.run(duration=0.2)
+    assert np.all(np.isfinite(result.u))
+    assert all(rms < 1e-2 for rms in result.rms_errors.values())
+
+
+def test_figure_eight_scenario_is_the_evaluation(panda):
+    """The file reproduces the evaluation's controller: same torques on the same state."""
+    from gaussqp import evaluation
+
+    scenario = load_scenario(next(p for p in FILES if p.stem == "figure_eight"))
+    reference = evaluation.figure_eight_controller(panda, "M^-1", evaluation.hand_path(panda, 4.0))
+    q, v = panda.q_rest + 0.05, np.full(7, 0.1)
+    np.testing.assert_allclose(scenario.controller.compute(q, v, 0.7).u, reference.compute(q, v, 0.7).u, rtol=1e-12)
+
+
+def write(tmp_path, text):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    return path
+
+
+BASE = """
+[robot]
+name = "prismatic2"
+[[tasks]]
+type = "frame_position"
+frame = "end_effector"
+axes = "x"
+target = { type = "constant", value = [0.5] }
+[simulation]
+duration = 0.1
+"""
+
+
+@pytest.mark.parametrize("edit,match", [
+    (lambda s: s + "\n[extra]\n", r"unknown section\(s\) \['extra'\]"),
+    (lambda s: s.replace('axes = "x"', 'axes = "x"\nkpp = 3'), r"\[\[tasks\]\] #1: unknown key\(s\) \['kpp'\]"),
+    (lambda s: s.replace('"frame_position"', '"frame_force"'), "unknown task type 'frame_force'"),
+    (lambda s: s.replace('"end_effector"', '"no_frame"'), "no frame 'no_frame'"),
+    (lambda s: s.replace("duration = 0.1", ""), r"\[simulation\]: missing key 'duration'"),
+    (lambda s: s.replace('"prismatic2"', '"robot_x"'), "unknown robot 'robot_x'"),
+    (lambda s: s.replace("[simulation]", "[simulation"), "not valid TOML"),
+    (lambda s: s + '\n[controller]\nmetric = "M^-3"\n', "unknown metric"),
+])
+def test_bad_scenarios_name_the_culprit(tmp_path, edit, match):
+    path = write(tmp_path, edit(BASE))
+    with pytest.raises(gaussqp.GaussQPError, match=match) as err:
+        load_scenario(path)
+    assert str(path) in str(err.value)
+
+
+def test_missing_file():
+    with pytest.raises(gaussqp.ScenarioError, match="does not exist"):
+        load_scenario("/nowhere/x.toml")
+
+
+def test_cli_run(tmp_path, capsys):
+    out, npz = tmp_path / "run.json", tmp_path / "run.npz"
+    path = write(tmp_path, BASE)
+    assert main(["run", str(path), "--no-progress", "--json", str(out), "--save", str(npz)]) == 0
+    assert "RMS error" in capsys.readouterr().out
+    assert gaussqp.SimulationResult.load(npz).q.shape == (100, 2)
+    assert main(["run", str(tmp_path / "none.toml")]) == 2
