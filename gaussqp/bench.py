@@ -121,7 +121,8 @@ def muscle_arm_circle(arm: Robot, radius: float = 0.05, period: float = 2.0) -> 
     fid = arm.frame_id("hand")
     start = arm.frame_placement(fid).translation[[0, 2]]
     circle = Sinusoid(start - [0.0, radius], radius, period=period, phase=[0.0, np.pi / 2])
-    return circle, np.linalg.solve(arm.frame_jacobian(fid)[[0, 2]], circle(0.0).vel)
+    task = FramePositionTask("hand", circle, axes="xz")
+    return circle, Controller(arm, [task], metric="I").matching_velocity(MUSCLE_START)
 
 
 def _muscle_problem(n_states: int) -> SolverProblem:

@@ -12,7 +12,7 @@ from . import qp as qpmod
 from . import solvers
 from .closed_form import RESIDUAL_TOL
 from .closed_form import solve as theorem3
-from .constraints import Constraint, Rows
+from .constraints import Constraint, LoopClosure, Rows
 from .errors import InfeasibleTaskError, NonFiniteError, ScenarioError
 from .joint_laws import JointLaw
 from .linalg import RCOND, all_finite, as_vector
@@ -38,6 +38,7 @@ class Command:
     path: str = "closed-form"  #: "closed-form" or the QP backend that produced u
     iterations: int | None = None  #: QP iterations, where the backend reports them
     relaxed: bool = False  #: hard tasks were turned into heavily weighted soft ones
+    constraint_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))  #: predicted closure forces
 
 
 class Controller:
@@ -95,7 +96,12 @@ class Controller:
         self.solver, self.on_infeasible = solver, on_infeasible
         self._backend = None if solver == "closed-form" else solvers.backend(qp_backend if solver == "auto" else solver)
         self._hard = [t.weight is None for t in self.tasks]
-        self._closed_form_first = solver in SOLVERS and all(self._hard)
+        #: Loop closures of the robot (closed chains): their reaction forces are eliminated.
+        self.closures = [LoopClosure(a, b) for a, b in robot.loop_closures]
+        for closure in self.closures:
+            closure.bind(robot)
+        self._closed_form_first = solver in SOLVERS
+        self._theorem3 = self._closed_form_first and all(self._hard) and not self.closures
         self._bound_active = False  # "auto": an inequality was active at the last QP answer
         self.exact = exact
         self.rcond = rcond
@@ -120,7 +126,7 @@ class Controller:
         rows = [con.rows(state) for con in self.constraints]
         # "auto" tries the closed form first, except right after a tick whose QP answer had an
         # active inequality: bounds bind on streaks of ticks, and the answer is the same either way.
-        if self._closed_form_first and not self._bound_active:
+        if self._theorem3 and not self._bound_active:
             A = eqs[0].A if len(eqs) == 1 else np.vstack([e.A for e in eqs])
             b = eqs[0].b if len(eqs) == 1 else np.concatenate([e.b for e in eqs])
             sol = theorem3(state.M_solver, -state.h, A, b, L, u1, self._D, self.rcond)
@@ -130,6 +136,17 @@ class Controller:
                 return self._command(sol.u, sol.qdd, residuals, eqs, sol.rank, start, "closed-form")
         return self._solve_qp(state, eqs, L, u1, rows, t, start)
 
+    def matching_velocity(self, q, t: float = 0.0) -> np.ndarray:
+        """The least-squares joint velocity that moves every hard task with its target and keeps
+        the loop closures closed — a start "on the path" for a simulation."""
+        q = as_vector(q, self.robot.nq, "q")
+        state = self.robot.update(q, np.zeros(self.robot.nv))
+        eqs = [e for e, h in zip((task.evaluate(state, t) for task in self.tasks), self._hard) if h]
+        closures = [c.equation(state) for c in self.closures]
+        A = np.vstack([e.A for e in eqs] + [c.J for c in closures])
+        rhs = np.concatenate([e.velocity_target for e in eqs] + [np.zeros(c.J.shape[0]) for c in closures])
+        return np.linalg.lstsq(A, rhs, rcond=None)[0]
+
     # -- the QP path ---------------------------------------------------------------------------
     def _split(self, eqs: list[TaskEquation]):
         hard = [e for e, h in zip(eqs, self._hard) if h]
@@ -138,49 +155,57 @@ class Controller:
 
     def _solve_qp(self, state: RobotState, eqs, L, u1, rows: list[Rows], t: float, start: float) -> Command:
         hard, soft = self._split(eqs)
-        problem = qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows)
-        if self._backend is None:  # closed-form with soft tasks: the equality-constrained optimum
+        closures = [c.equation(state) for c in self.closures]
+        problem = qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows, closures)
+        if self._closed_form_first and not self._bound_active:
+            # the equality-constrained optimum in closed form (soft tasks, closures): the answer
+            # whenever it meets every inequality
             z, rank = qpmod.equality_optimum(problem, self.rcond)
             u, qdd = problem.answer(z)
-            residuals = self._residuals(eqs, qdd)
-            self._check_exact(eqs, residuals, rank, t)
-            return self._command(u, qdd, residuals, eqs, rank, start, "closed-form")
+            if self._backend is None or not rows or qpmod.satisfies(rows, qdd, u):
+                residuals = self._residuals(eqs, qdd)
+                self._check_exact(eqs, residuals, rank, t)
+                return self._command(u, qdd, residuals, eqs, rank, start, "closed-form", forces=problem.forces(z))
         res = self._backend.solve(problem.P, problem.c, problem.E, problem.e, problem.G, problem.lo, problem.hi)
         if res.found:
             self._bound_active = qpmod.any_active(problem, res.z)
             u, qdd = problem.answer(res.z)
             return self._command(u, qdd, self._residuals(eqs, qdd), eqs, 0, start, self._backend.name,
-                                 res.iterations)
+                                 res.iterations, forces=problem.forces(res.z))
         return self._infeasible(state, eqs, L, u1, rows, problem, res, t, start)
 
     def _infeasible(self, state, eqs, L, u1, rows, problem, res, t, start) -> Command:
         hard, soft = self._split(eqs)
+        closures = [c.equation(state) for c in self.closures]
         z, _ = qpmod.equality_optimum(problem, self.rcond)
         found = qpmod.violations(rows, *reversed(problem.answer(z)))
         culprits: dict[str, list[str]] = {}
         for task, eq, is_hard in zip(self.tasks, eqs, self._hard):
             if not is_hard:
                 continue
-            alone = qpmod.build(state.M_solver, state.F, [eq], soft, L, u1, self._D, rows)
+            alone = qpmod.build(state.M_solver, state.F, [eq], soft, L, u1, self._D, rows, closures)
             u_alone, qdd_alone = alone.answer(qpmod.equality_optimum(alone, self.rcond)[0])
             for label, *_ in qpmod.violations(rows, qdd_alone, u_alone):
                 culprits.setdefault(label, []).append(repr(task.name))
         if self.on_infeasible == "relax":
-            relaxed = qpmod.build(state.M_solver, state.F, [], soft + [(qpmod.RELAX_WEIGHT, e) for e in hard], L, u1, self._D, rows)
+            relaxed = qpmod.build(state.M_solver, state.F, [], soft + [(qpmod.RELAX_WEIGHT, e) for e in hard], L, u1,
+                                  self._D, rows, closures)
             again = self._backend.solve(relaxed.P, relaxed.c, relaxed.E, relaxed.e, relaxed.G, relaxed.lo, relaxed.hi)
             if again.found:
                 u, qdd = relaxed.answer(again.z)
                 return self._command(u, qdd, self._residuals(eqs, qdd), eqs, 0, start, self._backend.name,
-                                     again.iterations, relaxed=True)
+                                     again.iterations, relaxed=True, forces=relaxed.forces(again.z))
             res = again
         message = qpmod.explain(found, culprits, res.status, self._backend.name)
         raise qpmod.InfeasibleProblemError(f"at t = {t:g}: {message}", found, res.status)
 
     # -- helpers -------------------------------------------------------------------------------
-    def _command(self, u, qdd, residuals, eqs, rank, start, path, iterations=None, relaxed=False) -> Command:
+    def _command(self, u, qdd, residuals, eqs, rank, start, path, iterations=None, relaxed=False,
+                 forces=None) -> Command:
         if not all_finite(u):
             raise NonFiniteError(f"controller produced non-finite torques (path {path!r}); inputs were finite")
-        return Command(u, qdd, residuals, eqs, rank, time.perf_counter() - start, path, iterations, relaxed)
+        return Command(u, qdd, residuals, eqs, rank, time.perf_counter() - start, path, iterations, relaxed,
+                       np.zeros(0) if forces is None else forces)
 
     def _check_exact(self, eqs: list[TaskEquation], residuals: dict[str, float], rank: int, t: float) -> None:
         """With ``exact=True``, raise unless every hard task is met (relative to ``1 + ‖b‖``)."""

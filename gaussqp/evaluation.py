@@ -74,9 +74,7 @@ def figure_eight_controller(model: Robot, metric: str, path: FigureEight) -> Con
 def start_on_path(robot: Robot, path: FigureEight) -> tuple[np.ndarray, np.ndarray]:
     """Rest posture with the minimum-norm joint velocity that matches the path's initial velocity."""
     q0 = robot.q_rest.copy()
-    robot.update(q0, np.zeros(robot.nv))
-    J = robot.frame_jacobian(robot.frame_id(HAND))[:3]
-    return q0, np.linalg.lstsq(J, path(0.0).vel, rcond=None)[0]
+    return q0, figure_eight_controller(robot, "I", path).matching_velocity(q0)
 
 
 def run_figure_eight(plant: Robot, model: Robot, metric: str, period: float, cycles: float = 2.0,

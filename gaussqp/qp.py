@@ -12,6 +12,10 @@ then sees only ``z``::
     minimise ‖z‖² + Σ w_i ‖C_i z − e_i‖²,   C_i = A_i Y,  e_i = b_i − A_i q̈0
     subject to  B z = r  (B = A_hard Y, r = b_hard − A_hard q̈0),   lo − G x0 ≤ (G_q Y + G_u L) z ≤ hi − G x0
 
+Closed chains and rigid contacts (``J_c q̈ = −J̇_c q̇`` with forces ``J_cᵀλ`` in the dynamics)
+are eliminated before that — the constrained dynamics projected (:func:`project_closures`) — so
+``q̈0`` and ``Y`` already obey them and the forces are an affine function of ``z``.
+
 Its Hessian ``2(I + Σ w CᵀC)`` is positive definite for every SPD ``N`` — no regularisation is
 needed or added. Without inequalities the optimum is closed form (:func:`equality_optimum`);
 with hard tasks only it is exactly Theorem 3 (``z = B⁺ r``).
@@ -23,13 +27,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .constraints import Rows
+from .constraints import ClosureEquation, Rows
 from .errors import GaussQPError
 from .linalg import RCOND, SPDSolver, pinv_solve
 from .tasks import TaskEquation
 
 #: Slack (in the row's units, scaled by 1 + |value|) within which a row counts as satisfied.
 FEASIBILITY_TOL = 1e-7
+#: Relative singular-value cut-off below which a closure row is dropped as redundant.
+CLOSURE_RCOND = 1e-9
 #: Weight given to hard tasks by ``on_infeasible="relax"`` (relative to the ‖z‖² effort term).
 RELAX_WEIGHT = 1e6
 
@@ -63,18 +69,51 @@ class CondensedQP:
     qdd0: np.ndarray
     Y: np.ndarray
     rows: list[Rows] = field(repr=False)
+    #: Closures: reduced forces ``λ' = lam0 + Lam z``; physical ``f = basis λ'`` (None without closures).
+    lam0: np.ndarray | None = None
+    Lam: np.ndarray | None = None
+    basis: np.ndarray | None = None
 
     def answer(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(u, q̈)`` for a solution ``z``."""
         return self.u1 + (z if self.L is None else self.L @ z), self.qdd0 + self.Y @ z
 
+    def forces(self, z: np.ndarray) -> np.ndarray:
+        """Closure / contact forces ``f`` (stacked, in the closures' world-aligned rows) at ``z``."""
+        if self.basis is None:
+            return np.zeros(0)
+        return self.basis @ (self.lam0 + self.Lam @ z)
+
+
+def project_closures(M_solver: SPDSolver, closures: list[ClosureEquation], qdd0: np.ndarray, Y: np.ndarray):
+    """Eliminate closure forces: the constrained dynamics projected (no force variables).
+
+    With ``M q̈ = D u + F + J_cᵀ λ`` and ``J_c q̈ = γ`` (``γ = −J̇_c q̇``), the rows of ``J_c`` are
+    first reduced to an orthonormal basis of their span (an SVD: a planar loop's zero row goes),
+    then ``λ' = S⁻¹(γ' − J' q̈)`` with ``S = J' M⁻¹ J'ᵀ`` makes ``q̈ = q̈0 + Y z`` satisfy the
+    closure for every ``z``: ``q̈0 ← q̈0 + W λ0``, ``Y ← Y + W Λ`` with ``W = M⁻¹J'ᵀ``.
+    Returns ``(qdd0, Y, lam0, Lam, basis)``.
+    """
+    Jc = np.vstack([c.J for c in closures])
+    gamma = np.concatenate([c.gamma for c in closures])
+    U, sv, _ = np.linalg.svd(Jc, full_matrices=False)
+    basis = U[:, : int(np.sum(sv > CLOSURE_RCOND * sv[0]))] if sv.size and sv[0] > 0 else U[:, :0]
+    Jr, gr = basis.T @ Jc, basis.T @ gamma
+    W = M_solver.solve(Jr.T)
+    S = SPDSolver(Jr @ W, "closure Delassus matrix J M⁻¹ Jᵀ")
+    lam0 = S.solve(gr - Jr @ qdd0)
+    Lam = -S.solve(Jr @ Y)
+    return qdd0 + W @ lam0, Y + W @ Lam, lam0, Lam, basis
+
 
 def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: list[tuple[float, TaskEquation]],
-          L: np.ndarray | None, u1: np.ndarray | None, D: np.ndarray | None, rows: list[Rows]) -> CondensedQP:
+          L: np.ndarray | None, u1: np.ndarray | None, D: np.ndarray | None, rows: list[Rows],
+          closures: list[ClosureEquation] | None = None) -> CondensedQP:
     """Assemble the condensed QP for one tick (see the module docstring).
 
     ``M_solver`` factors ``M``; ``F = −(C + G)``; ``L``, ``u1``, ``D`` as in
-    :func:`gaussqp.closed_form.solve` (``None`` = identity / zero / identity).
+    :func:`gaussqp.closed_form.solve` (``None`` = identity / zero / identity); ``closures``
+    (loop closures, rigid contacts) are eliminated by :func:`project_closures`.
     """
     n = F.size
     m = n if D is None else D.shape[1]
@@ -82,6 +121,9 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
     DL = (np.eye(n) if D is None else D) if L is None else (L if D is None else D @ L)
     Y = M_solver.solve(DL)
     qdd0 = M_solver.solve(F + (u1 if D is None else D @ u1))
+    lam0 = Lam = basis = None
+    if closures:
+        qdd0, Y, lam0, Lam, basis = project_closures(M_solver, closures, qdd0, Y)
     H = np.eye(Y.shape[1])
     c = np.zeros(Y.shape[1])
     for w, eq in soft:
@@ -109,7 +151,7 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
             los.append(r.lo - offset)
             his.append(r.hi - offset)
         G, lo, hi = np.vstack(blocks), np.concatenate(los), np.concatenate(his)
-    return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows)
+    return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows, lam0, Lam, basis)
 
 
 def equality_optimum(qp: CondensedQP, rcond: float = RCOND) -> tuple[np.ndarray, int]:

@@ -131,6 +131,8 @@ class Robot:
             if len(actuator_names) != self.nu:
                 raise ScenarioError(f"robot {name!r}: {len(actuator_names)} actuator names for {self.nu} actuators")
             self.actuator_names = list(actuator_names)
+        #: Pairs of frames whose origins the mechanism keeps together (closed kinematic chains).
+        self.loop_closures: list[tuple[str, str]] = []
         self._frame_ids: dict[str, int] = {}
         self._mirror_M = not _crba_fills_lower_triangle(model)
 
@@ -255,6 +257,7 @@ class Robot:
         other.model = pin.Model(self.model)
         other.data = other.model.createData()
         other._frame_ids = dict(self._frame_ids)
+        other.loop_closures = list(self.loop_closures)
         return other
 
     def __repr__(self) -> str:
@@ -306,26 +309,40 @@ def shipped_robot_path(name: str) -> Path | None:
 
 
 def _load_urdf(path: Path, name: str) -> Robot:
-    """A URDF, with the muscle actuation of a ``<name>.json`` beside it when there is one."""
+    """A URDF, with the actuation and loop closures of a ``<name>.json`` beside it when there is one.
+
+    Sidecar keys: ``moment_arms``, ``muscles``, ``force_min``, ``force_max`` (muscle pairs, eq. 20);
+    ``actuated`` (joint names: ``D`` selects them), ``loop_closures`` (pairs of frames whose
+    origins coincide), ``q_rest``, ``end_effector``.
+    """
     try:
         model = pin.buildModelFromUrdf(str(path))
     except Exception as exc:  # pinocchio raises bare RuntimeError/ValueError
         raise UnknownRobotError(f"cannot read URDF {path}: {exc}") from exc
     end_effector = model.frames[model.nframes - 1].name if model.nframes > 1 else None
     sidecar = path.with_suffix(".json")
-    if not sidecar.is_file():
-        return Robot(model, name, end_effector=end_effector)
-    spec = json.loads(sidecar.read_text())
-    D = muscle_matrix(spec["moment_arms"])
-    return Robot(model, name, D=D, u_min=spec["force_min"], u_max=np.full(D.shape[1], float(spec["force_max"])),
-                 end_effector=end_effector, actuator_names=spec["muscles"])
+    spec = json.loads(sidecar.read_text()) if sidecar.is_file() else {}
+    kw: dict = {"end_effector": spec.get("end_effector", end_effector), "q_rest": spec.get("q_rest")}
+    if "moment_arms" in spec:
+        D = muscle_matrix(spec["moment_arms"])
+        kw.update(D=D, u_min=spec["force_min"], u_max=np.full(D.shape[1], float(spec["force_max"])),
+                  actuator_names=spec["muscles"])
+    elif "actuated" in spec:
+        idx = [model.idx_vs[model.getJointId(j)] for j in spec["actuated"]]
+        kw.update(D=np.eye(model.nv)[:, idx], u_max=model.effortLimit[idx], actuator_names=spec["actuated"])
+    robot = Robot(model, name, **kw)
+    for a, b in spec.get("loop_closures", []):
+        robot.frame_id(a), robot.frame_id(b)
+        robot.loop_closures.append((a, b))
+    return robot
 
 
 def load_robot(name: str | Path, armature: float | np.ndarray | None = None) -> Robot:
     """Load a robot by name or URDF path.
 
     Resolution order: a robot shipped in ``robots/`` (``"prismatic2"``, the paper's Example 1;
-    ``"muscle_arm"``, a planar two-joint arm driven by four muscles, eq. 20),
+    ``"muscle_arm"``, a planar two-joint arm driven by four muscles, eq. 20; ``"five_bar"``, a
+    planar closed chain with two actuated joints),
     an example-robot-data robot (``"panda"`` as a 7-DOF arm with the fingers locked, ``"ur5"``,
     ``"kinova"``, ``"talos"`` and the rest of its catalogue), then a path to a ``.urdf`` file.
     ``armature`` (kg·m², scalar or per joint) adds rotor inertia to the model.

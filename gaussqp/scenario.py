@@ -205,22 +205,22 @@ def _build(data: dict, path: Path) -> Scenario:
                       solver=cs.get("solver", "auto"), qp_backend=cs.get("qp_backend", "daqp-native"),
                       on_infeasible=cs.get("on_infeasible", "raise"))
     cs.done()
-    v0 = _start_velocity(ss.get("v0", "zero"), plant, ctrl, q0)
+    v0 = _start_velocity(ss.get("v0", "zero"), plant, ctrl, q0, f"{path} [simulation].v0")
     sim = {k: ss.get(k) for k in ("dt", "control_dt", "integrator") if k in ss.data}
     duration = float(ss.get("duration", required=True))
     ss.done()
     return Scenario(path.stem, plant, ctrl, q0, v0, duration, sim)
 
 
-def _start_velocity(spec, plant: Robot, ctrl: Controller, q0: np.ndarray) -> np.ndarray:
-    """``"zero"``, a list, or ``"on_path"``: least-squares joint velocity matching the first task's target velocity."""
+def _start_velocity(spec, plant: Robot, ctrl: Controller, q0: np.ndarray, where: str) -> np.ndarray:
+    """``"zero"``, a list, or ``"on_path"`` (:meth:`Controller.matching_velocity`)."""
     if spec == "zero":
         return np.zeros(plant.nv)
-    if spec != "on_path":
-        return np.asarray(spec, dtype=float)
-    state = plant.update(q0, np.zeros(plant.nv))
-    eq = ctrl.tasks[0].evaluate(state, 0.0)
-    return np.linalg.lstsq(eq.A, ctrl.tasks[0].trajectory(0.0).vel, rcond=None)[0]
+    if spec == "on_path":
+        return ctrl.matching_velocity(q0)
+    if isinstance(spec, str):
+        raise ScenarioError(f"{where}: \"zero\", \"on_path\" or a list of {plant.nv} numbers, got {spec!r}")
+    return np.asarray(spec, dtype=float)
 
 
 def scenario_files() -> list[Path]:

@@ -1,7 +1,9 @@
 """Closed-loop simulation: the plant is the true robot, the controller may hold a wrong model.
 
 Plant dynamics: ``q̈ = aba(q, q̇, D u)`` (Pinocchio's articulated-body algorithm, with the
-plant model's rotor armature). The command is held constant between control ticks (zero-order
+plant model's rotor armature); a robot with loop closures (a closed chain) is simulated as one
+with Pinocchio 4's ``constraintDynamics`` (rigid 3-D point constraints, Baumgarte-stabilised,
+proximal solver), and its constraint forces and loop gaps are logged. The command is held constant between control ticks (zero-order
 hold). Integrators: semi-implicit Euler (``v ← v + h q̈``, then ``q ← q ⊕ h v``) or classical
 RK4 on the tangent space. Task positions and targets are logged at the plant's true state:
 read from the controller's own task evaluation when it saw that state (no sensor noise, same
@@ -38,6 +40,8 @@ class SimulationResult:
     task_target: dict[str, np.ndarray]
     wall_s: float
     meta: dict = field(default_factory=dict)
+    constraint_forces: np.ndarray | None = None  #: plant's closure forces per tick (3 per closure)
+    closure_gap: np.ndarray | None = None  #: distance between each closure's two frames per tick [m]
 
     @property
     def rms_errors(self) -> dict[str, float]:
@@ -59,6 +63,9 @@ class SimulationResult:
         """Write every log to ``path`` (``.npz``), with ``meta`` and RMS errors as JSON inside."""
         path = Path(path)
         arrays = {"t": self.t, "q": self.q, "v": self.v, "u": self.u}
+        for key in ("constraint_forces", "closure_gap"):
+            if getattr(self, key) is not None:
+                arrays[key] = getattr(self, key)
         for k in self.task_position:
             arrays[f"task_position/{k}"] = self.task_position[k]
             arrays[f"task_target/{k}"] = self.task_target[k]
@@ -72,28 +79,67 @@ class SimulationResult:
             info = json.loads(str(z["meta"]))
             pos = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("task_position/")}
             tgt = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("task_target/")}
+            extra = {k: z[k] for k in ("constraint_forces", "closure_gap") if k in z.files}
             return cls(z["t"], z["q"], z["v"], z["u"], pos, tgt, info.pop("wall_s"),
-                       {k: v for k, v in info.items() if k != "rms_errors"})
+                       {k: v for k, v in info.items() if k != "rms_errors"}, **extra)
 
 
-def _step_euler(model, data, q, v, tau, h):
-    a = pin.aba(model, data, q, v, tau)
-    v = v + h * a
-    return pin.integrate(model, q, h * v), v
+#: Baumgarte gains (1/s², 1/s) of the plant's loop closures: drift is pulled back, critically damped.
+BAUMGARTE_KP, BAUMGARTE_KD = 400.0, 40.0
 
 
-def _step_rk4(model, data, q, v, tau, h):
-    def f(dq_scale, k_v):
-        qk = pin.integrate(model, q, dq_scale) if dq_scale is not None else q
-        return pin.aba(model, data, qk, k_v, tau)
+class _Plant:
+    """Forward dynamics of the true robot: ``aba``, or ``constraintDynamics`` for closed chains."""
 
-    a1 = f(None, v)
+    def __init__(self, robot: Robot) -> None:
+        self.robot, self.model, self.data = robot, robot.model, robot.model.createData()
+        self.cms, self.cds = [], []
+        for a, b in robot.loop_closures:
+            fa, fb = (self.model.frames[robot.frame_id(f)] for f in (a, b))
+            cm = pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, self.model, fa.parentJoint, fa.placement,
+                                          fb.parentJoint, fb.placement, pin.ReferenceFrame.LOCAL)
+            cm.setBaumgarteCorrectorParameters(pin.BaumgarteCorrectorParameters(BAUMGARTE_KP, BAUMGARTE_KD))
+            self.cms.append(cm)
+            self.cds.append(cm.createData())
+        if self.cms:
+            pin.initConstraintDynamics(self.model, self.data, self.cms, self.cds)
+            # a planar loop leaves one row of the 3-D constraint empty: a proximal mu > 0 handles it
+            self.prox = pin.ProximalSettings(1e-12, 1e-8, 20)
+            self._frames = [(robot.frame_id(a), robot.frame_id(b)) for a, b in robot.loop_closures]
+
+    def acceleration(self, q, v, tau) -> np.ndarray:
+        if not self.cms:
+            return pin.aba(self.model, self.data, q, v, tau)
+        return pin.constraintDynamics(self.model, self.data, q, v, tau, self.cms, self.cds, self.prox)
+
+    def forces(self) -> np.ndarray:
+        """Closure forces on frame a (−f on frame b), world axes: Pinocchio's λ is in joint 1's frame."""
+        out = []
+        for i, cm in enumerate(self.cms):
+            R = (self.data.oMi[cm.joint1_id] * cm.joint1_placement).rotation
+            out.append(R @ self.data.lambda_c[3 * i: 3 * i + 3])
+        return np.concatenate(out)
+
+    def gaps(self, q) -> np.ndarray:
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return np.array([np.linalg.norm(self.data.oMf[a].translation - self.data.oMf[b].translation)
+                         for a, b in self._frames])
+
+
+def _step_euler(plant: _Plant, q, v, tau, h):
+    v = v + h * plant.acceleration(q, v, tau)
+    return pin.integrate(plant.model, q, h * v), v
+
+
+def _step_rk4(plant: _Plant, q, v, tau, h):
+    model = plant.model
+    a1 = plant.acceleration(q, v, tau)
     v2 = v + 0.5 * h * a1
-    a2 = f(0.5 * h * v, v2)
+    a2 = plant.acceleration(pin.integrate(model, q, 0.5 * h * v), v2, tau)
     v3 = v + 0.5 * h * a2
-    a3 = f(0.5 * h * v2, v3)
+    a3 = plant.acceleration(pin.integrate(model, q, 0.5 * h * v2), v3, tau)
     v4 = v + h * a3
-    a4 = f(h * v3, v4)
+    a4 = plant.acceleration(pin.integrate(model, q, h * v3), v4, tau)
     dq = h / 6.0 * (v + 2 * v2 + 2 * v3 + v4)
     return pin.integrate(model, q, dq), v + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
 
@@ -133,7 +179,8 @@ def simulate(
     if not (dt > 0 and duration > 0) or ratio < 1 or abs(ratio * dt - control_dt) > 1e-9 * control_dt:
         raise ScenarioError(f"need duration > 0, dt > 0 and control_dt a multiple of dt (got {duration}, {dt}, {control_dt})")
     step = _step_euler if integrator == "euler" else _step_rk4
-    model, data = plant.model, plant.model.createData()
+    dynamics = _Plant(plant)
+    model = plant.model
     q = plant.q_rest.copy() if q0 is None else as_vector(q0, plant.nq, "q0").copy()
     v = np.zeros(plant.nv) if v0 is None else as_vector(v0, plant.nv, "v0").copy()
     rng = np.random.default_rng(seed)
@@ -141,6 +188,9 @@ def simulate(
     n_ticks = int(round(duration / control_dt))
     log_t, log_q, log_v, log_u = (np.empty(n_ticks), np.empty((n_ticks, plant.nq)),
                                   np.empty((n_ticks, plant.nv)), np.empty((n_ticks, plant.nu)))
+    closed = bool(dynamics.cms)
+    log_f = np.empty((n_ticks, 3 * len(dynamics.cms))) if closed else None
+    log_gap = np.empty((n_ticks, len(dynamics.cms))) if closed else None
     ticks = range(n_ticks)
     if progress:
         from tqdm import tqdm
@@ -159,8 +209,12 @@ def simulate(
         if from_commands:
             logged.append(cmd.equations)
         tau = u if plant.fully_actuated else plant.D @ u
+        if closed:
+            log_gap[k] = dynamics.gaps(q)
         for _ in range(ratio):
-            q, v = step(model, data, q, v, tau, dt)
+            q, v = step(dynamics, q, v, tau, dt)
+        if closed:
+            log_f[k] = dynamics.forces()
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
             raise NonFiniteError(f"plant state became non-finite at t = {t + control_dt:g} s "
                                  f"({controller!r}); the closed loop is unstable")
@@ -173,7 +227,7 @@ def simulate(
     meta = {"robot": plant.name, "controller_model": controller.robot.name, "metric": controller.metric.name,
             "duration": duration, "dt": dt, "control_dt": control_dt, "integrator": integrator,
             "sensor_noise": list(sensor_noise), "seed": seed}
-    return SimulationResult(log_t, log_q, log_v, log_u, pos, tgt, wall, meta)
+    return SimulationResult(log_t, log_q, log_v, log_u, pos, tgt, wall, meta, log_f, log_gap)
 
 
 def same_kinematics(a: Robot, b: Robot) -> bool:

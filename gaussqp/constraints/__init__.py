@@ -1,12 +1,14 @@
-"""Inequalities on ``x = (q̈, u)``: actuator bounds, joint-limit acceleration bounds, user rows.
+"""Constraints: inequalities on ``x = (q̈, u)`` (actuator bounds, joint-limit acceleration bounds,
+user rows) and equalities with reaction forces (loop closures).
 
 Each constraint yields :class:`Rows` ``lo ≤ G_q q̈ + G_u u ≤ hi`` from the robot state; the QP
 (:mod:`gaussqp.qp`) maps them onto its variables, and names a violated row in the user's terms.
 """
 
 from .base import Constraint, Rows
+from .closure import ClosureEquation, LoopClosure
 from .joint_limits import JointLimits
 from .linear import LinearInequality
 from .torque_bounds import TorqueBounds
 
-__all__ = ["Constraint", "Rows", "TorqueBounds", "JointLimits", "LinearInequality"]
+__all__ = ["Constraint", "Rows", "TorqueBounds", "JointLimits", "LinearInequality", "ClosureEquation", "LoopClosure"]

@@ -20,6 +20,7 @@ class TaskEquation:
     position: np.ndarray  #: current task-space position x = f(q) (for logs and RMS)
     target: np.ndarray  #: desired position x_d(t)
     error: np.ndarray  #: task error used by the attractor (x_d − x, or the SO(3) log for rotations)
+    velocity_target: np.ndarray | None = None  #: desired task velocity (A q̇ should equal it on the path)
 
 
 def gain_matrix(gain, dim: int, name: str) -> np.ndarray:

@@ -44,4 +44,4 @@ class FramePoseTask(Task):
         b = self.attractor(sample6, error, J @ state.v) - robot.frame_drift(fid)
         pose = np.concatenate([placement.translation, pin.log3(placement.rotation)])
         target = np.concatenate([s.pos, pin.log3(R_d)])
-        return TaskEquation(J, b, pose, target, error)
+        return TaskEquation(J, b, pose, target, error, sample6.vel)

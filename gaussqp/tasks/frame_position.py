@@ -36,4 +36,4 @@ class FramePositionTask(Task):
         x = robot.frame_placement(fid).translation[rows]
         error = sample.pos - x
         b = self.attractor(sample, error, J @ state.v) - robot.frame_drift(fid)[rows]
-        return TaskEquation(J, b, x.copy(), sample.pos, error)
+        return TaskEquation(J, b, x.copy(), sample.pos, error, sample.vel)

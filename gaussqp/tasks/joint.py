@@ -35,4 +35,4 @@ class JointTrajectoryTask(Task):
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
         sample = self.trajectory(t)
         error = pin.difference(self._model, state.q, sample.pos)
-        return TaskEquation(self._A, self.attractor(sample, error, state.v), state.q, sample.pos, error)
+        return TaskEquation(self._A, self.attractor(sample, error, state.v), state.q, sample.pos, error, sample.vel)

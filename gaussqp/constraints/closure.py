@@ -1,0 +1,45 @@
+"""Equality constraints with reaction forces: loop closures of closed kinematic chains.
+
+A closure keeps the origins of two frames together: ``p_a(q) = p_b(q)``; at acceleration level
+``J_c q̈ = −J̇_c q̇`` with ``J_c = J_a − J_b`` (translational, world-aligned), and the mechanism
+adds the reaction ``J_cᵀ λ`` to the dynamics. The QP eliminates ``λ`` (:func:`gaussqp.qp.project_closures`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..robot import Robot, RobotState
+
+
+@dataclass
+class ClosureEquation:
+    """``J q̈ = gamma`` with reaction forces ``Jᵀ λ`` (rows in world-aligned axes)."""
+
+    J: np.ndarray
+    gamma: np.ndarray
+    name: str
+
+
+class LoopClosure:
+    """The origins of frames ``frame_a`` and ``frame_b`` coincide (a revolute or spherical loop joint)."""
+
+    def __init__(self, frame_a: str, frame_b: str) -> None:
+        self.frame_a, self.frame_b = frame_a, frame_b
+        self.name = f"loop {frame_a}–{frame_b}"
+
+    def bind(self, robot: Robot) -> None:
+        self._a, self._b = robot.frame_id(self.frame_a), robot.frame_id(self.frame_b)
+
+    def equation(self, state: RobotState) -> ClosureEquation:
+        robot = state.robot
+        J = robot.frame_jacobian(self._a)[:3] - robot.frame_jacobian(self._b)[:3]
+        drift = robot.frame_drift(self._a)[:3] - robot.frame_drift(self._b)[:3]
+        return ClosureEquation(J, -drift, self.name)
+
+    def gap(self, robot: Robot) -> float:
+        """Distance between the two origins at the robot's last update (the loop's drift)."""
+        return float(np.linalg.norm(robot.frame_placement(self._a).translation
+                                    - robot.frame_placement(self._b).translation))
