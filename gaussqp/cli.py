@@ -79,6 +79,9 @@ def _run(args: argparse.Namespace) -> int:
     for name, rms in result.rms_errors.items():
         print(f"  task {name!r}: RMS error {rms:.4g}")
     print(f"  |u| max {np.abs(result.u).max():.4g}, u in [{result.u.min():.4g}, {result.u.max():.4g}]")
+    if result.closure_gap is not None:
+        print(f"  loop closure: largest gap {result.closure_gap.max():.3g} m, "
+              f"largest constraint force {np.abs(result.constraint_forces).max():.3g} N")
     if args.save:
         print(f"wrote {result.save(args.save)}")
     _write_json(args.json, {"scenario": scenario.name, "rms_errors": result.rms_errors,

@@ -12,7 +12,7 @@ FILES = scenario_files()
 
 def test_scenarios_are_shipped():
     assert {p.stem for p in FILES} >= {"figure_eight", "panda_payload_bounds", "muscle_arm_circle",
-                                        "prismatic_example1"}
+                                        "prismatic_example1", "five_bar_circle"}
 
 
 @pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
