@@ -63,6 +63,9 @@ class Controller:
     on_infeasible: ``"raise"`` an :class:`~gaussqp.qp.InfeasibleProblemError` naming the
         conflicting tasks and bounds, or ``"relax"`` the hard tasks into soft ones of weight
         :data:`~gaussqp.qp.RELAX_WEIGHT` and return the best bounded answer with its residuals.
+    force_frame: the frame whose measured contact force ``F_C`` (the force the robot exerts, world
+        axes) is passed to :meth:`compute`: the dynamics become eq. (32),
+        ``M q̈ = D u − h − Jᵀ F_C``, and impedance tasks read it.
     exact: raise :class:`InfeasibleTaskError` when the hard stack can only be met in the
         least-squares sense, instead of returning that answer with its residuals.
     rcond: pseudo-inverse cut-off (relative to the largest singular value).
@@ -71,7 +74,7 @@ class Controller:
     def __init__(self, robot: Robot, tasks: list[Task] | Task, metric: MetricLike = "M^-1",
                  joint_law: JointLaw | None = None, *, constraints: list[Constraint] | None = None,
                  solver: str = "auto", qp_backend: str = "daqp-native", on_infeasible: str = "raise",
-                 exact: bool = False, rcond: float = RCOND) -> None:
+                 force_frame: str | None = None, exact: bool = False, rcond: float = RCOND) -> None:
         self.robot = robot
         self.tasks = [tasks] if isinstance(tasks, Task) else list(tasks)
         if not self.tasks:
@@ -106,14 +109,24 @@ class Controller:
         self.exact = exact
         self.rcond = rcond
         self._D = None if robot.fully_actuated else robot.D
+        self.force_frame = force_frame
+        self._force_fid = None if force_frame is None else robot.frame_id(force_frame)
 
-    def compute(self, q, v, t: float) -> Command:
-        """The command for state ``(q, v)`` at time ``t``; never NaN (raises a GaussQPError instead)."""
+    def compute(self, q, v, t: float, external_force=None) -> Command:
+        """The command for state ``(q, v)`` at time ``t``; never NaN (raises a GaussQPError instead).
+
+        ``external_force``: the measured contact force at ``force_frame`` (3, world axes).
+        """
         start = time.perf_counter()
         robot = self.robot
         q = as_vector(q, robot.nq, "q")
         v = as_vector(v, robot.nv, "v")
         state = robot.update(q, v)
+        if external_force is not None:
+            if self._force_fid is None:
+                raise ScenarioError("a contact force was given but the controller has no force_frame")
+            state.external_force = as_vector(external_force, 3, "external_force")
+            state.tau_ext = robot.frame_jacobian(self._force_fid)[:3].T @ state.external_force
         eqs = [task.evaluate(state, t) for task in self.tasks]
         for task, e in zip(self.tasks, eqs):
             if not all_finite(e.b):
@@ -129,7 +142,7 @@ class Controller:
         if self._theorem3 and not self._bound_active:
             A = eqs[0].A if len(eqs) == 1 else np.vstack([e.A for e in eqs])
             b = eqs[0].b if len(eqs) == 1 else np.concatenate([e.b for e in eqs])
-            sol = theorem3(state.M_solver, -state.h, A, b, L, u1, self._D, self.rcond)
+            sol = theorem3(state.M_solver, state.F, A, b, L, u1, self._D, self.rcond)
             if not rows or qpmod.satisfies(rows, sol.qdd, sol.u):
                 residuals = self._split_residual(sol.task_error, eqs)
                 self._check_exact(eqs, residuals, sol.rank, t)

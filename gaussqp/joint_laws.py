@@ -47,10 +47,12 @@ class SumLaw(JointLaw):
 
 
 class GravityCompensation(JointLaw):
-    """``τ1 = C(q, q̇) + G(q) = −F`` — with it the task part reduces to eq. (14)."""
+    """``τ1 = C(q, q̇) + G(q) = −F`` — with it the task part reduces to eq. (14).
+
+    With a measured contact force it also compensates ``Jᵀ F_C`` (the corrected eqs. 35–38)."""
 
     def torque(self, state: RobotState) -> np.ndarray:
-        return state.h
+        return -state.F
 
     def __repr__(self) -> str:
         return "GravityCompensation()"

@@ -43,11 +43,15 @@ class RobotState:
     h: np.ndarray  #: C(q, q̇) + G(q) = −F
     M_solver: SPDSolver  #: Cholesky factor of ``M`` (solves, never an inverse)
     robot: "Robot"
+    #: Measured contact force ``F_C`` the robot exerts on its environment (eq. 32), if any.
+    external_force: np.ndarray | None = None
+    #: Its generalised force ``Jᵀ F_C`` (eq. 32: ``u = M q̈ + C + G + Jᵀ F_C``).
+    tau_ext: np.ndarray | None = None
 
     @property
     def F(self) -> np.ndarray:
-        """The paper's ``F = −(C + G)``."""
-        return -self.h
+        """The paper's ``F = −(C + G)``, and ``− Jᵀ F_C`` with a measured contact force (eq. 32)."""
+        return -self.h if self.tau_ext is None else -self.h - self.tau_ext
 
 
 class Robot:

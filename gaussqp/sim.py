@@ -170,7 +170,11 @@ def simulate(
     progress: show a progress bar (tqdm).
     """
     plant = controller.robot if plant is None else plant
-    if plant.nv != controller.robot.nv or plant.nu != controller.robot.nu:
+    # a plant with an environment attached (environment.Surface) carries extra, unactuated DOFs
+    # after the robot's; the controller sees the robot's part of the state
+    body = getattr(plant, "robot_part", None) or plant
+    nq_c, nv_c = controller.robot.nq, controller.robot.nv
+    if body.nv != nv_c or body.nq != nq_c or plant.nu != controller.robot.nu:
         raise ScenarioError(f"plant {plant.name!r} and controller model {controller.robot.name!r} differ in size")
     if integrator not in INTEGRATORS:
         raise ScenarioError(f"unknown integrator {integrator!r}; choose one of {INTEGRATORS}")
@@ -196,14 +200,18 @@ def simulate(
         from tqdm import tqdm
 
         ticks = tqdm(ticks, desc=f"simulate {controller.metric.name}", unit="tick", leave=False)
-    from_commands = sq == 0 and sv == 0 and same_kinematics(controller.robot, plant)
+    from_commands = sq == 0 and sv == 0 and same_kinematics(controller.robot, body)
+    sensed = None  # contact force F_C the robot exerts (last closure = the environment), one tick old
     logged: list = []
     start = time.perf_counter()
     for k in ticks:
         t = k * control_dt
-        q_meas = q if sq == 0 else pin.integrate(model, q, rng.normal(0.0, sq, plant.nv))
-        v_meas = v if sv == 0 else v + rng.normal(0.0, sv, plant.nv)
-        cmd = controller.compute(q_meas, v_meas, t)
+        q_body, v_body = (q, v) if body is plant else (q[:nq_c], v[:nv_c])
+        q_meas = q_body if sq == 0 else pin.integrate(body.model, q_body, rng.normal(0.0, sq, nv_c))
+        v_meas = v_body if sv == 0 else v_body + rng.normal(0.0, sv, nv_c)
+        if controller.force_frame is not None:
+            sensed = np.zeros(3) if sensed is None else sensed
+        cmd = controller.compute(q_meas, v_meas, t, sensed)
         u = cmd.u
         log_t[k], log_q[k], log_v[k], log_u[k] = t, q, v, u
         if from_commands:
@@ -215,6 +223,8 @@ def simulate(
             q, v = step(dynamics, q, v, tau, dt)
         if closed:
             log_f[k] = dynamics.forces()
+            if controller.force_frame is not None:
+                sensed = -log_f[k, -3:]  # the plant pushes the hand with f; the hand pushes with −f
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
             raise NonFiniteError(f"plant state became non-finite at t = {t + control_dt:g} s "
                                  f"({controller!r}); the closed loop is unstable")
@@ -223,7 +233,7 @@ def simulate(
         pos = {task.name: np.array([eqs[i].position for eqs in logged]) for i, task in enumerate(controller.tasks)}
         tgt = {task.name: np.array([eqs[i].target for eqs in logged]) for i, task in enumerate(controller.tasks)}
     else:
-        pos, tgt = _task_logs(controller, plant, log_t, log_q, log_v)
+        pos, tgt = _task_logs(controller, body, log_t, log_q[:, :nq_c], log_v[:, :nv_c])
     meta = {"robot": plant.name, "controller_model": controller.robot.name, "metric": controller.metric.name,
             "duration": duration, "dt": dt, "control_dt": control_dt, "integrator": integrator,
             "sensor_noise": list(sensor_noise), "seed": seed}

@@ -3,6 +3,7 @@
 from .base import Task, TaskEquation
 from .frame_pose import FramePoseTask
 from .frame_position import FramePositionTask
+from .impedance import ImpedanceTask
 from .joint import JointTrajectoryTask
 
-__all__ = ["Task", "TaskEquation", "JointTrajectoryTask", "FramePositionTask", "FramePoseTask"]
+__all__ = ["Task", "TaskEquation", "JointTrajectoryTask", "FramePositionTask", "FramePoseTask", "ImpedanceTask"]

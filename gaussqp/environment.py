@@ -1,0 +1,73 @@
+"""Things the simulated robot touches: a rigid planar surface (a wall or a table).
+
+The surface is modelled inside Pinocchio's constraint dynamics, not with a penalty: the plant
+model gets a light carriage that slides on the plane (two prismatic joints along the plane's
+tangents), and the hand's contact point is closed onto the carriage by a point constraint. The
+hand can therefore slide freely along the plane while the plane holds it in the normal
+direction, and the constraint force is the contact force. Limits: the contact is bilateral
+(it would also pull; the tests check that the normal force stays pressing) and frictionless,
+and the carriage's 2 g feel gravity (≈ 0.02 N on the hand).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import ScenarioError
+from .linalg import as_vector
+from .robot import Robot
+
+#: Mass of the sliding carriage [kg]: small against the arm, large enough to keep M well conditioned.
+CARRIAGE_MASS = 1e-3
+
+
+class Surface:
+    """The plane through ``point`` with unit ``normal`` pointing towards the robot's side."""
+
+    def __init__(self, point, normal, name: str = "surface") -> None:
+        self.point = as_vector(point, 3, "surface point")
+        n = as_vector(normal, 3, "surface normal")
+        if np.linalg.norm(n) < 1e-9:
+            raise ScenarioError("surface normal must be non-zero")
+        self.normal = n / np.linalg.norm(n)
+        t1 = np.cross(self.normal, [1.0, 0.0, 0.0])
+        if np.linalg.norm(t1) < 1e-6:
+            t1 = np.cross(self.normal, [0.0, 1.0, 0.0])
+        t1 /= np.linalg.norm(t1)
+        self.tangents = (t1, np.cross(self.normal, t1))
+        self.name = name
+
+    def signed_distance(self, p: np.ndarray) -> float:
+        return float(self.normal @ (p - self.point))
+
+    def attach(self, robot: Robot, frame: str, q0) -> tuple[Robot, np.ndarray]:
+        """The plant: ``robot`` plus the surface's carriage, with ``frame`` closed onto it.
+
+        ``q0`` (the robot's configuration) must put ``frame`` on the surface; returns the plant
+        and its initial configuration (``q0`` followed by the carriage coordinates).
+        """
+        q0 = as_vector(q0, robot.nq, "q0")
+        robot.update(q0, np.zeros(robot.nv))
+        p = robot.frame_placement(robot.frame_id(frame)).translation.copy()
+        if abs(self.signed_distance(p)) > 1e-6:
+            raise ScenarioError(f"frame {frame!r} is {self.signed_distance(p):.4g} m from {self.name}; "
+                                "a contact must start on the surface")
+        model = pin.Model(robot.model)
+        j1 = model.addJoint(0, pin.JointModelPrismaticUnaligned(self.tangents[0]), pin.SE3(np.eye(3), self.point),
+                            f"{self.name}_t1")
+        model.appendBodyToJoint(j1, pin.Inertia.FromSphere(CARRIAGE_MASS, 0.01), pin.SE3.Identity())
+        j2 = model.addJoint(j1, pin.JointModelPrismaticUnaligned(self.tangents[1]), pin.SE3.Identity(),
+                            f"{self.name}_t2")
+        model.appendBodyToJoint(j2, pin.Inertia.FromSphere(CARRIAGE_MASS, 0.01), pin.SE3.Identity())
+        carriage = f"{self.name}_carriage"
+        model.addFrame(pin.Frame(carriage, j2, pin.SE3.Identity(), pin.FrameType.OP_FRAME))
+        model.armature = np.concatenate([robot.model.armature, np.zeros(2)])
+        D = np.vstack([robot.D, np.zeros((2, robot.nu))])
+        s = np.array([t @ (p - self.point) for t in self.tangents])
+        plant = Robot(model, f"{robot.name} on {self.name}", q_rest=np.concatenate([q0, s]), D=D,
+                      u_max=robot.u_max, u_min=robot.u_min, end_effector=robot.end_effector,
+                      visual_model=robot.visual_model, actuator_names=robot.actuator_names)
+        plant.loop_closures = list(robot.loop_closures) + [(frame, carriage)]
+        plant.robot_part = robot
+        return plant, plant.q_rest.copy()
