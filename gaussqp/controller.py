@@ -12,7 +12,7 @@ from . import qp as qpmod
 from . import solvers
 from .closed_form import RESIDUAL_TOL
 from .closed_form import solve as theorem3
-from .constraints import Constraint, LoopClosure, Rows
+from .constraints import Constraint, LoopClosure, Rows, SurfaceContact
 from .errors import InfeasibleTaskError, NonFiniteError, ScenarioError
 from .joint_laws import JointLaw
 from .linalg import RCOND, all_finite, as_vector
@@ -63,6 +63,9 @@ class Controller:
     on_infeasible: ``"raise"`` an :class:`~gaussqp.qp.InfeasibleProblemError` naming the
         conflicting tasks and bounds, or ``"relax"`` the hard tasks into soft ones of weight
         :data:`~gaussqp.qp.RELAX_WEIGHT` and return the best bounded answer with its residuals.
+    contacts: surface contacts whose forces are unknowns of the problem
+        (:class:`~gaussqp.constraints.SurfaceContact`); with :class:`~gaussqp.tasks.ContactForceTask`
+        they give hybrid force/position control.
     force_frame: the frame whose measured contact force ``F_C`` (the force the robot exerts, world
         axes) is passed to :meth:`compute`: the dynamics become eq. (32),
         ``M q̈ = D u − h − Jᵀ F_C``, and impedance tasks read it.
@@ -74,7 +77,8 @@ class Controller:
     def __init__(self, robot: Robot, tasks: list[Task] | Task, metric: MetricLike = "M^-1",
                  joint_law: JointLaw | None = None, *, constraints: list[Constraint] | None = None,
                  solver: str = "auto", qp_backend: str = "daqp-native", on_infeasible: str = "raise",
-                 force_frame: str | None = None, exact: bool = False, rcond: float = RCOND) -> None:
+                 contacts: list[SurfaceContact] | None = None, force_frame: str | None = None,
+                 exact: bool = False, rcond: float = RCOND) -> None:
         self.robot = robot
         self.tasks = [tasks] if isinstance(tasks, Task) else list(tasks)
         if not self.tasks:
@@ -98,11 +102,20 @@ class Controller:
             raise ScenarioError(f"on_infeasible must be one of {ON_INFEASIBLE}, got {on_infeasible!r}")
         self.solver, self.on_infeasible = solver, on_infeasible
         self._backend = None if solver == "closed-form" else solvers.backend(qp_backend if solver == "auto" else solver)
-        self._hard = [t.weight is None for t in self.tasks]
+        self._hard = [t.weight is None and not t.acts_on_forces for t in self.tasks]
         #: Loop closures of the robot (closed chains): their reaction forces are eliminated.
-        self.closures = [LoopClosure(a, b) for a, b in robot.loop_closures]
+        self.closures = [LoopClosure(a, b) for a, b in robot.loop_closures] + list(contacts or [])
         for closure in self.closures:
             closure.bind(robot)
+        sizes = [getattr(c, "size", 3) for c in self.closures]
+        offsets = dict(zip((id(c) for c in self.closures), np.cumsum([0] + sizes[:-1])))
+        n_forces = int(sum(sizes))
+        self._force_rows = [c.force_rows(int(offsets[id(c)]), n_forces) for c in contacts or []]
+        for task in self.tasks:
+            if task.acts_on_forces:
+                if id(task.contact) not in offsets:
+                    raise ScenarioError(f"task {task.name!r}: its contact {task.contact.name!r} is not in contacts=")
+                task.place(int(offsets[id(task.contact)]), n_forces)
         self._closed_form_first = solver in SOLVERS
         self._theorem3 = self._closed_form_first and all(self._hard) and not self.closures
         self._bound_active = False  # "auto": an inequality was active at the last QP answer
@@ -115,18 +128,19 @@ class Controller:
     def compute(self, q, v, t: float, external_force=None) -> Command:
         """The command for state ``(q, v)`` at time ``t``; never NaN (raises a GaussQPError instead).
 
-        ``external_force``: the measured contact force at ``force_frame`` (3, world axes).
+        ``external_force``: the measured contact force the robot exerts (3, world axes); it enters
+        the dynamics (eq. 32) at ``force_frame`` when one is set — not with ``contacts``, whose
+        forces are unknowns of the problem instead.
         """
         start = time.perf_counter()
         robot = self.robot
         q = as_vector(q, robot.nq, "q")
         v = as_vector(v, robot.nv, "v")
         state = robot.update(q, v)
-        if external_force is not None:
-            if self._force_fid is None:
-                raise ScenarioError("a contact force was given but the controller has no force_frame")
+        if external_force is not None:  # the sensor: logged by force tasks, used in eq. (32) with force_frame
             state.external_force = as_vector(external_force, 3, "external_force")
-            state.tau_ext = robot.frame_jacobian(self._force_fid)[:3].T @ state.external_force
+            if self._force_fid is not None:
+                state.tau_ext = robot.frame_jacobian(self._force_fid)[:3].T @ state.external_force
         eqs = [task.evaluate(state, t) for task in self.tasks]
         for task, e in zip(self.tasks, eqs):
             if not all_finite(e.b):
@@ -136,7 +150,7 @@ class Controller:
             tau1 = self.joint_law.torque(state)
             u1 = tau1 if self._D is None else robot.D_pinv @ tau1
         L = self.metric.factor(state)
-        rows = [con.rows(state) for con in self.constraints]
+        rows = [con.rows(state) for con in self.constraints] + self._force_rows
         # "auto" tries the closed form first, except right after a tick whose QP answer had an
         # active inequality: bounds bind on streaks of ticks, and the answer is the same either way.
         if self._theorem3 and not self._bound_active:
@@ -162,52 +176,59 @@ class Controller:
 
     # -- the QP path ---------------------------------------------------------------------------
     def _split(self, eqs: list[TaskEquation]):
+        """Hard acceleration tasks, soft ``(weight, equation)`` pairs, and force tasks."""
         hard = [e for e, h in zip(eqs, self._hard) if h]
-        soft = [(task.weight, e) for task, e, h in zip(self.tasks, eqs, self._hard) if not h]
-        return hard, soft
+        soft = [(task.weight, e) for task, e, h in zip(self.tasks, eqs, self._hard)
+                if not h and not task.acts_on_forces]
+        forces = [e for task, e in zip(self.tasks, eqs) if task.acts_on_forces]
+        return hard, soft, forces
 
     def _solve_qp(self, state: RobotState, eqs, L, u1, rows: list[Rows], t: float, start: float) -> Command:
-        hard, soft = self._split(eqs)
+        hard, soft, force_tasks = self._split(eqs)
         closures = [c.equation(state) for c in self.closures]
-        problem = qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows, closures)
+        problem = qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows, closures, force_tasks)
         if self._closed_form_first and not self._bound_active:
-            # the equality-constrained optimum in closed form (soft tasks, closures): the answer
-            # whenever it meets every inequality
+            # the equality-constrained optimum in closed form (soft tasks, closures, contacts):
+            # the answer whenever it meets every inequality
             z, rank = qpmod.equality_optimum(problem, self.rcond)
             u, qdd = problem.answer(z)
-            if self._backend is None or not rows or qpmod.satisfies(rows, qdd, u):
-                residuals = self._residuals(eqs, qdd)
+            f = problem.forces(z)
+            if self._backend is None or not rows or qpmod.satisfies(rows, qdd, u, f):
+                residuals = self._residuals(eqs, qdd, f)
                 self._check_exact(eqs, residuals, rank, t)
-                return self._command(u, qdd, residuals, eqs, rank, start, "closed-form", forces=problem.forces(z))
+                return self._command(u, qdd, residuals, eqs, rank, start, "closed-form", forces=f)
         res = self._backend.solve(problem.P, problem.c, problem.E, problem.e, problem.G, problem.lo, problem.hi)
         if res.found:
             self._bound_active = qpmod.any_active(problem, res.z)
             u, qdd = problem.answer(res.z)
-            return self._command(u, qdd, self._residuals(eqs, qdd), eqs, 0, start, self._backend.name,
-                                 res.iterations, forces=problem.forces(res.z))
+            f = problem.forces(res.z)
+            return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, self._backend.name,
+                                 res.iterations, forces=f)
         return self._infeasible(state, eqs, L, u1, rows, problem, res, t, start)
 
     def _infeasible(self, state, eqs, L, u1, rows, problem, res, t, start) -> Command:
-        hard, soft = self._split(eqs)
+        hard, soft, force_tasks = self._split(eqs)
         closures = [c.equation(state) for c in self.closures]
         z, _ = qpmod.equality_optimum(problem, self.rcond)
-        found = qpmod.violations(rows, *reversed(problem.answer(z)))
+        found = qpmod.violations(rows, *reversed(problem.answer(z)), problem.forces(z))
         culprits: dict[str, list[str]] = {}
         for task, eq, is_hard in zip(self.tasks, eqs, self._hard):
             if not is_hard:
                 continue
             alone = qpmod.build(state.M_solver, state.F, [eq], soft, L, u1, self._D, rows, closures)
-            u_alone, qdd_alone = alone.answer(qpmod.equality_optimum(alone, self.rcond)[0])
-            for label, *_ in qpmod.violations(rows, qdd_alone, u_alone):
+            z_alone = qpmod.equality_optimum(alone, self.rcond)[0]
+            u_alone, qdd_alone = alone.answer(z_alone)
+            for label, *_ in qpmod.violations(rows, qdd_alone, u_alone, alone.forces(z_alone)):
                 culprits.setdefault(label, []).append(repr(task.name))
         if self.on_infeasible == "relax":
             relaxed = qpmod.build(state.M_solver, state.F, [], soft + [(qpmod.RELAX_WEIGHT, e) for e in hard], L, u1,
-                                  self._D, rows, closures)
+                                  self._D, rows, closures, force_tasks)
             again = self._backend.solve(relaxed.P, relaxed.c, relaxed.E, relaxed.e, relaxed.G, relaxed.lo, relaxed.hi)
             if again.found:
                 u, qdd = relaxed.answer(again.z)
-                return self._command(u, qdd, self._residuals(eqs, qdd), eqs, 0, start, self._backend.name,
-                                     again.iterations, relaxed=True, forces=relaxed.forces(again.z))
+                f = relaxed.forces(again.z)
+                return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, self._backend.name,
+                                     again.iterations, relaxed=True, forces=f)
             res = again
         message = qpmod.explain(found, culprits, res.status, self._backend.name)
         raise qpmod.InfeasibleProblemError(f"at t = {t:g}: {message}", found, res.status)
@@ -233,11 +254,11 @@ class Controller:
                 f"tasks cannot all be met at t = {t:g}: rank {rank} for {sum(e.b.size for _, e in hard)} rows; "
                 f"largest residual in task {worst!r}: {residuals[worst]:.3e}", residual)
 
-    def _residuals(self, eqs: list[TaskEquation], qdd: np.ndarray) -> dict[str, float]:
-        """``‖A_i q̈ − b_i‖`` per task at the answer's acceleration."""
+    def _residuals(self, eqs: list[TaskEquation], qdd: np.ndarray, f: np.ndarray) -> dict[str, float]:
+        """``‖A_i q̈ − b_i‖`` per task at the answer's acceleration (``‖A_i f − b_i‖`` for force tasks)."""
         out = {}
         for task, e in zip(self.tasks, eqs):
-            err = e.A @ qdd - e.b
+            err = e.A @ (f if task.acts_on_forces else qdd) - e.b
             out[task.name] = math.sqrt(float(err @ err))
         return out
 

@@ -6,7 +6,7 @@ tangents), and the hand's contact point is closed onto the carriage by a point c
 hand can therefore slide freely along the plane while the plane holds it in the normal
 direction, and the constraint force is the contact force. Limits: the contact is bilateral
 (it would also pull; the tests check that the normal force stays pressing) and frictionless,
-and the carriage's 2 g feel gravity (≈ 0.02 N on the hand).
+and the carriage's 2 mg feel gravity (≈ 2e-5 N on the hand).
 """
 
 from __future__ import annotations
@@ -18,8 +18,9 @@ from .errors import ScenarioError
 from .linalg import as_vector
 from .robot import Robot
 
-#: Mass of the sliding carriage [kg]: small against the arm, large enough to keep M well conditioned.
-CARRIAGE_MASS = 1e-3
+#: Mass of each of the two sliding carriage bodies [kg]: negligible against the arm (its
+#: accelerations are set by the closure, so the tiny mass does not make the dynamics stiff).
+CARRIAGE_MASS = 1e-6
 
 
 class Surface:

@@ -96,7 +96,8 @@ def pinv_solve(a: np.ndarray, rhs: np.ndarray, rcond: float = RCOND) -> tuple[np
     """
     svd = eigenpy.ColPivHhJacobiSVD(a, _SVD_OPTIONS)
     svd.setThreshold(rcond)
-    return svd.solve(rhs), svd.rank()
+    # eigenpy returns a one-column answer as a matrix: give back a vector for a vector rhs
+    return svd.solve(rhs).reshape(a.shape[1], *rhs.shape[1:]), svd.rank()
 
 
 def lower_inverse_transpose_apply(r: np.ndarray, x: np.ndarray) -> np.ndarray:

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .constraints import ClosureEquation, Rows
-from .errors import GaussQPError
+from .errors import GaussQPError, ScenarioError
 from .linalg import RCOND, SPDSolver, pinv_solve
 from .tasks import TaskEquation
 
@@ -108,12 +108,14 @@ def project_closures(M_solver: SPDSolver, closures: list[ClosureEquation], qdd0:
 
 def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: list[tuple[float, TaskEquation]],
           L: np.ndarray | None, u1: np.ndarray | None, D: np.ndarray | None, rows: list[Rows],
-          closures: list[ClosureEquation] | None = None) -> CondensedQP:
+          closures: list[ClosureEquation] | None = None,
+          force_tasks: list[TaskEquation] | None = None) -> CondensedQP:
     """Assemble the condensed QP for one tick (see the module docstring).
 
     ``M_solver`` factors ``M``; ``F = −(C + G)``; ``L``, ``u1``, ``D`` as in
     :func:`gaussqp.closed_form.solve` (``None`` = identity / zero / identity); ``closures``
-    (loop closures, rigid contacts) are eliminated by :func:`project_closures`.
+    (loop closures, rigid contacts) are eliminated by :func:`project_closures`; ``force_tasks``
+    are hard rows ``A f = b`` on the stacked closure forces ``f`` (e.g. a desired normal force).
     """
     n = F.size
     m = n if D is None else D.shape[1]
@@ -134,6 +136,12 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
     if hard:
         A = np.vstack([eq.A for eq in hard])
         E, e = A @ Y, np.concatenate([eq.b for eq in hard]) - A @ qdd0
+    if force_tasks:
+        if basis is None:
+            raise ScenarioError("a contact-force task needs a contact (or closure) on the controller")
+        Sf = np.vstack([eq.A for eq in force_tasks]) @ basis
+        E_f, e_f = Sf @ Lam, np.concatenate([eq.b for eq in force_tasks]) - Sf @ lam0
+        E, e = (E_f, e_f) if E is None else (np.vstack([E, E_f]), np.concatenate([e, e_f]))
     G = lo = hi = None
     if rows:
         blocks, los, his = [], [], []
@@ -147,6 +155,11 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
                 Lm = np.eye(m) if L is None else L
                 Gz += Lm if isinstance(r.G_u, str) else r.G_u @ Lm
                 offset += u1 if isinstance(r.G_u, str) else r.G_u @ u1
+            if r.G_f is not None:
+                if basis is None:
+                    raise ScenarioError(f"rows {r.labels[0]!r} act on contact forces, but there is no contact")
+                Gz += r.G_f @ basis @ Lam
+                offset += r.G_f @ basis @ lam0
             blocks.append(Gz)
             los.append(r.lo - offset)
             his.append(r.hi - offset)
@@ -173,22 +186,23 @@ def equality_optimum(qp: CondensedQP, rcond: float = RCOND) -> tuple[np.ndarray,
     return Hg + HBt @ nu, rank
 
 
-def _check(r: Rows, qdd: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _check(r: Rows, qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """Row values and which of them leave ``[lo, hi]`` by more than the tolerance."""
-    val = r.evaluate(qdd, u)
+    val = r.evaluate(qdd, u, f)
     return val, np.maximum(val - r.hi, r.lo - val) > FEASIBILITY_TOL * (1.0 + np.abs(val))
 
 
-def satisfies(rows: list[Rows], qdd: np.ndarray, u: np.ndarray) -> bool:
-    """Whether ``(q̈, u)`` meets every row (within :data:`FEASIBILITY_TOL`)."""
-    return not any(_check(r, qdd, u)[1].any() for r in rows)
+def satisfies(rows: list[Rows], qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None = None) -> bool:
+    """Whether ``(q̈, u, f)`` meets every row (within :data:`FEASIBILITY_TOL`)."""
+    return not any(_check(r, qdd, u, f)[1].any() for r in rows)
 
 
-def violations(rows: list[Rows], qdd: np.ndarray, u: np.ndarray) -> list[tuple[str, float, float, float]]:
-    """Rows that ``(q̈, u)`` violates: ``(label, value, lo, hi)``."""
+def violations(rows: list[Rows], qdd: np.ndarray, u: np.ndarray,
+               f: np.ndarray | None = None) -> list[tuple[str, float, float, float]]:
+    """Rows that ``(q̈, u, f)`` violates: ``(label, value, lo, hi)``."""
     out = []
     for r in rows:
-        val, bad = _check(r, qdd, u)
+        val, bad = _check(r, qdd, u, f)
         out.extend((r.labels[i], float(val[i]), float(r.lo[i]), float(r.hi[i])) for i in np.flatnonzero(bad))
     return out
 

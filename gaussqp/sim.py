@@ -209,8 +209,8 @@ def simulate(
         q_body, v_body = (q, v) if body is plant else (q[:nq_c], v[:nv_c])
         q_meas = q_body if sq == 0 else pin.integrate(body.model, q_body, rng.normal(0.0, sq, nv_c))
         v_meas = v_body if sv == 0 else v_body + rng.normal(0.0, sv, nv_c)
-        if controller.force_frame is not None:
-            sensed = np.zeros(3) if sensed is None else sensed
+        if body is not plant and sensed is None:
+            sensed = np.zeros(3)  # nothing measured before the first step
         cmd = controller.compute(q_meas, v_meas, t, sensed)
         u = cmd.u
         log_t[k], log_q[k], log_v[k], log_u[k] = t, q, v, u
@@ -223,8 +223,8 @@ def simulate(
             q, v = step(dynamics, q, v, tau, dt)
         if closed:
             log_f[k] = dynamics.forces()
-            if controller.force_frame is not None:
-                sensed = -log_f[k, -3:]  # the plant pushes the hand with f; the hand pushes with −f
+            if body is not plant:
+                sensed = -log_f[k, -3:]  # the surface pushes the hand with f; the hand pushes with −f
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
             raise NonFiniteError(f"plant state became non-finite at t = {t + control_dt:g} s "
                                  f"({controller!r}); the closed loop is unstable")

@@ -7,8 +7,10 @@ Each constraint yields :class:`Rows` ``lo ≤ G_q q̈ + G_u u ≤ hi`` from the 
 
 from .base import Constraint, Rows
 from .closure import ClosureEquation, LoopClosure
+from .contact import SurfaceContact
 from .joint_limits import JointLimits
 from .linear import LinearInequality
 from .torque_bounds import TorqueBounds
 
-__all__ = ["Constraint", "Rows", "TorqueBounds", "JointLimits", "LinearInequality", "ClosureEquation", "LoopClosure"]
+__all__ = ["Constraint", "Rows", "TorqueBounds", "JointLimits", "LinearInequality", "ClosureEquation", "LoopClosure",
+           "SurfaceContact"]

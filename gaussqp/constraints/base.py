@@ -11,19 +11,25 @@ from ..robot import Robot, RobotState
 
 @dataclass
 class Rows:
-    """``lo ≤ G_q q̈ + G_u u ≤ hi``; ``G_q``/``G_u`` ``None`` means the term is absent, and
-    ``"identity"`` that it is the identity (a box on q̈ or u — the common, cheap case)."""
+    """``lo ≤ G_q q̈ + G_u u + G_f f ≤ hi``; a ``None`` matrix means the term is absent, and
+    ``"identity"`` that it is the identity (a box on q̈ or u — the common, cheap case). ``f`` is
+    the stack of contact / closure forces (see :mod:`gaussqp.constraints.contact`)."""
 
     G_q: np.ndarray | str | None
     G_u: np.ndarray | str | None
     lo: np.ndarray
     hi: np.ndarray
     labels: list[str]  #: one human-readable name per row ("torque at 'panda_joint2' [N·m]")
+    G_f: np.ndarray | None = None
 
-    def evaluate(self, qdd: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """``G_q q̈ + G_u u`` at a candidate answer."""
-        terms = [x if isinstance(G, str) else G @ x for G, x in ((self.G_q, qdd), (self.G_u, u)) if G is not None]
-        return terms[0] if len(terms) == 1 else terms[0] + terms[1]
+    def evaluate(self, qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None = None) -> np.ndarray:
+        """``G_q q̈ + G_u u + G_f f`` at a candidate answer."""
+        terms = [x if isinstance(G, str) else G @ x
+                 for G, x in ((self.G_q, qdd), (self.G_u, u), (self.G_f, f)) if G is not None]
+        out = terms[0]
+        for term in terms[1:]:
+            out = out + term
+        return out
 
 
 class Constraint:

@@ -59,6 +59,8 @@ class Task:
     """
 
     dim: int
+    #: True for tasks whose rows act on contact forces instead of accelerations.
+    acts_on_forces = False
 
     def __init__(self, name: str, dim: int, kp, kd=None, weight: float | None = None) -> None:
         if weight is not None and not (np.isfinite(weight) and weight > 0):

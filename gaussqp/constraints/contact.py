@@ -1,0 +1,67 @@
+"""Contacts with a rigid surface whose force is an unknown of the problem (hybrid control).
+
+The robot's frame touches the plane with unit normal ``n`` (pointing towards the robot). Sliding
+(frictionless): one row ``nᵀ J q̈ = −nᵀ J̇ q̇`` and a normal force ``f_n`` (the plane pushes the
+frame along ``n`` with ``f_n``; the robot presses with ``f_n``). Sticking: three rows (the point
+does not move) and a force ``f`` in world axes, kept in the friction pyramid
+``|t_i · f| ≤ μ n · f`` and ``n · f ≥ f_min`` by :meth:`SurfaceContact.rows`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ScenarioError
+from ..linalg import as_vector
+from ..robot import Robot, RobotState
+from .base import Constraint, Rows
+from .closure import ClosureEquation
+
+
+class SurfaceContact(Constraint):
+    """A point contact of ``frame`` with a plane of normal ``normal`` (sliding or sticking)."""
+
+    def __init__(self, frame: str, normal, sliding: bool = True, mu: float | None = None,
+                 min_normal_force: float = 0.0, name: str | None = None) -> None:
+        n = as_vector(normal, 3, "contact normal")
+        if np.linalg.norm(n) < 1e-9:
+            raise ScenarioError("contact normal must be non-zero")
+        self.normal = n / np.linalg.norm(n)
+        if not sliding and (mu is None or mu < 0):
+            raise ScenarioError("a sticking contact needs a friction coefficient mu >= 0")
+        self.frame, self.sliding, self.mu, self.f_min = frame, sliding, mu, float(min_normal_force)
+        self.name = name or f"contact {frame}"
+        t1 = np.cross(self.normal, [1.0, 0.0, 0.0])
+        if np.linalg.norm(t1) < 1e-6:
+            t1 = np.cross(self.normal, [0.0, 1.0, 0.0])
+        t1 /= np.linalg.norm(t1)
+        self.tangents = (t1, np.cross(self.normal, t1))
+        self.size = 1 if sliding else 3
+
+    def bind(self, robot: Robot) -> None:
+        self._fid = robot.frame_id(self.frame)
+
+    def equation(self, state: RobotState) -> ClosureEquation:
+        robot = state.robot
+        J = robot.frame_jacobian(self._fid)[:3]
+        drift = robot.frame_drift(self._fid)[:3]
+        if self.sliding:
+            return ClosureEquation(self.normal[None, :] @ J, -np.array([self.normal @ drift]), self.name)
+        return ClosureEquation(J, -drift, self.name)
+
+    def force_rows(self, offset: int, n_forces: int) -> Rows:
+        """Friction pyramid and minimum normal force on this contact's block of the stacked forces."""
+        n, (t1, t2) = self.normal, self.tangents
+        if self.sliding:
+            G = np.zeros((1, n_forces))
+            G[0, offset] = 1.0
+            return Rows(None, None, np.array([self.f_min]), np.array([np.inf]), [f"normal force of {self.name} [N]"],
+                        G_f=G)
+        mu = self.mu
+        blocks = [n] + [t - mu * n for t in (t1, t2)] + [-t - mu * n for t in (t1, t2)]
+        G = np.zeros((5, n_forces))
+        G[:, offset:offset + 3] = np.array(blocks)
+        lo = np.array([self.f_min, -np.inf, -np.inf, -np.inf, -np.inf])
+        hi = np.array([np.inf, 0.0, 0.0, 0.0, 0.0])
+        labels = [f"normal force of {self.name} [N]"] + [f"friction pyramid of {self.name} (μ = {mu:g}) [N]"] * 4
+        return Rows(None, None, lo, hi, labels, G_f=G)

@@ -1,0 +1,47 @@
+"""A desired contact force as a task (hybrid control): ``f_n = F_d(t)`` on a contact's force.
+
+The paper's hybrid law (41) adds ``J_φᵀ F_d`` to ``u1``, which Theorem 3 then projects out of
+every direction the constraint blocks: on a rigid surface it exerts no force at all. Here the
+force is an unknown of the problem (``M q̈ = D u + F + J_cᵀ f``, ``J_c q̈ = −J̇_c q̇``) and
+``f_n = F_d`` is a hard row on it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..constraints.contact import SurfaceContact
+from ..errors import ScenarioError
+from ..robot import Robot, RobotState
+from .base import Task, TaskEquation, as_trajectory
+
+
+class ContactForceTask(Task):
+    """Press with normal force ``force(t)`` [N] at ``contact`` (a :class:`SurfaceContact`)."""
+
+    acts_on_forces = True
+
+    def __init__(self, contact: SurfaceContact, force, name: str | None = None) -> None:
+        super().__init__(name or f"{contact.name} force", 1, 0.0, 0.0)
+        self.contact = contact
+        self.trajectory = as_trajectory(force, 1, self.name)
+
+    def bind(self, robot: Robot) -> None:
+        """Checked by the controller, which places the contact in its stack of forces."""
+
+    def place(self, offset: int, n_forces: int) -> None:
+        """Select this contact's normal force in the controller's stack of forces."""
+        self._A = np.zeros((1, n_forces))
+        if self.contact.sliding:
+            self._A[0, offset] = 1.0
+        else:
+            self._A[0, offset:offset + 3] = self.contact.normal
+
+    def evaluate(self, state: RobotState, t: float) -> TaskEquation:
+        if not hasattr(self, "_A"):
+            raise ScenarioError(f"task {self.name!r}: its contact is not among the controller's contacts")
+        s = self.trajectory(t)
+        measured = np.full(1, np.nan) if state.external_force is None else \
+            np.array([-self.contact.normal @ state.external_force])
+        # the plane pushes with f_n along n, the robot presses with F_C = −f_n n: f_n = −n · F_C
+        return TaskEquation(self._A, s.pos, measured, s.pos, s.pos - measured, s.vel)
