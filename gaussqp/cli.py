@@ -1,5 +1,5 @@
 """The ``gaussqp`` command: ``reproduce`` (the paper's evaluation, Example 1), ``run`` (a scenario
-file) and ``bench`` (tick cost, QP backends)."""
+file), ``view`` (Meshcat scenes) and ``bench`` (tick cost, QP backends)."""
 
 from __future__ import annotations
 
@@ -89,6 +89,29 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _view(args: argparse.Namespace) -> int:
+    import time
+
+    from . import demos
+
+    scene, result = demos.build(args.name, duration=args.duration)
+    print(f"{args.name}: {result.t[-1] + result.meta['control_dt']:g} s simulated; RMS "
+          + ", ".join(f"{k} {v:.3g}" for k, v in result.rms_errors.items()))
+    try:
+        if args.html:
+            Path(args.html).parent.mkdir(parents=True, exist_ok=True)
+            Path(args.html).write_text(scene.html())
+            print(f"wrote {args.html} (open it in a browser; the motion plays on load)")
+            return 0
+        print(f"live viewer: {scene.url()}  (Ctrl-C to stop)")
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        return 0
+    finally:
+        scene.close()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gaussqp", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -107,6 +130,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--save", metavar="NPZ", help="write the logs (t, q, v, u, task positions)")
     run.add_argument("--no-progress", action="store_true")
     run.set_defaults(func=_run)
+    view = sub.add_parser("view", help="simulate and watch a scene in Meshcat (live, or --html PAGE)")
+    view.add_argument("name", choices=["figure-eight", "muscle-arm", "five-bar", "wall"])
+    view.add_argument("--html", metavar="PATH", help="write a standalone animated page instead of serving it")
+    view.add_argument("--duration", type=float, default=4.0)
+    view.set_defaults(func=_view)
     ben = sub.add_parser("bench", help="benchmarks")
     ben.add_argument("what", choices=["tick", "solvers"])
     ben.add_argument("--plot", metavar="PNG", help="solvers: write a bar chart")

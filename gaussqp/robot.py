@@ -135,6 +135,8 @@ class Robot:
             if len(actuator_names) != self.nu:
                 raise ScenarioError(f"robot {name!r}: {len(actuator_names)} actuator names for {self.nu} actuators")
             self.actuator_names = list(actuator_names)
+        #: For drawing muscles: name → (origin frame, origin xyz, insertion frame, insertion xyz).
+        self.muscle_paths: dict[str, list] = {}
         #: Pairs of frames whose origins the mechanism keeps together (closed kinematic chains).
         self.loop_closures: list[tuple[str, str]] = []
         self._frame_ids: dict[str, int] = {}
@@ -334,7 +336,13 @@ def _load_urdf(path: Path, name: str) -> Robot:
     elif "actuated" in spec:
         idx = [model.idx_vs[model.getJointId(j)] for j in spec["actuated"]]
         kw.update(D=np.eye(model.nv)[:, idx], u_max=model.effortLimit[idx], actuator_names=spec["actuated"])
-    robot = Robot(model, name, **kw)
+    try:
+        visual = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.VISUAL)
+    except Exception:  # meshes the URDF names but that are not on this machine: no visuals
+        visual = None
+    robot = Robot(model, name, visual_model=visual, **kw)
+    attachments = spec.get("attachments", {})
+    robot.muscle_paths = {m: attachments[m] for m in kw.get("actuator_names", []) if m in attachments}
     for a, b in spec.get("loop_closures", []):
         robot.frame_id(a), robot.frame_id(b)
         robot.loop_closures.append((a, b))

@@ -9,23 +9,23 @@
   <link name="left_proximal">
     <inertial><origin xyz="0.125 0 0"/><mass value="0.3"/>
       <inertia ixx="1e-5" ixy="0" ixz="0" iyy="0.0015625" iyz="0" izz="0.0015625"/></inertial>
-    <visual><origin xyz="0.125 0 0" rpy="0 1.5708 0"/><geometry><cylinder radius="0.01" length="0.25"/></geometry></visual>
+    <visual><origin xyz="0.125 0 0" rpy="0 1.5708 0"/><geometry><cylinder radius="0.01" length="0.25"/></geometry><material name="gaussqp_orange"><color rgba="0.95 0.55 0.1 1"/></material></visual>
   </link>
   <link name="left_distal">
     <inertial><origin xyz="0.15 0 0"/><mass value="0.2"/>
       <inertia ixx="1e-5" ixy="0" ixz="0" iyy="0.0015" iyz="0" izz="0.0015"/></inertial>
-    <visual><origin xyz="0.15 0 0" rpy="0 1.5708 0"/><geometry><cylinder radius="0.008" length="0.3"/></geometry></visual>
+    <visual><origin xyz="0.15 0 0" rpy="0 1.5708 0"/><geometry><cylinder radius="0.008" length="0.3"/></geometry><material name="gaussqp_orange"><color rgba="0.95 0.55 0.1 1"/></material></visual>
   </link>
   <link name="left_tip"/>
   <link name="right_proximal">
     <inertial><origin xyz="0.125 0 0"/><mass value="0.3"/>
       <inertia ixx="1e-5" ixy="0" ixz="0" iyy="0.0015625" iyz="0" izz="0.0015625"/></inertial>
-    <visual><origin xyz="0.125 0 0" rpy="0 1.5708 0"/><geometry><cylinder radius="0.01" length="0.25"/></geometry></visual>
+    <visual><origin xyz="0.125 0 0" rpy="0 1.5708 0"/><geometry><cylinder radius="0.01" length="0.25"/></geometry><material name="gaussqp_orange"><color rgba="0.95 0.55 0.1 1"/></material></visual>
   </link>
   <link name="right_distal">
     <inertial><origin xyz="0.15 0 0"/><mass value="0.2"/>
       <inertia ixx="1e-5" ixy="0" ixz="0" iyy="0.0015" iyz="0" izz="0.0015"/></inertial>
-    <visual><origin xyz="0.15 0 0" rpy="0 1.5708 0"/><geometry><cylinder radius="0.008" length="0.3"/></geometry></visual>
+    <visual><origin xyz="0.15 0 0" rpy="0 1.5708 0"/><geometry><cylinder radius="0.008" length="0.3"/></geometry><material name="gaussqp_orange"><color rgba="0.95 0.55 0.1 1"/></material></visual>
   </link>
   <link name="right_tip"/>
   <joint name="left_base" type="revolute">

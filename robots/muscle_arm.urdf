@@ -11,7 +11,7 @@
       <mass value="1.5"/>
       <inertia ixx="0.0005" ixy="0" ixz="0" iyy="0.01125" iyz="0" izz="0.01125"/>
     </inertial>
-    <visual><origin xyz="0.15 0 0" rpy="0 1.5708 0"/><geometry><cylinder radius="0.025" length="0.3"/></geometry></visual>
+    <visual><origin xyz="0.15 0 0" rpy="0 1.5708 0"/><geometry><cylinder radius="0.025" length="0.3"/></geometry><material name="gaussqp_orange"><color rgba="0.95 0.55 0.1 1"/></material></visual>
   </link>
   <link name="forearm">
     <inertial>
@@ -19,7 +19,7 @@
       <mass value="1.0"/>
       <inertia ixx="0.0003" ixy="0" ixz="0" iyy="0.0075" iyz="0" izz="0.0075"/>
     </inertial>
-    <visual><origin xyz="0.15 0 0" rpy="0 1.5708 0"/><geometry><cylinder radius="0.02" length="0.3"/></geometry></visual>
+    <visual><origin xyz="0.15 0 0" rpy="0 1.5708 0"/><geometry><cylinder radius="0.02" length="0.3"/></geometry><material name="gaussqp_orange"><color rgba="0.95 0.55 0.1 1"/></material></visual>
   </link>
   <link name="hand"/>
   <joint name="shoulder" type="revolute">

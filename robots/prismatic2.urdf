@@ -11,7 +11,7 @@
       <mass value="2.0"/>
       <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>
     </inertial>
-    <visual><geometry><box size="0.2 0.1 0.05"/></geometry></visual>
+    <visual><geometry><box size="0.2 0.1 0.05"/></geometry><material name="gaussqp_orange"><color rgba="0.95 0.55 0.1 1"/></material></visual>
   </link>
   <link name="link2">
     <inertial>
@@ -19,7 +19,7 @@
       <mass value="1.0"/>
       <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>
     </inertial>
-    <visual><geometry><box size="0.1 0.08 0.05"/></geometry></visual>
+    <visual><geometry><box size="0.1 0.08 0.05"/></geometry><material name="gaussqp_orange"><color rgba="0.95 0.55 0.1 1"/></material></visual>
   </link>
   <link name="end_effector"/>
   <joint name="joint1" type="prismatic">

@@ -22,8 +22,10 @@ def test_readme_example_runs(capsys):
     ("closed_form_muscles.py", [], "N = I"),
     ("figure_eight.py", ["--period", "1"], "N = I"),
     ("muscle_arm.py", [], "closed loop"),
+    ("meshcat_views.py", ["--duration", "0.2"], "five-bar"),
 ])
-def test_example_scripts(script, args, expect, monkeypatch, capsys):
+def test_example_scripts(script, args, expect, monkeypatch, capsys, tmp_path):
+    monkeypatch.chdir(tmp_path)  # examples that write files write them here
     monkeypatch.setattr(sys, "argv", [script, *args])
     runpy.run_path(str(ROOT / "examples" / script), run_name="__main__")
     assert expect in capsys.readouterr().out

@@ -1,0 +1,46 @@
+"""The Meshcat visual examples: the figure-eight on the Panda, the muscle arm (colour = activation),
+the five-bar closed chain, and the hand sliding on a wall while pressing (force arrow).
+
+Run: python examples/meshcat_views.py [--out DIR]      # writes one standalone animated page each
+     python examples/meshcat_views.py --live wall      # serves one scene in meshcat's own viewer
+(the same as ``gaussqp view NAME [--html PATH]``)
+"""
+
+import argparse
+import time
+from pathlib import Path
+
+from gaussqp import demos
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", default="gaussqp-views", help="folder for the HTML pages")
+    parser.add_argument("--live", choices=sorted(demos.DEMOS), help="serve this scene live instead")
+    parser.add_argument("--duration", type=float, default=4.0)
+    args = parser.parse_args()
+    if args.live:
+        scene, _ = demos.build(args.live, duration=args.duration)
+        print(f"open {scene.url()} — Ctrl-C to stop")
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            scene.close()
+        return
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for name in demos.DEMOS:
+        scene, result = demos.build(name, duration=args.duration)
+        try:
+            page = out / f"{name}.html"
+            page.write_text(scene.html())
+            print(f"{name:<13} RMS {', '.join(f'{k} {v:.3g}' for k, v in result.rms_errors.items()):<28} → {page}")
+        finally:
+            scene.close()
+
+
+if __name__ == "__main__":
+    main()

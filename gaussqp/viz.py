@@ -1,0 +1,166 @@
+"""Meshcat views of simulations: live in meshcat's own server, or as a standalone HTML page with
+the motion animated (``meshcat.Visualizer.static_html`` keeps the animation).
+
+A :class:`MeshcatScene` draws one robot (its URDF visuals through Pinocchio's
+``MeshcatVisualizer``) and overlays; :meth:`MeshcatScene.animate` turns a
+:class:`~gaussqp.sim.SimulationResult` into a meshcat animation. Overlays: the target path
+(a line), muscles (cylinders between their attachment points whose colour shows activation —
+recorded as one coloured copy per activation level, switched by visibility, since a page's
+animation can only key transforms and visibility reliably), and a force arrow.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import ScenarioError
+from .robot import Robot
+from .sim import SimulationResult
+
+FPS = 25
+ACTIVATION_COLOURS = [0x3060ff, 0x40c0ff, 0xf0f040, 0xff9020, 0xff2020]  # low → high
+
+
+def activation_level(force: float, f_max: float) -> int:
+    """Index into :data:`ACTIVATION_COLOURS` for a muscle force (0 = relaxed, last = ≥ f_max)."""
+    act = float(np.clip(force / f_max, 0.0, 1.0)) if f_max > 0 else 0.0
+    return min(int(act * len(ACTIVATION_COLOURS)), len(ACTIVATION_COLOURS) - 1)
+
+
+def _segment_transform(a: np.ndarray, b: np.ndarray, radius_scale: float = 1.0) -> np.ndarray:
+    """Homogeneous transform mapping meshcat's unit cylinder (axis +Y, height 1) onto segment a–b."""
+    d = b - a
+    length = max(float(np.linalg.norm(d)), 1e-9)
+    y = d / length
+    x = np.cross(y, [0.0, 0.0, 1.0])
+    if np.linalg.norm(x) < 1e-6:
+        x = np.cross(y, [1.0, 0.0, 0.0])
+    x /= np.linalg.norm(x)
+    z = np.cross(x, y)
+    T = np.eye(4)
+    T[:3, :3] = np.column_stack([x * radius_scale, y * length, z * radius_scale])
+    T[:3, 3] = 0.5 * (a + b)
+    return T
+
+
+class MeshcatScene:
+    """One robot in a meshcat visualizer (a new server, or the ``vis`` given)."""
+
+    def __init__(self, robot: Robot, vis=None) -> None:
+        import meshcat
+        from pinocchio.visualize import MeshcatVisualizer
+
+        if robot.visual_model is None or robot.visual_model.ngeoms == 0:
+            raise ScenarioError(f"robot {robot.name!r} has no visual geometry to draw")
+        self.robot = robot
+        self.vis = meshcat.Visualizer() if vis is None else vis
+        self._pin = MeshcatVisualizer(robot.model, robot.visual_model, robot.visual_model)
+        self._pin.initViewer(viewer=self.vis)
+        self._pin.loadViewerModel(rootNodeName="robot")
+        self._overlays: list = []
+
+    # -- overlays ------------------------------------------------------------------------------
+    def path(self, points: np.ndarray, name: str = "target", colour: int = 0x101010) -> None:
+        """A static polyline (e.g. the desired hand path)."""
+        import meshcat.geometry as g
+
+        pts = np.asarray(points, dtype=float).T.astype(np.float32)
+        self.vis[f"overlays/{name}"].set_object(g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=colour)))
+
+    def muscles(self, forces: np.ndarray, f_max: float) -> None:
+        """Draw the robot's muscles (``robot.muscle_paths``) with their logged forces (ticks × muscles)."""
+        if not self.robot.muscle_paths:
+            raise ScenarioError(f"robot {self.robot.name!r} has no muscle attachment points to draw")
+        import meshcat.geometry as g
+
+        names = list(self.robot.muscle_paths)
+        for name in names:
+            for level, colour in enumerate(ACTIVATION_COLOURS):
+                self.vis[f"overlays/muscles/{name}/{level}"].set_object(
+                    g.Cylinder(1.0, 0.006), g.MeshLambertMaterial(color=colour))
+        self._overlays.append(("muscles", names, np.asarray(forces), float(f_max)))
+
+    def arrow(self, frame: str, vectors: np.ndarray, scale: float = 0.01, name: str = "force") -> None:
+        """An arrow at ``frame`` along logged vectors (ticks × 3), ``scale`` metres per unit."""
+        import meshcat.geometry as g
+
+        self.vis[f"overlays/{name}"].set_object(g.Cylinder(1.0, 0.008), g.MeshLambertMaterial(color=0xd01010))
+        self._overlays.append(("arrow", self.robot.frame_id(frame), np.asarray(vectors), scale, name))
+
+    # -- poses and animation -------------------------------------------------------------------
+    def _place_overlays(self, frame, data: pin.Data, k: int, live: bool = False) -> None:
+        """Place the overlays for tick ``k`` in an animation ``frame`` (or, ``live``, in the scene)."""
+
+        def visible(node, flag: bool) -> None:
+            node.set_property("visible", flag) if live else node.set_property("visible", "boolean", flag)
+
+        for overlay in self._overlays:
+            if overlay[0] == "muscles":
+                _, names, forces, f_max = overlay
+                for i, name in enumerate(names):
+                    fo, po, fi, pi = self.robot.muscle_paths[name]
+                    a = data.oMf[self.robot.frame_id(fo)].act(np.asarray(po, float))
+                    b = data.oMf[self.robot.frame_id(fi)].act(np.asarray(pi, float))
+                    level = activation_level(forces[k, i], f_max)
+                    T = _segment_transform(a, b, 1.0 + 0.5 * level)
+                    for lv in range(len(ACTIVATION_COLOURS)):
+                        node = frame[f"overlays/muscles/{name}/{lv}"]
+                        node.set_transform(T)
+                        visible(node, lv == level)
+            else:
+                _, fid, vectors, scale, name = overlay
+                p = data.oMf[fid].translation
+                frame[f"overlays/{name}"].set_transform(_segment_transform(p, p + scale * vectors[k]))
+
+    def animate(self, result: SimulationResult, fps: int = FPS) -> int:
+        """Record ``result`` (the robot's part of its configuration) as the page's animation; frames."""
+        import meshcat.animation as ma
+
+        robot = self.robot
+        anim = ma.Animation(default_framerate=fps)
+        data, gdata = robot.model.createData(), robot.visual_model.createData()
+        dt = float(result.t[1] - result.t[0]) if result.t.size > 1 else 1.0
+        step = max(1, int(round(1.0 / (fps * dt))))
+        nodes = [(self._pin.getViewerNodeName(obj, pin.GeometryType.VISUAL), gid)
+                 for gid, obj in enumerate(robot.visual_model.geometryObjects)]
+        for n, k in enumerate(range(0, result.t.size, step)):
+            q = result.q[k, :robot.nq]
+            pin.framesForwardKinematics(robot.model, data, q)
+            pin.updateGeometryPlacements(robot.model, data, robot.visual_model, gdata)
+            with anim.at_frame(self.vis, n) as frame:
+                for node, gid in nodes:
+                    obj = robot.visual_model.geometryObjects[gid]
+                    T = gdata.oMg[gid].homogeneous.copy()
+                    T[:3, :3] = T[:3, :3] * np.asarray(obj.meshScale)
+                    frame[node].set_transform(T)
+                self._place_overlays(frame, data, k)
+        self.display(result.q[0])  # the page's still pose (before the animation plays) is the start
+        pin.framesForwardKinematics(robot.model, data, result.q[0, :robot.nq])
+        self._place_overlays(self.vis, data, 0, live=True)
+        self.vis.set_animation(anim, play=True, repetitions=0)
+        return n + 1
+
+    def camera(self, position) -> None:
+        """Put the camera at world ``position`` (it looks at the origin). meshcat 0.3.2's camera
+        helpers fail; the camera node sits in a y-up frame, hence the axis swap."""
+        x, y, z = (float(c) for c in position)
+        self.vis["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
+
+    def display(self, q: np.ndarray) -> None:
+        """Show one configuration (live)."""
+        self._pin.display(q[:self.robot.nq])
+
+    def html(self) -> str:
+        """The standalone page (scene, meshes and animation embedded)."""
+        return self.vis.static_html()
+
+    def url(self) -> str:
+        return self.vis.url()
+
+    def close(self) -> None:
+        """Stop the meshcat server this scene started (meshcat 0.3.2's own close() fails)."""
+        proc = getattr(getattr(self.vis, "window", None), "server_proc", None)
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+            proc.wait()

@@ -1,0 +1,76 @@
+"""Meshcat views: pages are written with the animation, and a real browser draws the robot."""
+
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from gaussqp import demos, viz
+from gaussqp.cli import main
+
+
+def chromium() -> str | None:
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        if shutil.which(name):
+            return shutil.which(name)
+    return None
+
+
+@pytest.fixture(scope="module")
+def five_bar_page(tmp_path_factory):
+    path = tmp_path_factory.mktemp("views") / "five_bar.html"
+    assert main(["view", "five-bar", "--html", str(path), "--duration", "1"]) == 0
+    return path
+
+
+def test_page_is_standalone_and_animated(five_bar_page):
+    text = five_bar_page.read_text()
+    assert text.startswith("<!DOCTYPE html>") or "<html" in text[:200]
+    assert "set_animation" in text or "animation" in text
+    assert "http://" not in text.replace("http://www.w3.org", "")  # nothing fetched from a server
+
+
+def test_muscle_view_colours_follow_activation():
+    scene, result = demos.build("muscle-arm", duration=0.5)
+    try:
+        assert [o[1] for o in scene._overlays if o[0] == "muscles"][0] == scene.robot.actuator_names
+        assert result.u.min() >= -1e-9  # the drawn forces are pulling forces
+        levels = [viz.activation_level(f, 100.0) for f in (0.0, 10.0, 30.0, 50.0, 70.0, 99.0, 500.0)]
+        assert levels == sorted(levels) and levels[0] == 0 and levels[-1] == len(viz.ACTIVATION_COLOURS) - 1
+    finally:
+        scene.close()
+
+
+def test_unknown_view():
+    with pytest.raises(SystemExit):
+        main(["view", "kitchen"])
+
+
+def orange_pixels(png) -> int:
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(png)[..., :3]
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return int(np.count_nonzero((r > 0.75) & (g > 0.35) & (g < 0.75) & (b < 0.35)))
+
+
+def test_browser_draws_the_robot(five_bar_page, tmp_path):
+    """Headless Chromium renders the page; the five-bar's orange links must be on the screenshot
+    (a blank or error page has none). .ci/run installs Chromium from Debian."""
+    browser = chromium()
+    if browser is None:
+        pytest.skip("no Chromium on this machine (.ci/run installs Debian's chromium; apt-get install chromium)")
+    shot = tmp_path / "five_bar.png"
+    cmd = [browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           f"--user-data-dir={tmp_path / 'profile'}", f"--screenshot={shot}", "--window-size=1024,768",
+           five_bar_page.as_uri()]
+    subprocess.run(cmd, check=True, timeout=120, capture_output=True)
+    assert orange_pixels(shot) > 1000
+    blank = tmp_path / "blank.html"
+    blank.write_text("<html><body style='background:#3050a0'></body></html>")
+    shot_blank = tmp_path / "blank.png"
+    subprocess.run(cmd[:-3] + [f"--screenshot={shot_blank}", "--window-size=1024,768", blank.as_uri()],
+                   check=True, timeout=120, capture_output=True)
+    assert orange_pixels(shot_blank) == 0
