@@ -5,9 +5,11 @@ robotic systems* (2005): ``u = u1 + L (A M⁻¹ D L)⁺ (b − A M⁻¹ (F + D u
 """
 
 from .closed_form import Solution, TaskResidualWarning, closed_form
+from .constraints import JointLimits, LinearInequality, LoopClosure, SurfaceContact, TorqueBounds
 from .controller import Command, Controller
 from .errors import (
     GaussQPError,
+    InfeasibleProblemError,
     InfeasibleTaskError,
     MetricError,
     NonFiniteError,
@@ -16,11 +18,13 @@ from .errors import (
     UnknownFrameError,
     UnknownRobotError,
 )
+from .environment import Surface
 from .joint_laws import GravityCompensation, JointLaw, RestPosture, paper_joint_law
 from .metrics import Metric, as_metric, torque_limited
 from .robot import Robot, RobotState, load_robot
+from .scenario import load_scenario
 from .sim import SimulationResult, simulate
-from .tasks import FramePoseTask, FramePositionTask, JointTrajectoryTask, Task
+from .tasks import ContactForceTask, FramePoseTask, FramePositionTask, ImpedanceTask, JointTrajectoryTask, Task
 from .trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory, figure_eight
 
 __version__ = "0.1.0"
@@ -28,12 +32,14 @@ __version__ = "0.1.0"
 __all__ = [
     "closed_form", "Solution", "TaskResidualWarning",
     "Controller", "Command",
+    "TorqueBounds", "JointLimits", "LinearInequality", "LoopClosure", "SurfaceContact", "Surface",
+    "InfeasibleProblemError", "load_scenario",
     "GaussQPError", "InfeasibleTaskError", "MetricError", "NonFiniteError", "ScenarioError", "ShapeError",
     "UnknownFrameError", "UnknownRobotError",
     "JointLaw", "GravityCompensation", "RestPosture", "paper_joint_law",
     "Metric", "as_metric", "torque_limited",
     "Robot", "RobotState", "load_robot",
     "simulate", "SimulationResult",
-    "Task", "JointTrajectoryTask", "FramePositionTask", "FramePoseTask",
+    "Task", "JointTrajectoryTask", "FramePositionTask", "FramePoseTask", "ImpedanceTask", "ContactForceTask",
     "Trajectory", "Constant", "Sinusoid", "MinimumJerk", "FigureEight", "figure_eight",
 ]

@@ -13,7 +13,7 @@ from . import solvers
 from .closed_form import RESIDUAL_TOL
 from .closed_form import solve as theorem3
 from .constraints import Constraint, LoopClosure, Rows, SurfaceContact
-from .errors import InfeasibleTaskError, NonFiniteError, ScenarioError
+from .errors import InfeasibleProblemError, InfeasibleTaskError, NonFiniteError, ScenarioError
 from .joint_laws import JointLaw
 from .linalg import RCOND, all_finite, as_vector
 from .metrics import MetricLike, as_metric
@@ -60,7 +60,7 @@ class Controller:
         name (``"daqp"``, ``"quadprog"``, ``"proxqp"``, ``"osqp"``, ``"clarabel"`` through
         qpsolvers; ``"proxsuite"`` native and warm-started; ``"daqp-native"``), which always
         solves the QP. ``qp_backend`` is the one ``"auto"`` falls back to.
-    on_infeasible: ``"raise"`` an :class:`~gaussqp.qp.InfeasibleProblemError` naming the
+    on_infeasible: ``"raise"`` an :class:`~gaussqp.InfeasibleProblemError` naming the
         conflicting tasks and bounds, or ``"relax"`` the hard tasks into soft ones of weight
         :data:`~gaussqp.qp.RELAX_WEIGHT` and return the best bounded answer with its residuals.
     contacts: surface contacts whose forces are unknowns of the problem
@@ -231,7 +231,7 @@ class Controller:
                                      again.iterations, relaxed=True, forces=f)
             res = again
         message = qpmod.explain(found, culprits, res.status, self._backend.name)
-        raise qpmod.InfeasibleProblemError(f"at t = {t:g}: {message}", found, res.status)
+        raise InfeasibleProblemError(f"at t = {t:g}: {message}", found, res.status)
 
     # -- helpers -------------------------------------------------------------------------------
     def _command(self, u, qdd, residuals, eqs, rank, start, path, iterations=None, relaxed=False,

@@ -48,5 +48,18 @@ class InfeasibleTaskError(GaussQPError):
         self.residual = residual
 
 
+class InfeasibleProblemError(GaussQPError):
+    """The hard tasks cannot be met within the inequalities (or the solver gave up).
+
+    ``violations`` lists, for the unbounded (closed-form) answer, each violated row:
+    ``(label, value, lo, hi, tasks)`` with the hard tasks that alone already violate it.
+    """
+
+    def __init__(self, message: str, violations: list, status: str = "") -> None:
+        super().__init__(message)
+        self.violations = violations
+        self.status = status
+
+
 class ScenarioError(GaussQPError, ValueError):
     """A scenario or command-line request that cannot be carried out."""

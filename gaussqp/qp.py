@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .constraints import ClosureEquation, Rows
-from .errors import GaussQPError, ScenarioError
+from .errors import InfeasibleProblemError, ScenarioError
 from .linalg import RCOND, SPDSolver, pinv_solve
 from .tasks import TaskEquation
 
@@ -38,19 +38,6 @@ FEASIBILITY_TOL = 1e-7
 CLOSURE_RCOND = 1e-9
 #: Weight given to hard tasks by ``on_infeasible="relax"`` (relative to the ‖z‖² effort term).
 RELAX_WEIGHT = 1e6
-
-
-class InfeasibleProblemError(GaussQPError):
-    """The hard tasks cannot be met within the inequalities (or the solver gave up).
-
-    ``violations`` lists, for the unbounded (closed-form) answer, each violated row:
-    ``(label, value, lo, hi, tasks)`` with the hard tasks that alone already violate it.
-    """
-
-    def __init__(self, message: str, violations: list, status: str = "") -> None:
-        super().__init__(message)
-        self.violations = violations
-        self.status = status
 
 
 @dataclass

@@ -132,5 +132,6 @@ def test_bad_scenarios(panda):
 
 def test_all_errors_derive_from_base():
     for cls in (gaussqp.UnknownRobotError, gaussqp.UnknownFrameError, gaussqp.ShapeError, gaussqp.NonFiniteError,
-                gaussqp.MetricError, gaussqp.InfeasibleTaskError, gaussqp.ScenarioError):
+                gaussqp.MetricError, gaussqp.InfeasibleTaskError, gaussqp.InfeasibleProblemError,
+                gaussqp.ScenarioError):
         assert issubclass(cls, gaussqp.GaussQPError)
