@@ -103,11 +103,12 @@ class Controller:
         self.solver, self.on_infeasible = solver, on_infeasible
         self._backend = None if solver == "closed-form" else solvers.backend(qp_backend if solver == "auto" else solver)
         self._hard = [t.weight is None and not t.acts_on_forces for t in self.tasks]
-        #: Loop closures of the robot (closed chains): their reaction forces are eliminated.
+        #: Equalities with reaction forces — the robot's loop closures, then the contacts; their
+        #: forces are eliminated from the problem (qp.project_closures) and stacked in this order.
         self.closures = [LoopClosure(a, b) for a, b in robot.loop_closures] + list(contacts or [])
         for closure in self.closures:
             closure.bind(robot)
-        sizes = [getattr(c, "size", 3) for c in self.closures]
+        sizes = [c.size for c in self.closures]
         offsets = dict(zip((id(c) for c in self.closures), np.cumsum([0] + sizes[:-1])))
         n_forces = int(sum(sizes))
         self._force_rows = [c.force_rows(int(offsets[id(c)]), n_forces) for c in contacts or []]

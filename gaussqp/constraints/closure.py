@@ -26,6 +26,8 @@ class ClosureEquation:
 class LoopClosure:
     """The origins of frames ``frame_a`` and ``frame_b`` coincide (a revolute or spherical loop joint)."""
 
+    size = 3  #: rows (and force components) it contributes
+
     def __init__(self, frame_a: str, frame_b: str) -> None:
         self.frame_a, self.frame_b = frame_a, frame_b
         self.name = f"loop {frame_a}–{frame_b}"
