@@ -18,7 +18,7 @@ from .errors import (
     UnknownFrameError,
     UnknownRobotError,
 )
-from .environment import Surface
+from .environment import Surface, Table
 from .joint_laws import GravityCompensation, JointLaw, RestPosture, paper_joint_law
 from .metrics import Metric, as_metric, torque_limited
 from .robot import Robot, RobotState, load_robot
@@ -32,7 +32,7 @@ __version__ = "0.1.0"
 __all__ = [
     "closed_form", "Solution", "TaskResidualWarning",
     "Controller", "Command",
-    "TorqueBounds", "JointLimits", "LinearInequality", "LoopClosure", "SurfaceContact", "Surface",
+    "TorqueBounds", "JointLimits", "LinearInequality", "LoopClosure", "SurfaceContact", "Surface", "Table",
     "InfeasibleProblemError", "load_scenario",
     "GaussQPError", "InfeasibleTaskError", "MetricError", "NonFiniteError", "ScenarioError", "ShapeError",
     "UnknownFrameError", "UnknownRobotError",

@@ -1,6 +1,15 @@
-"""Things the simulated robot touches: a rigid planar surface (a wall or a table).
+"""Things the simulated robot touches: rigid planes (a wall or a table).
 
-The surface is modelled inside Pinocchio's constraint dynamics, not with a penalty: the plant
+Two models, both inside Pinocchio's constraint dynamics (no penalty):
+
+* :class:`Table` — a unilateral point contact with Coulomb friction (Pinocchio's
+  ``PointContactConstraintModel`` with a friction coefficient, solved at velocity level by its
+  ADMM constraint solver every step): the hand presses, sticks, slides once the tangential force
+  reaches ``μ f_n``, and lifts off.
+* :class:`Surface` — a bilateral, frictionless plane for hybrid force/position control, where the
+  hand must slide freely while pressing.
+
+The :class:`Surface` is modelled inside Pinocchio's constraint dynamics, not with a penalty: the plant
 model gets a light carriage that slides on the plane (two prismatic joints along the plane's
 tangents), and the hand's contact point is closed onto the carriage by a point constraint. The
 hand can therefore slide freely along the plane while the plane holds it in the normal
@@ -10,6 +19,8 @@ and the carriage's 2 mg feel gravity (≈ 2e-5 N on the hand).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -72,3 +83,33 @@ class Surface:
         plant.loop_closures = list(robot.loop_closures) + [(frame, carriage)]
         plant.robot_part = robot
         return plant, plant.q_rest.copy()
+
+
+@dataclass
+class FrictionalContact:
+    """A unilateral point contact of ``frame`` with the plane through ``point`` with normal ``normal``."""
+
+    frame: str
+    point: np.ndarray
+    normal: np.ndarray
+    mu: float
+
+
+class Table:
+    """A plane the robot's frame presses on, lifts off and slides over with friction ``mu``."""
+
+    def __init__(self, point, normal=(0.0, 0.0, 1.0), mu: float = 0.5, name: str = "table") -> None:
+        self.point = as_vector(point, 3, "table point")
+        n = as_vector(normal, 3, "table normal")
+        if np.linalg.norm(n) < 1e-9 or not (np.isfinite(mu) and mu >= 0):
+            raise ScenarioError(f"table: need a non-zero normal and mu >= 0, got {normal} and {mu}")
+        self.normal, self.mu, self.name = n / np.linalg.norm(n), float(mu), name
+
+    def attach(self, robot: Robot, frame: str) -> Robot:
+        """A copy of ``robot`` (the plant) whose ``frame`` touches this table."""
+        robot.frame_id(frame)
+        plant = robot._copy()
+        plant.name = f"{robot.name} on {self.name}"
+        plant.frictional_contacts = list(robot.frictional_contacts) + [
+            FrictionalContact(frame, self.point, self.normal, self.mu)]
+        return plant

@@ -139,6 +139,8 @@ class Robot:
         self.muscle_paths: dict[str, list] = {}
         #: Pairs of frames whose origins the mechanism keeps together (closed kinematic chains).
         self.loop_closures: list[tuple[str, str]] = []
+        #: Unilateral frictional contacts the plant simulates (``environment.Table``).
+        self.frictional_contacts: list = []
         self._frame_ids: dict[str, int] = {}
         self._mirror_M = not _crba_fills_lower_triangle(model)
 
@@ -264,6 +266,7 @@ class Robot:
         other.data = other.model.createData()
         other._frame_ids = dict(self._frame_ids)
         other.loop_closures = list(self.loop_closures)
+        other.frictional_contacts = list(self.frictional_contacts)
         return other
 
     def __repr__(self) -> str:

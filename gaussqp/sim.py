@@ -3,7 +3,9 @@
 Plant dynamics: ``q̈ = aba(q, q̇, D u)`` (Pinocchio's articulated-body algorithm, with the
 plant model's rotor armature); a robot with loop closures (a closed chain) is simulated as one
 with Pinocchio 4's ``constraintDynamics`` (rigid 3-D point constraints, Baumgarte-stabilised,
-proximal solver), and its constraint forces and loop gaps are logged. The command is held constant between control ticks (zero-order
+proximal solver), and its constraint forces and loop gaps are logged; a robot on an
+``environment.Table`` (unilateral contacts with friction) is time-stepped at velocity level with
+Pinocchio's ADMM constraint solver. The command is held constant between control ticks (zero-order
 hold). Integrators: semi-implicit Euler (``v ← v + h q̈``, then ``q ← q ⊕ h v``) or classical
 RK4 on the tangent space. Task positions and targets are logged at the plant's true state:
 read from the controller's own task evaluation when it saw that state (no sensor noise, same
@@ -40,8 +42,8 @@ class SimulationResult:
     task_target: dict[str, np.ndarray]
     wall_s: float
     meta: dict = field(default_factory=dict)
-    constraint_forces: np.ndarray | None = None  #: plant's closure forces per tick (3 per closure)
-    closure_gap: np.ndarray | None = None  #: distance between each closure's two frames per tick [m]
+    constraint_forces: np.ndarray | None = None  #: plant's closure / contact forces on the robot per tick (3 each)
+    closure_gap: np.ndarray | None = None  #: per tick: each closure's frame distance, or each contact's gap [m]
 
     @property
     def rms_errors(self) -> dict[str, float]:
@@ -126,6 +128,100 @@ class _Plant:
                          for a, b in self._frames])
 
 
+    @property
+    def n_constraints(self) -> int:
+        return len(self.cms)
+
+
+class _FrictionalPlant:
+    """Unilateral point contacts with Coulomb friction, time-stepped at velocity level.
+
+    The free velocity ``v_f = v + h aba(q, v, τ)``; Pinocchio's ADMM solver then finds the contact
+    impulses ``p`` — in the friction cones, complementary with separation — for the Delassus
+    operator of the point contacts, and ``v⁺ = v_f + M⁻¹ Jᵀ p``. A contact whose point is above its
+    plane (gap ``φ > 0``) acts only if it would reach it within the step (``φ/h`` is added to its
+    normal velocity). Pinocchio expresses a point contact (velocity, impulse, the cone's axis z) in
+    the frame of its first joint's placement, ``J = −R₁ᵀ J_point``; that frame is re-oriented every
+    step so that its z is ``−n`` (z velocity = separation), and the force on the robot is ``−R₁ p / h``.
+    """
+
+    def __init__(self, robot: Robot) -> None:
+        if robot.loop_closures:
+            raise ScenarioError(f"plant {robot.name!r}: frictional contacts with loop closures are not supported")
+        self.robot, self.model, self.data = robot, robot.model, robot.model.createData()
+        self.contacts = robot.frictional_contacts
+        self._fids = [robot.frame_id(c.frame) for c in self.contacts]
+        self._solver = pin.ADMMConstraintSolver(3 * len(self.contacts))
+        self._settings = pin.ADMMSolverSettings()
+        self._settings.absolute_feasibility_tol = 1e-10
+        self._settings.absolute_complementarity_tol = 1e-10
+        self._settings.max_iterations = 500
+        self._forces = np.zeros(3 * len(self.contacts))
+
+    @property
+    def n_constraints(self) -> int:
+        return len(self.contacts)
+
+    def _constraints(self):
+        cms, cds, rotations = pin.StdVec_ConstraintModel(), pin.StdVec_ConstraintData(), []
+        for c, fid in zip(self.contacts, self._fids):
+            fr = self.model.frames[fid]
+            R_world = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), -c.normal).matrix()
+            R_local = self.data.oMi[fr.parentJoint].rotation.T @ R_world
+            pc = pin.PointContactConstraintModel(self.model, fr.parentJoint, pin.SE3(R_local, fr.placement.translation),
+                                                 0, pin.SE3(np.eye(3), c.point))
+            pc.setFriction(c.mu)
+            cm = pin.ConstraintModel(pc)
+            cms.append(cm)
+            cds.append(cm.createData())
+            rotations.append(R_world)
+        return cms, cds, rotations
+
+    def step(self, q, v, tau, h):
+        model, data = self.model, self.data
+        v_free = v + h * pin.aba(model, data, q, v, tau)
+        pin.crba(model, data, q)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        cms, cds, rotations = self._constraints()
+        blocks = []
+        for cm, cd in zip(cms, cds):
+            cm.calc(model, data, cd)
+            blocks.append(cm.jacobian(model, data, cd))
+        J = np.vstack(blocks)
+        g = J @ v_free
+        for i, c in enumerate(self.contacts):
+            g[3 * i + 2] += max(self._gap(i, c), 0.0) / h
+        chol = pin.ConstraintCholeskyDecomposition(model, data, cms, cds)
+        chol.compute(model, data, cms, cds, 1e-10)
+        result = pin.ADMMSolverResult()
+        if not self._solver.solve(chol.getDelassusOperatorCholeskyExpression(), g, cms, cds,
+                                  self._settings, result) or not result.converged:
+            raise NonFiniteError(f"plant {self.robot.name!r}: the contact solver (ADMM) did not converge "
+                                 f"({result.iterations} iterations)")
+        impulse = np.asarray(result.retrieveConstraintImpulses())
+        M = np.triu(data.M) + np.triu(data.M, 1).T
+        v_next = v_free + np.linalg.solve(M, J.T @ impulse)
+        self._forces = np.concatenate([-R @ impulse[3 * i:3 * i + 3] / h for i, R in enumerate(rotations)])
+        return pin.integrate(model, q, h * v_next), v_next
+
+    def _gap(self, i: int, c) -> float:
+        return float(c.normal @ (self.data.oMf[self._fids[i]].translation - c.point))
+
+    def forces(self) -> np.ndarray:
+        """Force of each contact on the robot's frame (world axes) over the last step."""
+        return self._forces.copy()
+
+    def gaps(self, q) -> np.ndarray:
+        """Signed distance of each contact point above its plane [m]."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return np.array([self._gap(i, c) for i, c in enumerate(self.contacts)])
+
+
+def _step_contacts(plant: _FrictionalPlant, q, v, tau, h):
+    return plant.step(q, v, tau, h)
+
+
 def _step_euler(plant: _Plant, q, v, tau, h):
     v = v + h * plant.acceleration(q, v, tau)
     return pin.integrate(plant.model, q, h * v), v
@@ -183,7 +279,13 @@ def simulate(
     if not (dt > 0 and duration > 0) or ratio < 1 or abs(ratio * dt - control_dt) > 1e-9 * control_dt:
         raise ScenarioError(f"need duration > 0, dt > 0 and control_dt a multiple of dt (got {duration}, {dt}, {control_dt})")
     step = _step_euler if integrator == "euler" else _step_rk4
-    dynamics = _Plant(plant)
+    if plant.frictional_contacts:
+        if integrator != "euler":
+            raise ScenarioError("frictional contacts are time-stepped at velocity level: use integrator='euler'")
+        dynamics = _FrictionalPlant(plant)
+        step = _step_contacts
+    else:
+        dynamics = _Plant(plant)
     model = plant.model
     q = plant.q_rest.copy() if q0 is None else as_vector(q0, plant.nq, "q0").copy()
     v = np.zeros(plant.nv) if v0 is None else as_vector(v0, plant.nv, "v0").copy()
@@ -192,9 +294,10 @@ def simulate(
     n_ticks = int(round(duration / control_dt))
     log_t, log_q, log_v, log_u = (np.empty(n_ticks), np.empty((n_ticks, plant.nq)),
                                   np.empty((n_ticks, plant.nv)), np.empty((n_ticks, plant.nu)))
-    closed = bool(dynamics.cms)
-    log_f = np.empty((n_ticks, 3 * len(dynamics.cms))) if closed else None
-    log_gap = np.empty((n_ticks, len(dynamics.cms))) if closed else None
+    closed = dynamics.n_constraints > 0
+    touching = body is not plant or bool(plant.frictional_contacts)  # the plant reports a contact force
+    log_f = np.empty((n_ticks, 3 * dynamics.n_constraints)) if closed else None
+    log_gap = np.empty((n_ticks, dynamics.n_constraints)) if closed else None
     ticks = range(n_ticks)
     if progress:
         from tqdm import tqdm
@@ -209,7 +312,7 @@ def simulate(
         q_body, v_body = (q, v) if body is plant else (q[:nq_c], v[:nv_c])
         q_meas = q_body if sq == 0 else pin.integrate(body.model, q_body, rng.normal(0.0, sq, nv_c))
         v_meas = v_body if sv == 0 else v_body + rng.normal(0.0, sv, nv_c)
-        if body is not plant and sensed is None:
+        if touching and sensed is None:
             sensed = np.zeros(3)  # nothing measured before the first step
         cmd = controller.compute(q_meas, v_meas, t, sensed)
         u = cmd.u
@@ -223,7 +326,7 @@ def simulate(
             q, v = step(dynamics, q, v, tau, dt)
         if closed:
             log_f[k] = dynamics.forces()
-            if body is not plant:
+            if touching:
                 sensed = -log_f[k, -3:]  # the surface pushes the hand with f; the hand pushes with −f
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
             raise NonFiniteError(f"plant state became non-finite at t = {t + control_dt:g} s "
