@@ -108,7 +108,7 @@ class Table:
     def attach(self, robot: Robot, frame: str) -> Robot:
         """A copy of ``robot`` (the plant) whose ``frame`` touches this table."""
         robot.frame_id(frame)
-        plant = robot._copy()
+        plant = robot.copy()
         plant.name = f"{robot.name} on {self.name}"
         plant.frictional_contacts = list(robot.frictional_contacts) + [
             FrictionalContact(frame, self.point, self.normal, self.mu)]

@@ -165,7 +165,7 @@ class Robot:
 
     def with_armature(self, armature: float | np.ndarray) -> "Robot":
         """A copy whose model has rotor inertia ``armature`` (scalar or per joint) added to ``M``."""
-        other = self._copy()
+        other = self.copy()
         arm = np.broadcast_to(np.asarray(armature, dtype=float), (self.nv,)).copy()
         if np.any(arm < 0) or not np.all(np.isfinite(arm)):
             raise ScenarioError(f"armature must be finite and >= 0, got {armature}")
@@ -179,7 +179,7 @@ class Robot:
         """A copy carrying a point mass ``mass`` (kg) at ``frame`` (default: the end effector)."""
         if not (np.isfinite(mass) and mass >= 0):
             raise ScenarioError(f"payload mass must be finite and >= 0 kg, got {mass}")
-        other = self._copy()
+        other = self.copy()
         fr = other.model.frames[other.frame_id(frame or self.end_effector or "")]
         point = pin.Inertia(mass, fr.placement.translation, np.zeros((3, 3)))
         other.model.inertias[fr.parentJoint] = other.model.inertias[fr.parentJoint] + point
@@ -249,7 +249,7 @@ class Robot:
         if com < 0.0:
             raise ScenarioError(f"perturbed(): com must be >= 0 metres, got {com}")
         rng = np.random.default_rng(seed)
-        other = self._copy()
+        other = self.copy()
         for i in range(1, other.model.njoints):
             old = other.model.inertias[i]
             scale_m = 1.0 + mass * rng.uniform(-1.0, 1.0)
@@ -260,7 +260,8 @@ class Robot:
         other.name = f"{self.name} (perturbed, seed {seed})"
         return other
 
-    def _copy(self) -> "Robot":
+    def copy(self) -> "Robot":
+        """An independent copy (its own Pinocchio model and data)."""
         other = copy.copy(self)
         other.model = pin.Model(self.model)
         other.data = other.model.createData()
