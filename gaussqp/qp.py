@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .constraints import ClosureEquation, Rows
-from .errors import InfeasibleProblemError, ScenarioError
+from .errors import ScenarioError
 from .linalg import RCOND, SPDSolver, pinv_solve
 from .tasks import TaskEquation
 
@@ -205,7 +205,7 @@ def any_active(qp: CondensedQP, z: np.ndarray) -> bool:
 
 def explain(found: list[tuple[str, float, float, float]], culprits: dict[str, list[str]], status: str,
             backend: str) -> str:
-    """The message of :class:`InfeasibleProblemError`, in the user's terms."""
+    """The message of :class:`~gaussqp.InfeasibleProblemError`, in the user's terms."""
     lines = [f"the hard tasks cannot be met within the bounds (QP backend {backend!r}: {status})."]
     if not found:
         lines.append("The unbounded answer satisfies every bound, so the solver failed on a feasible problem.")

@@ -286,7 +286,6 @@ def simulate(
         step = _step_contacts
     else:
         dynamics = _Plant(plant)
-    model = plant.model
     q = plant.q_rest.copy() if q0 is None else as_vector(q0, plant.nq, "q0").copy()
     v = np.zeros(plant.nv) if v0 is None else as_vector(v0, plant.nv, "v0").copy()
     rng = np.random.default_rng(seed)

@@ -143,7 +143,7 @@ def test_unknown_backend(panda):
 def test_infeasible_names_task_joint_and_limit(panda):
     ctrl = figure_eight_controller(panda, "auto", [TorqueBounds(u_max=np.array([87.0, 87, 87, 5, 12, 12, 12]))])
     q, v = random_state(panda, np.random.default_rng(0), spread=0.2)
-    with pytest.raises(qp.InfeasibleProblemError) as err:
+    with pytest.raises(gaussqp.InfeasibleProblemError) as err:
         ctrl.compute(q, v, 0.3)
     text = str(err.value)
     assert "'panda_joint4'" in text and "limit 5" in text and "'hand'" in text and "needs 39.8" in text
@@ -164,7 +164,7 @@ def test_solver_failure_is_reported(panda, monkeypatch):
     monkeypatch.setitem(solvers.SETTINGS, "proxqp", {"eps_abs": 1e-12, "eps_rel": 0.0, "max_iter": 1})
     ctrl = figure_eight_controller(panda, "proxqp", [TorqueBounds(u_max=np.array([87.0, 87, 87, 30, 12, 12, 12]))])
     q, v = random_state(panda, np.random.default_rng(0), spread=0.2)
-    with pytest.raises(qp.InfeasibleProblemError, match="MAX_ITER"):
+    with pytest.raises(gaussqp.InfeasibleProblemError, match="MAX_ITER"):
         ctrl.compute(q, v, 0.3)
 
 

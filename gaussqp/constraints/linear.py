@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ShapeError
-from ..linalg import as_matrix, as_vector
+from ..linalg import as_matrix
 from ..robot import Robot, RobotState
 from .base import Constraint, Rows
 
