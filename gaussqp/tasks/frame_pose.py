@@ -8,6 +8,7 @@ import pinocchio as pin
 from ..errors import ShapeError
 from ..linalg import as_matrix
 from ..robot import Robot, RobotState
+from ..trajectories import Sample
 from .base import Task, TaskEquation, as_trajectory
 
 
@@ -40,7 +41,7 @@ class FramePoseTask(Task):
         placement = robot.frame_placement(fid)
         R_d = self.rotation
         error = np.concatenate([s.pos - placement.translation, pin.log3(R_d @ placement.rotation.T)])
-        sample6 = type(s)(np.zeros(6), np.concatenate([s.vel, np.zeros(3)]), np.concatenate([s.acc, np.zeros(3)]))
+        sample6 = Sample(np.zeros(6), np.concatenate([s.vel, np.zeros(3)]), np.concatenate([s.acc, np.zeros(3)]))
         b = self.attractor(sample6, error, J @ state.v) - robot.frame_drift(fid)
         pose = np.concatenate([placement.translation, pin.log3(placement.rotation)])
         target = np.concatenate([s.pos, pin.log3(R_d)])
