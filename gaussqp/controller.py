@@ -162,6 +162,7 @@ class Controller:
                 residuals = self._split_residual(sol.task_error, eqs)
                 self._check_exact(eqs, residuals, sol.rank, t)
                 return self._command(sol.u, sol.qdd, residuals, eqs, sol.rank, start, "closed-form")
+            return self._solve_qp(state, eqs, L, u1, rows, t, start, closed_form_tried=True)
         return self._solve_qp(state, eqs, L, u1, rows, t, start)
 
     def matching_velocity(self, q, t: float = 0.0) -> np.ndarray:
@@ -184,11 +185,12 @@ class Controller:
         forces = [e for task, e in zip(self.tasks, eqs) if task.acts_on_forces]
         return hard, soft, forces
 
-    def _solve_qp(self, state: RobotState, eqs, L, u1, rows: list[Rows], t: float, start: float) -> Command:
+    def _solve_qp(self, state: RobotState, eqs, L, u1, rows: list[Rows], t: float, start: float,
+                  closed_form_tried: bool = False) -> Command:
         hard, soft, force_tasks = self._split(eqs)
         closures = [c.equation(state) for c in self.closures]
         problem = qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows, closures, force_tasks)
-        if self._closed_form_first and not self._bound_active:
+        if self._closed_form_first and not self._bound_active and not closed_form_tried:
             # the equality-constrained optimum in closed form (soft tasks, closures, contacts):
             # the answer whenever it meets every inequality
             z, rank = qpmod.equality_optimum(problem, self.rcond)
@@ -205,11 +207,11 @@ class Controller:
             f = problem.forces(res.z)
             return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, self._backend.name,
                                  res.iterations, forces=f)
-        return self._infeasible(state, eqs, L, u1, rows, problem, res, t, start)
+        return self._infeasible(state, eqs, L, u1, rows, problem, res, t, start,
+                                (hard, soft, force_tasks, closures))
 
-    def _infeasible(self, state, eqs, L, u1, rows, problem, res, t, start) -> Command:
-        hard, soft, force_tasks = self._split(eqs)
-        closures = [c.equation(state) for c in self.closures]
+    def _infeasible(self, state, eqs, L, u1, rows, problem, res, t, start, parts) -> Command:
+        hard, soft, force_tasks, closures = parts
         z, _ = qpmod.equality_optimum(problem, self.rcond)
         found = qpmod.violations(rows, *reversed(problem.answer(z)), problem.forces(z))
         culprits: dict[str, list[str]] = {}
