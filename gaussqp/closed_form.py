@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InfeasibleTaskError, ShapeError
-from .linalg import RCOND, SPDSolver, as_matrix, as_vector, pinv_solve, symmetrize
+from .linalg import RCOND, SPDSolver, as_matrix, as_rcond, as_vector, pinv_solve, symmetrize
 from .metrics import factor_of
 
 #: Residual ``‖A q̈ − b‖`` (relative to ``1 + ‖b‖``) above which a task counts as not met.
@@ -95,7 +95,7 @@ def closed_form(
     ----------
     M: ``n × n`` SPD inertia matrix (symmetrised here).
     F: ``n`` generalised forces other than the motor command (``−(C + G)``).
-    A, b: task ``A q̈ = b`` with ``A`` of shape ``k × n``.
+    A, b: task ``A q̈ = b`` with ``A`` of shape ``k × n`` (``k = 0``: no task, ``u = u1``).
     N: ``m × m`` SPD metric (default ``I``), ``m`` = columns of ``D``.
     u1: ``m`` joint-space command the answer stays closest to (default 0).
     D: ``n × m`` actuation matrix (default ``I``).
@@ -110,13 +110,16 @@ def closed_form(
     """
     M = symmetrize(as_matrix(M, (None, None), "M"))
     n = M.shape[0]
-    if M.shape != (n, n):
-        raise ShapeError(f"M must be square, got {M.shape}")
+    if M.shape != (n, n) or n == 0:
+        raise ShapeError(f"M must be a non-empty square matrix, got {M.shape}")
     F = as_vector(F, n, "F")
     A = as_matrix(A, (None, n), "A")
     b = as_vector(b, A.shape[0], "b")
     D = None if D is None else as_matrix(D, (n, None), "D")
+    if D is not None and D.shape[1] == 0:
+        raise ShapeError(f"D must have at least one column (actuator), got shape {D.shape}")
     m = n if D is None else D.shape[1]
+    rcond = as_rcond(rcond)
     L = None if N is None else factor_of(as_matrix(N, (m, m), "N"), "N")
     u1 = None if u1 is None else as_vector(u1, m, "u1")
     sol = solve(SPDSolver(M, "M"), F, A, b, L, u1, D, rcond)

@@ -13,15 +13,27 @@ from . import solvers
 from .closed_form import RESIDUAL_TOL
 from .closed_form import solve as theorem3
 from .constraints import Constraint, LoopClosure, Rows, SurfaceContact
-from .errors import InfeasibleProblemError, InfeasibleTaskError, NonFiniteError, ScenarioError
+from .errors import DefinitionError, InfeasibleProblemError, InfeasibleTaskError, NonFiniteError, ScenarioError, SolverError
 from .joint_laws import JointLaw
-from .linalg import RCOND, all_finite, as_vector
+from .linalg import RCOND, all_finite, as_rcond, as_scalar, as_vector
 from .metrics import MetricLike, as_metric
 from .robot import Robot, RobotState
 from .tasks import Task, TaskEquation
 from .tasks.base import describe_nonfinite
 
 SOLVERS = ("auto", "closed-form")
+_NO_FORCES = np.zeros(0)
+
+
+def _instances(items, kind: type, what: str, expected: str) -> list:
+    """``items`` as a list of ``kind`` instances, or :class:`DefinitionError` naming the misfit."""
+    if items is None or isinstance(items, (str, bytes)) or not hasattr(items, "__iter__"):
+        raise DefinitionError(f"{what} must be {expected}, got {items!r:.80}")
+    out = list(items)
+    for i, item in enumerate(out):
+        if not isinstance(item, kind):
+            raise DefinitionError(f"{what}[{i}] must be a {kind.__name__}, got {item!r:.80} ({type(item).__name__})")
+    return out
 ON_INFEASIBLE = ("raise", "relax")
 
 
@@ -79,8 +91,11 @@ class Controller:
                  solver: str = "auto", qp_backend: str = "daqp-native", on_infeasible: str = "raise",
                  contacts: list[SurfaceContact] | None = None, force_frame: str | None = None,
                  exact: bool = False, rcond: float = RCOND) -> None:
+        if not isinstance(robot, Robot):
+            raise DefinitionError(f"robot must be a gaussqp.Robot (load_robot(...)), got {type(robot).__name__}")
         self.robot = robot
-        self.tasks = [tasks] if isinstance(tasks, Task) else list(tasks)
+        self.tasks = _instances([tasks] if isinstance(tasks, Task) else tasks, Task, "tasks",
+                                "a Task (e.g. FramePositionTask) or a list of them")
         if not self.tasks:
             raise ScenarioError("a controller needs at least one task")
         names = [t.name for t in self.tasks]
@@ -88,11 +103,15 @@ class Controller:
             raise ScenarioError(f"task names must be unique, got {names}")
         for task in self.tasks:
             task.bind(robot)
+        if joint_law is not None and not isinstance(joint_law, JointLaw):
+            raise DefinitionError(f"joint_law must be a gaussqp.JointLaw (e.g. GravityCompensation()) or None, "
+                                  f"got {type(joint_law).__name__}; wrap a function in a JointLaw subclass")
         self.metric = as_metric(metric, robot)
         self.joint_law = joint_law
         if joint_law is not None:
             joint_law.bind(robot)
-        self.constraints = list(constraints or [])
+        self.constraints = _instances(constraints or [], Constraint, "constraints", "a list of Constraint")
+        contacts = _instances(contacts or [], SurfaceContact, "contacts", "a list of SurfaceContact")
         for con in self.constraints:
             con.bind(robot)
         if solver == "closed-form" and self.constraints:
@@ -101,17 +120,22 @@ class Controller:
         if on_infeasible not in ON_INFEASIBLE:
             raise ScenarioError(f"on_infeasible must be one of {ON_INFEASIBLE}, got {on_infeasible!r}")
         self.solver, self.on_infeasible = solver, on_infeasible
+        solvers.check_name(solver, SOLVERS)
+        if solver == "auto":
+            solvers.check_name(qp_backend, ())
         self._backend = None if solver == "closed-form" else solvers.backend(qp_backend if solver == "auto" else solver)
+        #: Asked when the chosen backend fails or returns an answer that violates a row.
+        self._fallback = None if self._backend is None else solvers.backend(solvers.fallback_for(self._backend.name))
         self._hard = [t.weight is None and not t.acts_on_forces for t in self.tasks]
         #: Equalities with reaction forces — the robot's loop closures, then the contacts; their
         #: forces are eliminated from the problem (qp.project_closures) and stacked in this order.
-        self.closures = [LoopClosure(a, b) for a, b in robot.loop_closures] + list(contacts or [])
+        self.closures = [LoopClosure(a, b) for a, b in robot.loop_closures] + contacts
         for closure in self.closures:
             closure.bind(robot)
         sizes = [c.size for c in self.closures]
         offsets = dict(zip((id(c) for c in self.closures), np.cumsum([0] + sizes[:-1])))
         n_forces = int(sum(sizes))
-        self._force_rows = [c.force_rows(int(offsets[id(c)]), n_forces) for c in contacts or []]
+        self._force_rows = [c.force_rows(int(offsets[id(c)]), n_forces) for c in contacts]
         for task in self.tasks:
             if task.acts_on_forces:
                 if id(task.contact) not in offsets:
@@ -120,8 +144,8 @@ class Controller:
         self._closed_form_first = solver in SOLVERS
         self._theorem3 = self._closed_form_first and all(self._hard) and not self.closures
         self._bound_active = False  # "auto": an inequality was active at the last QP answer
-        self.exact = exact
-        self.rcond = rcond
+        self.exact = bool(exact)
+        self.rcond = as_rcond(rcond)
         self._D = None if robot.fully_actuated else robot.D
         self.force_frame = force_frame
         self._force_fid = None if force_frame is None else robot.frame_id(force_frame)
@@ -135,7 +159,9 @@ class Controller:
         """
         start = time.perf_counter()
         robot = self.robot
-        q = as_vector(q, robot.nq, "q")
+        if type(t) is not float or not math.isfinite(t):
+            t = as_scalar(t, "t")
+        q = robot.configuration(q)
         v = as_vector(v, robot.nv, "v")
         state = robot.update(q, v)
         if external_force is not None:  # the sensor: logged by force tasks, used in eq. (32) with force_frame
@@ -168,7 +194,7 @@ class Controller:
     def matching_velocity(self, q, t: float = 0.0) -> np.ndarray:
         """The least-squares joint velocity that moves every hard task with its target and keeps
         the loop closures closed — a start "on the path" for a simulation."""
-        q = as_vector(q, self.robot.nq, "q")
+        q = self.robot.configuration(q)
         state = self.robot.update(q, np.zeros(self.robot.nv))
         eqs = [e for e, h in zip((task.evaluate(state, t) for task in self.tasks), self._hard) if h]
         closures = [c.equation(state) for c in self.closures]
@@ -189,7 +215,8 @@ class Controller:
                   closed_form_tried: bool = False) -> Command:
         hard, soft, force_tasks = self._split(eqs)
         closures = [c.equation(state) for c in self.closures]
-        problem = qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows, closures, force_tasks)
+        problem = qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows, closures, force_tasks,
+                              self.rcond)
         if self._closed_form_first and not self._bound_active and not closed_form_tried:
             # the equality-constrained optimum in closed form (soft tasks, closures, contacts):
             # the answer whenever it meets every inequality
@@ -200,49 +227,72 @@ class Controller:
                 residuals = self._residuals(eqs, qdd, f)
                 self._check_exact(eqs, residuals, rank, t)
                 return self._command(u, qdd, residuals, eqs, rank, start, "closed-form", forces=f)
-        res = self._backend.solve(problem.P, problem.c, problem.E, problem.e, problem.G, problem.lo, problem.hi)
+        res, path, notes = self._solve(problem)
         if res.found:
             self._bound_active = qpmod.any_active(problem, res.z)
             u, qdd = problem.answer(res.z)
             f = problem.forces(res.z)
-            return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, self._backend.name,
-                                 res.iterations, forces=f)
-        return self._infeasible(state, eqs, L, u1, rows, problem, res, t, start,
-                                (hard, soft, force_tasks, closures))
+            return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path, res.iterations, forces=f)
+        return self._infeasible(state, eqs, L, u1, rows, problem, notes, t, start, (hard, soft, force_tasks, closures))
 
-    def _infeasible(self, state, eqs, L, u1, rows, problem, res, t, start, parts) -> Command:
+    def _solve(self, problem: qpmod.CondensedQP) -> tuple[solvers.BackendResult, str, list[str]]:
+        """The chosen backend, then the fallback; an answer counts only once :func:`qp.rejection`
+        finds nothing wrong with it. Returns the result, the path that produced it and, per
+        backend that failed, what went wrong."""
+        notes: list[str] = []
+        for backend in (self._backend, self._fallback):
+            res = solvers.run(backend, problem.P, problem.c, problem.E, problem.e, problem.G, problem.lo, problem.hi)
+            reason = qpmod.rejection(problem, res.z) if res.found else res.status
+            if reason is None:
+                path = backend.name if not notes else f"{backend.name} (after {notes[0]})"
+                return res, path, notes
+            notes.append(f"{backend.name}: {reason}")
+        return solvers.BackendResult(None, False, "; ".join(notes), None), "", notes
+
+    def _infeasible(self, state, eqs, L, u1, rows, problem, notes, t, start, parts) -> Command:
+        """No backend answered: relax the hard tasks, or explain (InfeasibleProblemError / SolverError)."""
         hard, soft, force_tasks, closures = parts
         z, _ = qpmod.equality_optimum(problem, self.rcond)
         found = qpmod.violations(rows, *reversed(problem.answer(z)), problem.forces(z))
         culprits: dict[str, list[str]] = {}
         for task, eq, is_hard in zip(self.tasks, eqs, self._hard):
-            if not is_hard:
+            if not is_hard or not found:
                 continue
-            alone = qpmod.build(state.M_solver, state.F, [eq], soft, L, u1, self._D, rows, closures)
+            alone = qpmod.build(state.M_solver, state.F, [eq], soft, L, u1, self._D, rows, closures, rcond=self.rcond)
             z_alone = qpmod.equality_optimum(alone, self.rcond)[0]
             u_alone, qdd_alone = alone.answer(z_alone)
             for label, *_ in qpmod.violations(rows, qdd_alone, u_alone, alone.forces(z_alone)):
                 culprits.setdefault(label, []).append(repr(task.name))
+        violations = [(label, value, lo, hi, culprits.get(label, [])) for label, value, lo, hi in found]
+        relaxed_notes: list[str] = []
         if self.on_infeasible == "relax":
             relaxed = qpmod.build(state.M_solver, state.F, [], soft + [(qpmod.RELAX_WEIGHT, e) for e in hard], L, u1,
-                                  self._D, rows, closures, force_tasks)
-            again = self._backend.solve(relaxed.P, relaxed.c, relaxed.E, relaxed.e, relaxed.G, relaxed.lo, relaxed.hi)
+                                  self._D, rows, closures, force_tasks, self.rcond)
+            again, path, relaxed_notes = self._solve(relaxed)
             if again.found:
                 u, qdd = relaxed.answer(again.z)
                 f = relaxed.forces(again.z)
-                return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, self._backend.name,
+                return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path,
                                      again.iterations, relaxed=True, forces=f)
-            res = again
-        message = qpmod.explain(found, culprits, res.status, self._backend.name)
-        raise InfeasibleProblemError(f"at t = {t:g}: {message}", found, res.status)
+        if not found and not relaxed_notes:
+            raise SolverError(f"at t = {t:g}: no QP backend answered although the unbounded answer meets every "
+                              f"bound (a numerical failure, not an infeasible problem): {'; '.join(notes)}")
+        message = qpmod.explain(found, culprits, notes, relaxed_notes if self.on_infeasible == "relax" else None)
+        raise InfeasibleProblemError(f"at t = {t:g}: {message}", violations, "; ".join(notes), problem)
 
     # -- helpers -------------------------------------------------------------------------------
     def _command(self, u, qdd, residuals, eqs, rank, start, path, iterations=None, relaxed=False,
                  forces=None) -> Command:
-        if not all_finite(u):
-            raise NonFiniteError(f"controller produced non-finite torques (path {path!r}); inputs were finite")
-        return Command(u, qdd, residuals, eqs, rank, time.perf_counter() - start, path, iterations, relaxed,
-                       np.zeros(0) if forces is None else forces)
+        """The tick's :class:`Command`, every field finite (else :class:`NonFiniteError` naming it)."""
+        forces = _NO_FORCES if forces is None else forces
+        for name, x in (("torques u", u), ("accelerations qdd", qdd), ("constraint forces", forces)):
+            if not all_finite(x):
+                raise NonFiniteError(f"controller produced non-finite {name} (path {path!r}) from finite inputs: "
+                                     "the problem is numerically out of range (see docs/design.md, 'Envelope')")
+        if not math.isfinite(sum(residuals.values())):
+            bad = [k for k, r in residuals.items() if not math.isfinite(r)]
+            raise NonFiniteError(f"controller produced non-finite residuals for task(s) {bad} (path {path!r})")
+        return Command(u, qdd, residuals, eqs, rank, time.perf_counter() - start, path, iterations, relaxed, forces)
 
     def _check_exact(self, eqs: list[TaskEquation], residuals: dict[str, float], rank: int, t: float) -> None:
         """With ``exact=True``, raise unless every hard task is met (relative to ``1 + ‖b‖``)."""

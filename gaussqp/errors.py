@@ -25,11 +25,15 @@ class UnknownFrameError(GaussQPError, KeyError):
         return str(self.args[0]) if self.args else ""
 
 
-class ShapeError(GaussQPError, ValueError):
+class DefinitionError(GaussQPError, ValueError):
+    """A bad argument to the API: wrong type, out-of-range value, an object used before it is bound."""
+
+
+class ShapeError(DefinitionError):
     """An array whose shape does not fit the problem."""
 
 
-class NonFiniteError(GaussQPError, ValueError):
+class NonFiniteError(DefinitionError):
     """NaN or inf in a state, target or model quantity."""
 
 
@@ -52,14 +56,24 @@ class InfeasibleProblemError(GaussQPError):
     """The hard tasks cannot be met within the inequalities (or the solver gave up).
 
     ``violations`` lists, for the unbounded (closed-form) answer, each violated row:
-    ``(label, value, lo, hi, tasks)`` with the hard tasks that alone already violate it.
+    ``(label, value, lo, hi, tasks)`` with the names of the hard tasks that alone already
+    violate it (empty when only all of them together do, or when the bounds contradict each
+    other). ``status`` is what each backend said; ``problem`` the condensed QP that failed
+    (:class:`gaussqp.qp.CondensedQP`), for inspection or another solver.
     """
 
-    def __init__(self, message: str, violations: list, status: str = "") -> None:
+    def __init__(self, message: str, violations: list, status: str = "", problem=None) -> None:
         super().__init__(message)
         self.violations = violations
         self.status = status
+        self.problem = problem
 
 
-class ScenarioError(GaussQPError, ValueError):
-    """A scenario or command-line request that cannot be carried out."""
+class ScenarioError(DefinitionError):
+    """A scenario file or command-line request that cannot be carried out (and, historically, a
+    definition error; new code raises :class:`DefinitionError` for plain API misuse)."""
+
+
+class SolverError(GaussQPError, RuntimeError):
+    """A QP backend raised, exceeded its iteration limit, or returned an answer that violates the
+    problem's rows; the message names the backend and, for a violated row, the row and by how much."""

@@ -12,16 +12,53 @@ import eigenpy
 import numpy as np
 from scipy.linalg import solve_triangular
 
-from .errors import MetricError, NonFiniteError, ShapeError
+from .errors import DefinitionError, MetricError, NonFiniteError, ShapeError
 
 #: Relative singular-value cut-off of :func:`pinv_solve`: singular values below
 #: ``RCOND * σ_max`` are treated as zero.
 RCOND = 1e-10
 
 
+def _real_array(x, name: str) -> np.ndarray:
+    """``x`` as a float array; :class:`DefinitionError` for text, objects or complex numbers."""
+    if np.iscomplexobj(x):
+        raise DefinitionError(f"{name} must be real, got a complex array")
+    try:
+        with np.errstate(all="ignore"):
+            return np.asarray(x, dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise DefinitionError(f"{name} must be numbers, got {x!r:.80} ({exc})") from None
+
+
+def as_scalar(x, name: str, *, lo: float | None = None, hi: float | None = None,
+              lo_open: bool = False, finite: bool = True) -> float:
+    """``x`` as a real number (not a bool or a string) in ``[lo, hi]`` (``(lo, hi]`` if ``lo_open``).
+
+    Raises :class:`DefinitionError` naming ``name`` otherwise.
+    """
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise DefinitionError(f"{name} must be a number, got {x!r:.80} ({type(x).__name__})")
+    value = float(x)
+    if math.isnan(value) or (finite and not math.isfinite(value)):
+        raise NonFiniteError(f"{name} must be finite, got {value}")
+    if lo is not None and (value < lo or (lo_open and value == lo)):
+        raise DefinitionError(f"{name} must be {'>' if lo_open else '>='} {lo:g}, got {value:g}")
+    if hi is not None and value > hi:
+        raise DefinitionError(f"{name} must be <= {hi:g}, got {value:g}")
+    return value
+
+
+def as_rcond(rcond) -> float:
+    """A pseudo-inverse cut-off: a finite number in ``[0, 1)`` (relative to ``σ_max``)."""
+    value = as_scalar(rcond, "rcond", lo=0.0)
+    if value >= 1.0:
+        raise DefinitionError(f"rcond is relative to the largest singular value and must be < 1, got {value:g}")
+    return value
+
+
 def as_matrix(x, shape: tuple[int | None, int | None], name: str) -> np.ndarray:
-    """Return ``x`` as a finite float matrix of ``shape`` (``None`` = any), or raise naming it."""
-    a = np.asarray(x, dtype=float)
+    """Return ``x`` as a finite real matrix of ``shape`` (``None`` = any), or raise naming it."""
+    a = _real_array(x, name)
     if a.ndim != 2 or any(s is not None and s != d for s, d in zip(shape, a.shape)):
         want = "×".join("?" if s is None else str(s) for s in shape)
         raise ShapeError(f"{name} must be a {want} matrix, got shape {a.shape}")
@@ -41,7 +78,7 @@ def as_vector(x, size: int | None, name: str) -> np.ndarray:
         if not all_finite(x):  # the per-tick fast path: one check, no copy
             raise NonFiniteError(f"{name} contains NaN or inf: {x}")
         return x
-    a = np.asarray(x, dtype=float)
+    a = _real_array(x, name)
     if a.ndim == 0 or (a.ndim == 2 and 1 in a.shape):
         a = a.reshape(-1)
     if a.ndim != 1 or (size is not None and a.shape[0] != size):
@@ -70,6 +107,8 @@ class SPDSolver:
     __slots__ = ("_llt",)
 
     def __init__(self, a: np.ndarray, name: str = "M") -> None:
+        if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] == 0:
+            raise ShapeError(f"{name} must be a non-empty square matrix, got shape {a.shape}")
         self._llt = eigenpy.LLT(a)
         if self._llt.info() != eigenpy.ComputationInfo.Success:
             raise MetricError(f"{name} is not positive definite")
@@ -92,8 +131,13 @@ def pinv_solve(a: np.ndarray, rhs: np.ndarray, rcond: float = RCOND) -> tuple[np
 
     An SVD (Eigen's column-pivoting Jacobi SVD); singular values ``<= rcond · σ_max`` are
     discarded, so a task at a kinematic singularity gets the least-squares answer instead of
-    an exploding one.
+    an exploding one. An empty ``a`` (no rows or no columns) has rank 0 and the answer 0 — it
+    never reaches Eigen, whose SVD of an empty matrix crashes the process.
     """
+    if a.ndim != 2 or rhs.shape[0] != a.shape[0]:
+        raise ShapeError(f"pinv_solve: {a.shape} matrix against a right-hand side of shape {rhs.shape}")
+    if a.size == 0:
+        return np.zeros((a.shape[1], *rhs.shape[1:])), 0
     svd = eigenpy.ColPivHhJacobiSVD(a, _SVD_OPTIONS)
     svd.setThreshold(rcond)
     # eigenpy returns a one-column answer as a matrix: give back a vector for a vector rhs

@@ -96,13 +96,15 @@ def project_closures(M_solver: SPDSolver, closures: list[ClosureEquation], qdd0:
 def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: list[tuple[float, TaskEquation]],
           L: np.ndarray | None, u1: np.ndarray | None, D: np.ndarray | None, rows: list[Rows],
           closures: list[ClosureEquation] | None = None,
-          force_tasks: list[TaskEquation] | None = None) -> CondensedQP:
+          force_tasks: list[TaskEquation] | None = None, rcond: float = RCOND) -> CondensedQP:
     """Assemble the condensed QP for one tick (see the module docstring).
 
     ``M_solver`` factors ``M``; ``F = −(C + G)``; ``L``, ``u1``, ``D`` as in
     :func:`gaussqp.closed_form.solve` (``None`` = identity / zero / identity); ``closures``
     (loop closures, rigid contacts) are eliminated by :func:`project_closures`; ``force_tasks``
     are hard rows ``A f = b`` on the stacked closure forces ``f`` (e.g. a desired normal force).
+    The hard rows reach the backends as :func:`consistent_equalities` (full row rank, the
+    least-squares-consistent right-hand side).
     """
     n = F.size
     m = n if D is None else D.shape[1]
@@ -129,6 +131,8 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
         Sf = np.vstack([eq.A for eq in force_tasks]) @ basis
         E_f, e_f = Sf @ Lam, np.concatenate([eq.b for eq in force_tasks]) - Sf @ lam0
         E, e = (E_f, e_f) if E is None else (np.vstack([E, E_f]), np.concatenate([e, e_f]))
+    if E is not None:
+        E, e = consistent_equalities(E, e, rcond)
     G = lo = hi = None
     if rows:
         blocks, los, his = [], [], []
@@ -152,6 +156,52 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
             his.append(r.hi - offset)
         G, lo, hi = np.vstack(blocks), np.concatenate(los), np.concatenate(his)
     return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows, lam0, Lam, basis)
+
+
+def consistent_equalities(E: np.ndarray, e: np.ndarray, rcond: float = RCOND) -> tuple[np.ndarray, np.ndarray]:
+    """The hard rows ``E z = e`` as a full-row-rank, always consistent system with the same
+    least-squares solutions: ``(Σ_r V_rᵀ) z = U_rᵀ e`` from the SVD ``E = U Σ Vᵀ`` truncated at
+    ``rcond · σ_max`` (rank ``r``).
+
+    This is the one semantics of hard tasks that cannot all be met (more rows than reachable
+    directions, a singular Jacobian, two tasks asking for different accelerations of one
+    frame): the answer meets the least-squares task acceleration ``argmin ‖E z − e‖`` exactly —
+    the projection of ``e`` onto the range of ``E``, as Theorem 3's pseudo-inverse does — and
+    every backend sees the same consistent, independent rows (no backend has to cope with
+    dependent or contradictory equalities).
+    """
+    if E.shape[0] == 0:
+        return E, e
+    U, sv, Vt = np.linalg.svd(E, full_matrices=False)
+    rank = int(np.sum(sv > rcond * sv[0])) if sv[0] > 0 else 0
+    if rank == E.shape[0] and E.shape[0] <= E.shape[1]:
+        return E, e
+    return sv[:rank, None] * Vt[:rank], U[:, :rank].T @ e
+
+
+def rejection(qp: CondensedQP, z: np.ndarray | None) -> str | None:
+    """Why a backend's answer ``z`` is not an answer, or ``None`` when it is one.
+
+    Checked on every answer before it is returned: finite ``z`` and finite ``(u, q̈, f)``, the
+    hard rows met (``‖E z − e‖ ≤ FEASIBILITY_TOL · (1 + ‖e‖)``), every inequality row within
+    :data:`FEASIBILITY_TOL` in the row's own units (the row and the amount are named).
+    """
+    if z is None or not np.all(np.isfinite(z)):
+        return "non-finite answer"
+    u, qdd = qp.answer(z)
+    f = qp.forces(z)
+    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(qdd)) and np.all(np.isfinite(f))):
+        return "its answer maps to non-finite torques, accelerations or forces"
+    if qp.E is not None:
+        gap = float(np.linalg.norm(qp.E @ z - qp.e))
+        if gap > FEASIBILITY_TOL * (1.0 + float(np.linalg.norm(qp.e))):
+            return f"its answer misses the hard task rows by {gap:.3g}"
+    bad = violations(qp.rows, qdd, u, f)
+    if bad:
+        label, value, lo, hi = max(bad, key=lambda row: max(row[1] - row[3], row[2] - row[1]))
+        limit = hi if value > hi else lo
+        return f"its answer violates {label}: {value:.6g} against the limit {limit:.6g} ({len(bad)} row(s) violated)"
+    return None
 
 
 def equality_optimum(qp: CondensedQP, rcond: float = RCOND) -> tuple[np.ndarray, int]:
@@ -203,17 +253,25 @@ def any_active(qp: CondensedQP, z: np.ndarray) -> bool:
     return bool(np.any(gz >= qp.hi - tol) or np.any(gz <= qp.lo + tol))
 
 
-def explain(found: list[tuple[str, float, float, float]], culprits: dict[str, list[str]], status: str,
-            backend: str) -> str:
-    """The message of :class:`~gaussqp.InfeasibleProblemError`, in the user's terms."""
-    lines = [f"the hard tasks cannot be met within the bounds (QP backend {backend!r}: {status})."]
-    if not found:
-        lines.append("The unbounded answer satisfies every bound, so the solver failed on a feasible problem.")
+def explain(found: list[tuple[str, float, float, float]], culprits: dict[str, list[str]], notes: list[str],
+            relaxed_notes: list[str] | None) -> str:
+    """The message of :class:`~gaussqp.InfeasibleProblemError`, in the user's terms.
+
+    ``notes``: what each backend said on the problem; ``relaxed_notes``: the same for the
+    problem with the hard tasks relaxed (``on_infeasible="relax"``), ``None`` when not tried.
+    """
+    if relaxed_notes is None:
+        lines = ["the hard tasks cannot be met within the bounds " f"({'; '.join(notes)})."]
+    else:
+        lines = ["even with every hard task relaxed into a soft one, the inequalities cannot all be met — they "
+                 f"contradict each other at this state ({'; '.join(relaxed_notes)})."]
     for label, value, lo, hi in found[:8]:
         limit = hi if value > hi else lo
         who = culprits.get(label) or ["only all of them together"]
-        lines.append(f"  {label}: needs {value:.4g}, limit {limit:.4g} — needed by task(s) {', '.join(who)}")
+        lines.append(f"  {label}: the unbounded answer needs {value:.4g}, limit {limit:.4g} — needed by task(s) "
+                     f"{', '.join(who)}")
     if len(found) > 8:
         lines.append(f"  … and {len(found) - 8} more rows")
-    lines.append("Pass on_infeasible='relax' to get the best bounded answer and each task's residual.")
+    if relaxed_notes is None:
+        lines.append("Pass on_infeasible='relax' to get the best bounded answer and each task's residual.")
     return "\n".join(lines)

@@ -10,16 +10,20 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from .errors import ScenarioError, UnknownFrameError, UnknownRobotError
-from .linalg import SPDSolver, as_vector
+from .errors import DefinitionError, ScenarioError, ShapeError, UnknownFrameError, UnknownRobotError
+from .linalg import SPDSolver, as_matrix, as_vector
 
 _HERE = Path(__file__).resolve().parent
+#: Largest ``|‖quaternion‖ − 1|`` (or of a (cos, sin) pair) that :meth:`Robot.configuration`
+#: renormalises; beyond it the configuration is refused.
+UNIT_NORM_TOL = 1e-3
 #: Folders searched for the robots gaussqp ships: inside the installed package (wheel), then
 #: the repository's ``robots/`` (source checkout or editable install).
 SHIPPED_ROBOT_DIRS = (_HERE / "robots", _HERE.parent / "robots")
@@ -97,9 +101,9 @@ class Robot:
         floating = model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
         if D is None:
             D = np.eye(model.nv)[:, 6:] if floating else np.eye(model.nv)
-        self.D = np.asarray(D, dtype=float)
-        if self.D.ndim != 2 or self.D.shape[0] != model.nv:
-            raise ScenarioError(f"robot {name!r}: D must have {model.nv} rows, got {self.D.shape}")
+        self.D = as_matrix(D, (model.nv, None), f"robot {name!r}: D")
+        if self.D.shape[1] == 0:
+            raise ShapeError(f"robot {name!r}: D must have at least one column (actuator), got {self.D.shape}")
         self.fully_actuated = self.D.shape == (model.nv, model.nv) and np.array_equal(
             self.D, np.eye(model.nv)
         )
@@ -143,6 +147,7 @@ class Robot:
         self.frictional_contacts: list = []
         self._frame_ids: dict[str, int] = {}
         self._mirror_M = not _crba_fills_lower_triangle(model)
+        self._unit_blocks = _unit_norm_blocks(model)
 
     # -- sizes ---------------------------------------------------------------------------------
     @property
@@ -202,6 +207,27 @@ class Robot:
             fid = self.model.getFrameId(frame)
             self._frame_ids[frame] = fid
         return fid
+
+    def configuration(self, q, name: str = "q") -> np.ndarray:
+        """``q`` checked as a configuration of this robot: a finite real vector of size ``nq``
+        whose unit-norm blocks (a free-flyer's or spherical joint's quaternion, a continuous or
+        planar joint's (cos, sin)) have norm 1 within :data:`UNIT_NORM_TOL` — renormalised then
+        (a copy), refused beyond it with a :class:`~gaussqp.DefinitionError` naming the joint."""
+        q = as_vector(q, self.nq, name)
+        if not self._unit_blocks:
+            return q
+        fixed = None
+        for joint, lo, hi in self._unit_blocks:
+            norm = math.sqrt(float(q[lo:hi] @ q[lo:hi]))
+            if norm == 1.0:
+                continue
+            if abs(norm - 1.0) > UNIT_NORM_TOL:
+                raise DefinitionError(f"{name}: the {'quaternion' if hi - lo == 4 else '(cos, sin) pair'} of joint "
+                                      f"{joint!r} (entries {lo}:{hi}) has norm {norm:.6g}; it must be 1 "
+                                      f"(renormalised within {UNIT_NORM_TOL:g}, refused beyond)")
+            fixed = q.copy() if fixed is None else fixed
+            fixed[lo:hi] /= norm
+        return q if fixed is None else fixed
 
     # -- one tick ------------------------------------------------------------------------------
     def update(self, q: np.ndarray, v: np.ndarray) -> RobotState:
@@ -272,6 +298,22 @@ class Robot:
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, nu={self.nu})"
+
+
+def _unit_norm_blocks(model: pin.Model) -> list[tuple[str, int, int]]:
+    """``(joint, start, end)`` of every configuration block that must have unit norm."""
+    blocks = []
+    for j in range(1, model.njoints):
+        kind, lo = model.joints[j].shortname(), model.idx_qs[j]
+        if kind == "JointModelFreeFlyer":
+            blocks.append((model.names[j], lo + 3, lo + 7))
+        elif kind == "JointModelSpherical":
+            blocks.append((model.names[j], lo, lo + 4))
+        elif kind == "JointModelPlanar":
+            blocks.append((model.names[j], lo + 2, lo + 4))
+        elif kind.startswith("JointModelRUB"):
+            blocks.append((model.names[j], lo, lo + 2))
+    return blocks
 
 
 def _crba_fills_lower_triangle(model: pin.Model) -> bool:

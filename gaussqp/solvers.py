@@ -20,15 +20,22 @@ import numpy as np
 
 from .errors import ScenarioError
 
-#: Keyword settings passed to each qpsolvers backend (tight tolerances, iteration caps).
+#: Per-solve limits: no control tick hangs. Iteration caps on every backend (and wall-clock
+#: limits where the backend has one); a backend that hits one reports a failure.
+MAX_ITER, MAX_ITER_INNER, TIME_LIMIT_S = 1000, 200, 0.5
+#: Keyword settings passed to each qpsolvers backend (tight tolerances, iteration and time caps).
 SETTINGS: dict[str, dict] = {
-    "daqp": {},
-    "quadprog": {},
-    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": 10_000},
-    "osqp": {"eps_abs": 1e-9, "eps_rel": 1e-9, "polishing": True, "max_iter": 40_000},
-    "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10, "max_iter": 200},
+    # DAQP's default primal_tol (1e-6) accepts answers that leave a bound by 1e-6: tightened
+    "daqp": {"iter_limit": MAX_ITER, "primal_tol": 1e-10, "time_limit": TIME_LIMIT_S},
+    "quadprog": {},  # a finite active-set method (Goldfarb–Idnani): at most 2^rows steps, in practice a few
+    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": MAX_ITER},
+    "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polishing": True, "polish_refine_iter": 10,
+             "max_iter": 40 * MAX_ITER, "time_limit": TIME_LIMIT_S},
+    "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10, "max_iter": 200,
+                 "time_limit": TIME_LIMIT_S},
 }
-#: Relative agreement with the exact answer that each backend reaches with :data:`SETTINGS`.
+#: Relative agreement with the exact answer that each backend reaches with :data:`SETTINGS`
+#: (measured by ``gaussqp bench solvers``; the equivalence tests hold each backend to it).
 ACCURACY: dict[str, float] = {
     "daqp": 1e-9, "quadprog": 1e-9, "proxqp": 1e-6, "osqp": 1e-5, "clarabel": 1e-7, "proxsuite": 1e-6,
     "daqp-native": 1e-9,
@@ -51,12 +58,28 @@ class BackendResult:
 
 
 class Backend:
-    """A QP solver with optional warm start across ticks."""
+    """A QP solver with optional warm start across ticks.
+
+    :meth:`solve` takes the condensed problem ``min ½ zᵀPz + cᵀz  s.t.  E z = e,  lo ≤ G z ≤ hi``
+    (``E``/``G`` may be ``None``; ``lo``/``hi`` may hold ±inf) and returns a
+    :class:`BackendResult`; it may raise anything (the backend's own exceptions): callers go
+    through :func:`run`, which turns those into failed results naming the backend.
+    """
 
     name: str
 
     def solve(self, P, c, E, e, G, lo, hi) -> BackendResult:
         raise NotImplementedError
+
+
+def run(backend: Backend, P, c, E, e, G, lo, hi) -> BackendResult:
+    """``backend.solve`` with its exceptions caught: a raising backend is a failed solve whose
+    status names the exception (never a raw traceback out of a control tick)."""
+    try:
+        with np.errstate(all="ignore"):
+            return backend.solve(P, c, E, e, G, lo, hi)
+    except Exception as exc:  # noqa: BLE001 - every backend raises its own types (OSQPException, ValueError…)
+        return BackendResult(None, False, f"{type(exc).__name__}: {exc}", None)
 
 
 class QpsolversBackend(Backend):
@@ -116,7 +139,8 @@ class ProxsuiteBackend(Backend):
             self._qp = proxqp.dense.QP(*shape)
             self._qp.settings.eps_abs = 1e-10
             self._qp.settings.eps_rel = 0.0
-            self._qp.settings.max_iter = 10_000
+            self._qp.settings.max_iter = MAX_ITER
+            self._qp.settings.max_iter_in = MAX_ITER_INNER
             self._qp.settings.verbose = False
             self._qp.init(P, c, E, e, G, lo_f, hi_f)
             self._shape, self._warm = shape, None
@@ -150,7 +174,7 @@ class DaqpBackend(Backend):
         lower = np.concatenate([np.maximum(lo, -1e30) if G is not None else np.zeros(0), e if E is not None else np.zeros(0)])
         sense = np.zeros(upper.size, dtype=np.intc)
         sense[n_in:] = 5  # equality rows
-        x, _, flag, info = daqp.solve(P, c, A, upper, lower, sense)
+        x, _, flag, info = daqp.solve(P, c, A, upper, lower, sense, **SETTINGS["daqp"])
         found = flag in (1, 2) and bool(np.all(np.isfinite(x)))
         return BackendResult(np.asarray(x) if found else None, found, _DAQP_STATUS.get(flag, f"exit flag {flag}"),
                              int(info.get("iterations", 0)) if isinstance(info, dict) else None)
@@ -188,6 +212,18 @@ def backend(name: str) -> Backend:
     if name == NATIVE:
         return ProxsuiteBackend()
     return DaqpBackend() if name == DAQP_NATIVE else QpsolversBackend(name)
+
+
+def fallback_for(name: str) -> str:
+    """The backend asked when ``name`` fails: quadprog (an exact dual active-set method), or
+    DAQP for quadprog itself."""
+    return DAQP_NATIVE if name == "quadprog" else "quadprog"
+
+
+def check_name(name, extra: tuple[str, ...]) -> None:
+    """:class:`ScenarioError` unless ``name`` is one of ``extra`` or an installed backend (all listed)."""
+    if not isinstance(name, str) or (name not in extra and name not in available()):
+        raise ScenarioError(f"unknown solver {name!r} (or its package is not installed); choose one of {list(extra) + available()}")
 
 
 def available() -> list[str]:

@@ -136,7 +136,7 @@ def test_closed_form_refuses_inequalities(panda):
 
 
 def test_unknown_backend(panda):
-    with pytest.raises(gaussqp.ScenarioError, match="not installed"):
+    with pytest.raises(gaussqp.ScenarioError, match="not installed.*auto.*closed-form.*daqp-native"):
         figure_eight_controller(panda, "gurobi", [TorqueBounds()])
 
 
