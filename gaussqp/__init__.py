@@ -8,6 +8,7 @@ from .closed_form import Solution, TaskResidualWarning, closed_form
 from .constraints import JointLimits, LinearInequality, LoopClosure, SurfaceContact, TorqueBounds
 from .controller import Command, Controller
 from .errors import (
+    DefinitionError,
     GaussQPError,
     InfeasibleProblemError,
     InfeasibleTaskError,
@@ -15,6 +16,7 @@ from .errors import (
     NonFiniteError,
     ScenarioError,
     ShapeError,
+    SolverError,
     UnknownFrameError,
     UnknownRobotError,
 )
@@ -34,7 +36,7 @@ __all__ = [
     "Controller", "Command",
     "TorqueBounds", "JointLimits", "LinearInequality", "LoopClosure", "SurfaceContact", "Surface", "Table",
     "InfeasibleProblemError", "load_scenario",
-    "GaussQPError", "InfeasibleTaskError", "MetricError", "NonFiniteError", "ScenarioError", "ShapeError",
+    "GaussQPError", "DefinitionError", "SolverError", "InfeasibleTaskError", "MetricError", "NonFiniteError", "ScenarioError", "ShapeError",
     "UnknownFrameError", "UnknownRobotError",
     "JointLaw", "GravityCompensation", "RestPosture", "paper_joint_law",
     "Metric", "as_metric", "torque_limited",

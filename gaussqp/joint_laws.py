@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .linalg import as_vector
+from .linalg import as_scalar, as_vector
 from .robot import Robot, RobotState
 
 
@@ -66,12 +66,12 @@ class RestPosture(JointLaw):
     """
 
     def __init__(self, kp: float = 10.0, kd: float | None = None, q_rest: np.ndarray | None = None) -> None:
-        self.kp = float(kp)
-        self.kd = 2.0 * np.sqrt(self.kp) if kd is None else float(kd)
+        self.kp = as_scalar(kp, "RestPosture: kp [1/s²]", lo=0.0)
+        self.kd = 2.0 * np.sqrt(self.kp) if kd is None else as_scalar(kd, "RestPosture: kd [1/s]", lo=0.0)
         self._q_rest = q_rest
 
     def bind(self, robot: Robot) -> None:
-        self.q_rest = robot.q_rest if self._q_rest is None else as_vector(self._q_rest, robot.nq, "q_rest")
+        self.q_rest = robot.q_rest if self._q_rest is None else robot.configuration(self._q_rest, "RestPosture: q_rest")
         self._model = robot.model
 
     def torque(self, state: RobotState) -> np.ndarray:

@@ -19,7 +19,7 @@ from .errors import DefinitionError, MetricError, NonFiniteError, ShapeError
 RCOND = 1e-10
 
 
-def _real_array(x, name: str) -> np.ndarray:
+def as_real(x, name: str) -> np.ndarray:
     """``x`` as a float array; :class:`DefinitionError` for text, objects or complex numbers."""
     if np.iscomplexobj(x):
         raise DefinitionError(f"{name} must be real, got a complex array")
@@ -58,7 +58,7 @@ def as_rcond(rcond) -> float:
 
 def as_matrix(x, shape: tuple[int | None, int | None], name: str) -> np.ndarray:
     """Return ``x`` as a finite real matrix of ``shape`` (``None`` = any), or raise naming it."""
-    a = _real_array(x, name)
+    a = as_real(x, name)
     if a.ndim != 2 or any(s is not None and s != d for s, d in zip(shape, a.shape)):
         want = "×".join("?" if s is None else str(s) for s in shape)
         raise ShapeError(f"{name} must be a {want} matrix, got shape {a.shape}")
@@ -78,7 +78,7 @@ def as_vector(x, size: int | None, name: str) -> np.ndarray:
         if not all_finite(x):  # the per-tick fast path: one check, no copy
             raise NonFiniteError(f"{name} contains NaN or inf: {x}")
         return x
-    a = _real_array(x, name)
+    a = as_real(x, name)
     if a.ndim == 0 or (a.ndim == 2 and 1 in a.shape):
         a = a.reshape(-1)
     if a.ndim != 1 or (size is not None and a.shape[0] != size):

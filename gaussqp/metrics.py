@@ -146,6 +146,9 @@ def as_metric(metric: MetricLike, robot=None) -> Metric:
         chosen = StateDependent(metric)
     else:
         chosen = Matrix(metric)
+        if robot is not None and chosen.size != robot.nu:
+            raise MetricError(f"metric is {chosen.size}×{chosen.size}, robot {robot.name!r} has {robot.nu} actuators: "
+                              f"N must be {robot.nu}×{robot.nu}")
     if robot is not None and chosen.needs_square_actuation and not robot.fully_actuated:
         raise MetricError(f"metric {chosen.name!r} is defined on joint torques; robot {robot.name!r} has "
                           f"a {robot.D.shape[0]}×{robot.D.shape[1]} actuation matrix D ≠ I — use 'I', "

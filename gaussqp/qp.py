@@ -261,7 +261,8 @@ def explain(found: list[tuple[str, float, float, float]], culprits: dict[str, li
     problem with the hard tasks relaxed (``on_infeasible="relax"``), ``None`` when not tried.
     """
     if relaxed_notes is None:
-        lines = ["the hard tasks cannot be met within the bounds " f"({'; '.join(notes)})."]
+        lines = ["no QP backend found an answer that meets the hard tasks within the bounds "
+                 f"({'; '.join(notes)}); the unbounded answer leaves them:"]
     else:
         lines = ["even with every hard task relaxed into a soft one, the inequalities cannot all be met — they "
                  f"contradict each other at this state ({'; '.join(relaxed_notes)})."]

@@ -9,6 +9,7 @@ for an overactuated arm).
 from __future__ import annotations
 
 import copy
+import difflib
 import json
 import math
 from dataclasses import dataclass
@@ -197,12 +198,13 @@ class Robot:
         """Index of ``frame`` in the model, or :class:`UnknownFrameError` naming close matches."""
         fid = self._frame_ids.get(frame)
         if fid is None:
-            if not self.model.existFrame(frame):
+            if not isinstance(frame, str) or not self.model.existFrame(frame):
                 names = [f.name for f in self.model.frames]
-                hint = [n for n in names if frame.lower() in n.lower() or n.lower() in frame.lower()]
+                hint = difflib.get_close_matches(str(frame), names, n=5, cutoff=0.5)
                 raise UnknownFrameError(
                     f"robot {self.name!r} has no frame {frame!r}"
-                    + (f"; did you mean one of {hint[:5]}?" if hint else f"; it has {names[-5:]} …")
+                    + (f"; did you mean {' or '.join(map(repr, hint))}?" if hint else
+                       f"; it has {len(names)} frames, e.g. {sorted(names, key=len)[-5:]}")
                 )
             fid = self.model.getFrameId(frame)
             self._frame_ids[frame] = fid

@@ -15,6 +15,7 @@ kinematics), evaluated again on the plant otherwise.
 from __future__ import annotations
 
 import json
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,11 +24,13 @@ import numpy as np
 import pinocchio as pin
 
 from .controller import Controller
-from .errors import NonFiniteError, ScenarioError
-from .linalg import as_vector
+from .errors import DefinitionError, NonFiniteError, ScenarioError, ShapeError
+from .linalg import as_scalar, as_vector
 from .robot import Robot
 
 INTEGRATORS = ("euler", "rk4")
+#: Largest memory the logs of one simulation may take (a typo in ``duration`` is not a MemoryError).
+MAX_LOG_BYTES = 4 * 2**30
 
 
 @dataclass
@@ -265,6 +268,13 @@ def simulate(
     sensor_noise: standard deviations (rad, rad/s) of Gaussian noise on the measured q and v.
     progress: show a progress bar (tqdm).
     """
+    if not isinstance(controller, Controller):
+        raise DefinitionError(f"simulate() needs a gaussqp.Controller, got {type(controller).__name__}")
+    if plant is not None and not isinstance(plant, Robot):
+        raise DefinitionError(f"plant must be a gaussqp.Robot, got {type(plant).__name__}")
+    duration = as_scalar(duration, "simulate: duration [s]", lo=0.0, lo_open=True)
+    dt = as_scalar(dt, "simulate: dt [s]", lo=0.0, lo_open=True)
+    control_dt = dt if control_dt is None else as_scalar(control_dt, "simulate: control_dt [s]", lo=0.0, lo_open=True)
     plant = controller.robot if plant is None else plant
     # a plant with an environment attached (environment.Surface) carries extra, unactuated DOFs
     # after the robot's; the controller sees the robot's part of the state
@@ -274,10 +284,18 @@ def simulate(
         raise ScenarioError(f"plant {plant.name!r} and controller model {controller.robot.name!r} differ in size")
     if integrator not in INTEGRATORS:
         raise ScenarioError(f"unknown integrator {integrator!r}; choose one of {INTEGRATORS}")
-    control_dt = dt if control_dt is None else control_dt
     ratio = int(round(control_dt / dt))
-    if not (dt > 0 and duration > 0) or ratio < 1 or abs(ratio * dt - control_dt) > 1e-9 * control_dt:
-        raise ScenarioError(f"need duration > 0, dt > 0 and control_dt a multiple of dt (got {duration}, {dt}, {control_dt})")
+    if ratio < 1 or abs(ratio * dt - control_dt) > 1e-9 * control_dt:
+        raise ScenarioError(f"control_dt must be a multiple of dt (got dt = {dt:g} s, control_dt = {control_dt:g} s)")
+    n_ticks = int(round(duration / control_dt))
+    log_bytes = 8 * n_ticks * (plant.nq + plant.nv + plant.nu + 1)
+    if n_ticks < 1 or log_bytes > MAX_LOG_BYTES:
+        raise ScenarioError(f"simulate: {duration:g} s at control_dt = {control_dt:g} s is {n_ticks:,} ticks "
+                            f"({log_bytes / 2**30:.3g} GiB of logs); need between 1 tick and "
+                            f"{MAX_LOG_BYTES / 2**30:g} GiB")
+    if not isinstance(sensor_noise, (tuple, list)) or len(sensor_noise) != 2:
+        raise ShapeError(f"simulate: sensor_noise is (sigma_q [rad], sigma_v [rad/s]), got {sensor_noise!r}")
+    sensor_noise = tuple(as_scalar(x, "simulate: sensor_noise", lo=0.0) for x in sensor_noise)
     step = _step_euler if integrator == "euler" else _step_rk4
     if plant.frictional_contacts:
         if integrator != "euler":
@@ -286,11 +304,10 @@ def simulate(
         step = _step_contacts
     else:
         dynamics = _Plant(plant)
-    q = plant.q_rest.copy() if q0 is None else as_vector(q0, plant.nq, "q0").copy()
+    q = plant.q_rest.copy() if q0 is None else plant.configuration(q0, "q0").copy()
     v = np.zeros(plant.nv) if v0 is None else as_vector(v0, plant.nv, "v0").copy()
     rng = np.random.default_rng(seed)
     sq, sv = sensor_noise
-    n_ticks = int(round(duration / control_dt))
     log_t, log_q, log_v, log_u = (np.empty(n_ticks), np.empty((n_ticks, plant.nq)),
                                   np.empty((n_ticks, plant.nv)), np.empty((n_ticks, plant.nu)))
     closed = dynamics.n_constraints > 0
@@ -298,7 +315,7 @@ def simulate(
     log_f = np.empty((n_ticks, 3 * dynamics.n_constraints)) if closed else None
     log_gap = np.empty((n_ticks, dynamics.n_constraints)) if closed else None
     ticks = range(n_ticks)
-    if progress:
+    if progress and sys.stderr.isatty():  # a progress bar in a log file is noise
         from tqdm import tqdm
 
         ticks = tqdm(ticks, desc=f"simulate {controller.metric.name}", unit="tick", leave=False)

@@ -28,7 +28,8 @@ SETTINGS: dict[str, dict] = {
     # DAQP's default primal_tol (1e-6) accepts answers that leave a bound by 1e-6: tightened
     "daqp": {"iter_limit": MAX_ITER, "primal_tol": 1e-10, "time_limit": TIME_LIMIT_S},
     "quadprog": {},  # a finite active-set method (Goldfarb–Idnani): at most 2^rows steps, in practice a few
-    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": MAX_ITER},
+    # through qpsolvers proxqp takes no inner-iteration cap: fewer outer ones bound its time instead
+    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": MAX_ITER // 5},
     "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polishing": True, "polish_refine_iter": 10,
              "max_iter": 40 * MAX_ITER, "time_limit": TIME_LIMIT_S},
     "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10, "max_iter": 200,

@@ -11,8 +11,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .errors import ScenarioError
-from .linalg import as_vector
+from .errors import ShapeError
+from .linalg import as_scalar, as_vector
 
 
 class Sample(NamedTuple):
@@ -50,11 +50,15 @@ class Sinusoid(Trajectory):
     def __init__(self, offset, amplitude, period: float, phase=0.0) -> None:
         self.offset = as_vector(offset, None, "sinusoid offset")
         self.dim = self.offset.size
-        self.amplitude = np.broadcast_to(as_vector(amplitude, None, "sinusoid amplitude"), (self.dim,)).copy()
-        self.phase = np.broadcast_to(np.asarray(phase, dtype=float), (self.dim,)).copy()
-        if not period > 0:
-            raise ScenarioError(f"sinusoid period must be > 0, got {period}")
-        self.omega = 2.0 * np.pi / period
+        amplitude = as_vector(amplitude, None, "sinusoid amplitude")
+        if amplitude.size not in (1, self.dim):
+            raise ShapeError(f"sinusoid amplitude must be a scalar or {self.dim} values")
+        self.amplitude = np.broadcast_to(amplitude, (self.dim,)).copy()
+        phase = as_vector(phase, None, "sinusoid phase")
+        if phase.size not in (1, self.dim):
+            raise ShapeError(f"sinusoid phase must be a scalar or {self.dim} values")
+        self.phase = np.broadcast_to(phase, (self.dim,)).copy()
+        self.omega = 2.0 * np.pi / as_scalar(period, "sinusoid period [s]", lo=0.0, lo_open=True)
 
     def __call__(self, t: float) -> Sample:
         arg = self.omega * t + self.phase
@@ -69,9 +73,9 @@ class MinimumJerk(Trajectory):
     def __init__(self, start, goal, duration: float, t0: float = 0.0) -> None:
         self.start = as_vector(start, None, "minimum-jerk start")
         self.goal = as_vector(goal, self.start.size, "minimum-jerk goal")
-        if not duration > 0:
-            raise ScenarioError(f"minimum-jerk duration must be > 0, got {duration}")
-        self.dim, self.duration, self.t0 = self.start.size, float(duration), float(t0)
+        self.dim = self.start.size
+        self.duration = as_scalar(duration, "minimum-jerk duration [s]", lo=0.0, lo_open=True)
+        self.t0 = as_scalar(t0, "minimum-jerk t0 [s]")
 
     def __call__(self, t: float) -> Sample:
         T = self.duration
@@ -100,11 +104,12 @@ class FigureEight(Trajectory):
 
     def __post_init__(self) -> None:
         self.center = as_vector(self.center, 3, "figure-eight center")
-        if not self.period > 0:
-            raise ScenarioError(f"figure-eight period must be > 0, got {self.period}")
+        self.period = as_scalar(self.period, "figure-eight period [s]", lo=0.0, lo_open=True)
+        width = as_scalar(self.half_width, "figure-eight half_width [m]", lo=0.0)
+        height = as_scalar(self.half_height, "figure-eight half_height [m]", lo=0.0)
         # rows: half-width × horizontal axis, half-height × vertical axis
-        self._basis = np.array([self.half_width * np.asarray(self.horizontal, dtype=float),
-                                self.half_height * np.asarray(self.vertical, dtype=float)])
+        self._basis = np.array([width * as_vector(self.horizontal, 3, "figure-eight horizontal axis"),
+                                height * as_vector(self.vertical, 3, "figure-eight vertical axis")])
         self.dim = 3
         self.omega = 2.0 * np.pi / self.period
 
@@ -119,4 +124,4 @@ class FigureEight(Trajectory):
 def figure_eight(center, period: float, half_width: float = 0.1, half_height: float = 0.15,
                  horizontal=(0.0, 1.0, 0.0), vertical=(0.0, 0.0, 1.0)) -> FigureEight:
     """Build a :class:`FigureEight` (a vertical y–z plane by default)."""
-    return FigureEight(np.asarray(center, dtype=float), period, half_width, half_height, horizontal, vertical)
+    return FigureEight(as_vector(center, 3, "figure-eight center"), period, half_width, half_height, horizontal, vertical)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ScenarioError
-from ..linalg import as_vector
+from ..linalg import as_scalar, as_vector
 from ..robot import Robot, RobotState
 from .base import Constraint, Rows
 from .closure import ClosureEquation
@@ -27,9 +27,11 @@ class SurfaceContact(Constraint):
         if np.linalg.norm(n) < 1e-9:
             raise ScenarioError("contact normal must be non-zero")
         self.normal = n / np.linalg.norm(n)
-        if not sliding and (mu is None or mu < 0):
+        if not sliding and mu is None:
             raise ScenarioError("a sticking contact needs a friction coefficient mu >= 0")
-        self.frame, self.sliding, self.mu, self.f_min = frame, sliding, mu, float(min_normal_force)
+        mu = None if mu is None else as_scalar(mu, f"contact {frame!r}: friction coefficient mu", lo=0.0)
+        f_min = as_scalar(min_normal_force, f"contact {frame!r}: min_normal_force [N]", lo=0.0)
+        self.frame, self.sliding, self.mu, self.f_min = frame, bool(sliding), mu, f_min
         self.name = name or f"contact {frame}"
         t1 = np.cross(self.normal, [1.0, 0.0, 0.0])
         if np.linalg.norm(t1) < 1e-6:

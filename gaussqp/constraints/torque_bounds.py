@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ScenarioError
+from ..errors import ScenarioError, ShapeError
+from ..linalg import as_real
 from ..robot import Robot, RobotState
 from .base import Constraint, Rows
 
@@ -22,8 +23,8 @@ class TorqueBounds(Constraint):
         self._u_min, self._u_max = u_min, u_max
 
     def bind(self, robot: Robot) -> None:
-        hi = robot.u_max if self._u_max is None else np.broadcast_to(np.asarray(self._u_max, float), (robot.nu,))
-        lo = robot.u_min if self._u_min is None else np.broadcast_to(np.asarray(self._u_min, float), (robot.nu,))
+        hi = robot.u_max if self._u_max is None else _per_actuator(self._u_max, robot.nu, "u_max")
+        lo = robot.u_min if self._u_min is None else _per_actuator(self._u_min, robot.nu, "u_min")
         if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
             raise ScenarioError(f"torque bounds: need u_min <= u_max for every actuator, got {lo} and {hi}")
         unit = "N·m" if robot.fully_actuated else "N"
@@ -32,3 +33,11 @@ class TorqueBounds(Constraint):
 
     def rows(self, state: RobotState) -> Rows:
         return self._rows
+
+
+def _per_actuator(value, nu: int, name: str) -> np.ndarray:
+    """A scalar or an ``nu``-vector of bounds as ``nu`` values, or :class:`ShapeError`."""
+    a = as_real(value, f"torque bounds: {name}")
+    if a.ndim > 1 or a.size not in (1, nu):
+        raise ShapeError(f"torque bounds: {name} must be a scalar or {nu} values (one per actuator), got shape {a.shape}")
+    return np.broadcast_to(a.reshape(-1), (nu,))

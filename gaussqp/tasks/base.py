@@ -6,7 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import NonFiniteError, ScenarioError, ShapeError
+from ..errors import DefinitionError, NonFiniteError, ShapeError
+from ..linalg import as_real, as_scalar
 from ..robot import Robot, RobotState
 from ..trajectories import Constant, Sample, Trajectory
 
@@ -24,14 +25,21 @@ class TaskEquation:
 
 
 def gain_matrix(gain, dim: int, name: str) -> np.ndarray:
-    """A scalar, vector (diagonal) or ``dim × dim`` gain as a matrix; must be finite and ≥ 0."""
-    g = np.asarray(gain, dtype=float)
+    """A scalar, vector (diagonal) or ``dim × dim`` gain as a matrix: finite, real and positive
+    semi-definite (its symmetric part), else a :class:`~gaussqp.DefinitionError` naming it."""
+    if isinstance(gain, (bool, np.bool_, str)):
+        raise DefinitionError(f"{name} must be a number, vector or matrix, got {gain!r}")
+    g = as_real(gain, name)
+    if g.ndim == 1 and g.size not in (1, dim):
+        raise ShapeError(f"{name} must be a scalar, {dim}-vector or {dim}×{dim} matrix, got shape {g.shape}")
     if g.ndim == 0 or g.ndim == 1:
         g = np.diag(np.broadcast_to(g, (dim,)))
     if g.shape != (dim, dim):
         raise ShapeError(f"{name} must be a scalar, {dim}-vector or {dim}×{dim} matrix, got shape {g.shape}")
     if not np.all(np.isfinite(g)):
         raise NonFiniteError(f"{name} contains NaN or inf")
+    if np.any(np.linalg.eigvalsh(0.5 * (g + g.T)) < -1e-12 * max(1.0, float(np.abs(g).max()))):
+        raise DefinitionError(f"{name} must be positive semi-definite (no negative gain), got {gain}")
     return g
 
 
@@ -63,14 +71,13 @@ class Task:
     acts_on_forces = False
 
     def __init__(self, name: str, dim: int, kp, kd=None, weight: float | None = None) -> None:
-        if weight is not None and not (np.isfinite(weight) and weight > 0):
-            raise ScenarioError(f"task {name!r}: weight must be None (hard) or a positive number, got {weight}")
+        if not isinstance(name, str) or not name:
+            raise DefinitionError(f"a task name must be a non-empty string, got {name!r}")
         self.name = name
         self.dim = dim
-        self.weight = None if weight is None else float(weight)
+        self.weight = None if weight is None else as_scalar(weight, f"task {name!r}: weight (None = hard)",
+                                                            lo=0.0, lo_open=True)
         self.Kp = gain_matrix(kp, dim, f"task {name!r} kp")
-        if np.any(np.linalg.eigvalsh(0.5 * (self.Kp + self.Kp.T)) < 0):
-            raise ScenarioError(f"task {name!r}: kp must be positive semi-definite")
         self.Kd = gain_matrix(2.0 * np.sqrt(np.diag(self.Kp)) if kd is None else kd, dim, f"task {name!r} kd")
 
     def attractor(self, sample: Sample, error: np.ndarray, velocity: np.ndarray) -> np.ndarray:

@@ -1,0 +1,278 @@
+"""Issue 7: no crash, no silent wrong answer, no raw traceback.
+
+Each class of failure found by fuzzing has a test here that failed before the fix: shapes that
+reached Eigen (SIGSEGV), backend answers that violated their rows and were returned as optimal,
+inconsistent hard stacks answered differently by different backends, raw exceptions from the
+public API, contradictory joint-limit rows, and wrong input accepted silently.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import gaussqp
+from gaussqp import qp, solvers
+from gaussqp.constraints import JointLimits, LinearInequality, TorqueBounds
+from gaussqp.solvers import Backend, BackendResult
+
+ALL_SOLVERS = ["auto"] + solvers.available()
+
+
+def hand(**kw):
+    return gaussqp.FramePositionTask("panda_hand", [0.3, 0.0, 0.5], **kw)
+
+
+def finite_command(cmd) -> bool:
+    return (all(np.all(np.isfinite(x)) for x in (cmd.u, cmd.qdd, cmd.constraint_forces))
+            and all(math.isfinite(r) for r in cmd.residuals.values()))
+
+
+# -- 1. shapes that used to reach Eigen and kill the process -------------------------------------
+def test_empty_task_is_no_task():
+    u1 = np.array([1.0, -2.0, 0.5, 0.0])
+    u = gaussqp.closed_form(np.eye(4), np.zeros(4), np.zeros((0, 4)), np.zeros(0), u1=u1)
+    np.testing.assert_array_equal(u, u1)
+
+
+def test_actuation_without_actuators_is_refused(panda):
+    with pytest.raises(gaussqp.ShapeError, match="at least one column"):
+        gaussqp.closed_form(np.eye(4), np.zeros(4), np.ones((2, 4)), np.ones(2), D=np.zeros((4, 0)))
+    with pytest.raises(gaussqp.ShapeError, match="at least one column"):
+        gaussqp.Robot(panda.model, "p0", D=np.zeros((7, 0)))
+
+
+def test_pinv_of_empty_matrix_never_reaches_eigen():
+    from gaussqp.linalg import pinv_solve
+
+    for shape in ((0, 3), (3, 0), (0, 0)):
+        z, rank = pinv_solve(np.zeros(shape), np.zeros(shape[0]))
+        assert rank == 0 and z.shape == (shape[1],) and not z.any()
+
+
+# -- 2. answers that are wrong and called right ---------------------------------------------------
+class Liar(Backend):
+    """A backend that reports success with an answer far outside every bound."""
+
+    name = "liar"
+
+    def solve(self, P, c, E, e, G, lo, hi):
+        z = np.linalg.lstsq(E, e, rcond=None)[0]  # meets the hard rows ...
+        z += 1e3 * (np.eye(P.shape[0]) - np.linalg.pinv(E) @ E) @ np.ones(P.shape[0])  # ... far outside the bounds
+        return BackendResult(z, True, "optimal", 1)
+
+
+class Raiser(Backend):
+    name = "raiser"
+
+    def solve(self, P, c, E, e, G, lo, hi):
+        raise RuntimeError("backend blew up")
+
+
+def binding_controller(panda, solver="daqp-native", **kw):
+    """The hand asked to accelerate hard: the closed form violates the torque bounds."""
+    task = gaussqp.FramePositionTask("panda_hand", [0.6, 0.3, 0.2], kp=70.0)  # binds, still feasible
+    return gaussqp.Controller(panda, [task], metric="M^-1", joint_law=gaussqp.GravityCompensation(),
+                              constraints=[TorqueBounds()], solver=solver, **kw)
+
+
+def test_a_violating_answer_is_a_failure_and_the_fallback_answers(panda):
+    ctrl = binding_controller(panda)
+    honest = ctrl.compute(panda.q_rest, np.zeros(7), 0.0)
+    ctrl._bound_active = False
+    ctrl._backend = Liar()
+    cmd = ctrl.compute(panda.q_rest, np.zeros(7), 0.0)
+    assert cmd.path.startswith("quadprog (after liar: its answer violates actuator")
+    assert np.all(np.abs(cmd.u) <= panda.u_max * (1 + 1e-7))
+    np.testing.assert_allclose(cmd.u, honest.u, rtol=1e-6, atol=1e-6)
+
+
+def test_when_every_backend_fails_a_feasible_problem_it_says_so(panda):
+    ctrl = binding_controller(panda)
+    ctrl._backend, ctrl._fallback = Liar(), Raiser()
+    with pytest.raises(gaussqp.InfeasibleProblemError) as info:
+        ctrl.compute(panda.q_rest, np.zeros(7), 0.0)
+    assert "liar: its answer violates" in str(info.value) and "raiser: RuntimeError: backend blew up" in str(info.value)
+    # bounds that do not bind: the unbounded answer is feasible, so this is a solver failure
+    loose = gaussqp.Controller(panda, [hand()], metric="M^-1", joint_law=gaussqp.GravityCompensation(),
+                               constraints=[TorqueBounds()], solver="daqp-native")
+    loose._backend, loose._fallback = Raiser(), Liar()
+    with pytest.raises(gaussqp.SolverError, match="numerical failure, not an infeasible problem"):
+        loose.compute(panda.q_rest, np.zeros(7), 0.0)
+
+
+@pytest.mark.parametrize("solver", ALL_SOLVERS)
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), log_speed=st.floats(-1.0, 9.0), relax=st.booleans())
+def test_every_returned_answer_is_finite_and_within_its_bounds(panda, solver, seed, log_speed, relax):
+    """Random states up to |q̇| ~ 1e9 rad/s: an answer within the bounds, or a GaussQPError."""
+    rng = np.random.default_rng(seed)
+    ctrl = binding_controller(panda, solver=solver, on_infeasible="relax" if relax else "raise")
+    q = panda.q_rest + rng.uniform(-0.8, 0.8, 7)
+    v = rng.normal(0.0, 1.0, 7) * 10.0**log_speed
+    try:
+        cmd = ctrl.compute(q, v, 0.0)
+    except gaussqp.GaussQPError:
+        return
+    assert finite_command(cmd)
+    assert np.all(np.abs(cmd.u) <= panda.u_max * (1 + 1e-6) + 1e-9), (cmd.path, cmd.u)
+
+
+def two_conflicting_tasks():
+    """Two hard tasks on one frame asking for different positions: the stack cannot be met."""
+    return [gaussqp.FramePositionTask("panda_hand", [0.3, 0.0, 0.5], name="here"),
+            gaussqp.FramePositionTask("panda_hand", [0.4, 0.1, 0.4], name="there")]
+
+
+@pytest.mark.parametrize("solver", solvers.available())
+def test_an_inconsistent_hard_stack_has_one_answer_on_every_backend(panda, solver):
+    q, v = panda.q_rest, np.zeros(7)
+    reference = gaussqp.Controller(panda, two_conflicting_tasks(), metric="M^-1",
+                                   joint_law=gaussqp.GravityCompensation(), solver="closed-form")
+    expected = reference.compute(q, v, 0.0)
+    assert expected.residuals["here"] > 1.0  # really inconsistent
+    ctrl = gaussqp.Controller(panda, two_conflicting_tasks(), metric="M^-1", joint_law=gaussqp.GravityCompensation(),
+                              constraints=[TorqueBounds(u_max=1e4)], solver=solver)
+    cmd = ctrl.compute(q, v, 0.0)
+    assert not cmd.path.startswith("closed")
+    scale = 1.0 + np.linalg.norm(expected.u)
+    assert np.linalg.norm(cmd.u - expected.u) / scale <= 10 * solvers.ACCURACY[solver], cmd.path
+
+
+def test_consistent_equalities_keep_the_least_squares_solutions(rng):
+    E = rng.normal(size=(3, 6))
+    E = np.vstack([E, E[0] + E[1], E[2]])  # dependent rows, and e inconsistent on them
+    e = rng.normal(size=5)
+    Er, er = qp.consistent_equalities(E, e)
+    assert Er.shape == (3, 6)
+    z = np.linalg.lstsq(Er, er, rcond=None)[0]
+    np.testing.assert_allclose(z, np.linalg.pinv(E) @ e, atol=1e-10)
+    np.testing.assert_allclose(Er.T @ (Er @ z - er), 0.0, atol=1e-10)
+
+
+def test_backend_exceptions_become_failures_naming_the_backend():
+    res = solvers.run(Raiser(), np.eye(2), np.zeros(2), None, None, None, None, None)
+    assert not res.found and res.status == "RuntimeError: backend blew up"
+
+
+@pytest.mark.parametrize("name", ["proxsuite", "daqp-native", "daqp", "proxqp", "osqp", "clarabel"])
+def test_iterations_are_capped(name):
+    """An infeasible, badly scaled problem: the backend stops within its iteration cap."""
+    P = np.diag([1e-8, 1e8, 1.0])
+    G = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, 0.0]])
+    res = solvers.run(solvers.backend(name), P, np.array([1e6, -1e6, 0.0]), None, None, G,
+                      np.array([1.0, -np.inf]), np.array([np.inf, -1.0]))
+    assert not res.found
+    assert res.iterations is None or res.iterations <= 40 * solvers.MAX_ITER
+
+
+# -- 3. raw exceptions from the public API --------------------------------------------------------
+BAD_CALLS = {
+    "q of text": lambda p, c: c.compute(["a"] * 7, np.zeros(7), 0.0),
+    "complex q": lambda p, c: c.compute(p.q_rest + 1j, np.zeros(7), 0.0),
+    "tasks=None": lambda p, c: gaussqp.Controller(p, None),
+    "a string as a task": lambda p, c: gaussqp.Controller(p, ["hand"]),
+    "a function as joint law": lambda p, c: gaussqp.Controller(p, [hand()], joint_law=lambda s: s.h),
+    "u_max of the wrong size": lambda p, c: gaussqp.Controller(p, [hand()], constraints=[TorqueBounds(u_max=[1, 2])]),
+    "dt = 0": lambda p, c: gaussqp.simulate(c, 1.0, dt=0),
+    "duration = inf": lambda p, c: gaussqp.simulate(c, math.inf),
+    "duration = 1e15": lambda p, c: gaussqp.simulate(c, 1e15),
+    "t = inf": lambda p, c: c.compute(p.q_rest, np.zeros(7), math.inf),
+    "t = '0'": lambda p, c: c.compute(p.q_rest, np.zeros(7), "0"),
+    "D with NaN": lambda p, c: gaussqp.Robot(p.model, "x", D=np.full((7, 7), np.nan)),
+    "robot=None": lambda p, c: gaussqp.Controller(None, [hand()]),
+    "figure-eight centre of text": lambda p, c: gaussqp.figure_eight("abc", 4.0),
+    "sensor noise not a pair": lambda p, c: gaussqp.simulate(c, 0.01, sensor_noise=1.0),
+    # -- 4. wrong input that used to be accepted silently
+    "negative kd": lambda p, c: hand(kd=-1.0),
+    "negative damping": lambda p, c: gaussqp.ImpedanceTask("panda_hand", [0.3, 0, 0.5], damping=-1.0),
+    "negative stiffness": lambda p, c: gaussqp.ImpedanceTask("panda_hand", [0.3, 0, 0.5], stiffness=-1.0),
+    "RestPosture kp < 0": lambda p, c: gaussqp.RestPosture(kp=-1.0),
+    "kp = True": lambda p, c: hand(kp=True),
+    "kp = 'high'": lambda p, c: hand(kp="high"),
+    "mu = NaN": lambda p, c: gaussqp.SurfaceContact("panda_hand", [0, 0, 1], sliding=False, mu=math.nan),
+    "LinearInequality lo = NaN": lambda p, c: LinearInequality(np.ones((1, 14)), [1.0], lo=[math.nan]),
+    "LinearInequality lo > h": lambda p, c: LinearInequality(np.ones((1, 14)), [1.0], lo=[2.0]),
+    "rcond = NaN": lambda p, c: gaussqp.Controller(p, [hand()], rcond=math.nan),
+    "rcond < 0": lambda p, c: gaussqp.Controller(p, [hand()], rcond=-1e-3),
+    "metric of the wrong size": lambda p, c: gaussqp.Controller(p, [hand()], metric=np.eye(3)),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_CALLS))
+def test_bad_input_is_a_gaussqp_error(panda, case):
+    ctrl = gaussqp.Controller(panda, [hand()], metric="M^-1", joint_law=gaussqp.GravityCompensation())
+    with pytest.raises(gaussqp.GaussQPError):
+        BAD_CALLS[case](panda, ctrl)
+
+
+@settings(max_examples=60, deadline=None)
+@given(value=st.one_of(st.none(), st.booleans(), st.text(max_size=5), st.complex_numbers(),
+                       st.lists(st.floats(allow_nan=True), max_size=9), st.floats(allow_nan=True)))
+def test_any_state_is_an_answer_or_a_gaussqp_error(panda, value):
+    ctrl = gaussqp.Controller(panda, [hand()], metric="M^-1", joint_law=gaussqp.GravityCompensation())
+    for args in ((value, np.zeros(7), 0.0), (panda.q_rest, value, 0.0), (panda.q_rest, np.zeros(7), value)):
+        try:
+            cmd = ctrl.compute(*args)
+        except gaussqp.GaussQPError:
+            continue
+        assert finite_command(cmd)
+
+
+def test_unknown_frame_suggests_the_closest_names(panda):
+    with pytest.raises(gaussqp.UnknownFrameError, match="did you mean 'panda_hand'"):
+        gaussqp.Controller(panda, [gaussqp.FramePositionTask("panda_hnd", [0.3, 0, 0.5])])
+
+
+def test_free_flyer_quaternion_is_checked():
+    talos = gaussqp.load_robot("talos")
+    q = talos.q_rest.copy()
+    q[3:7] *= 1.01
+    with pytest.raises(gaussqp.DefinitionError, match="quaternion of joint 'root_joint'.*norm 1.01"):
+        talos.configuration(q)
+    q = talos.q_rest.copy()
+    q[3:7] *= 1 + 1e-4
+    fixed = talos.configuration(q)
+    assert abs(np.linalg.norm(fixed[3:7]) - 1.0) < 1e-15 and np.linalg.norm(q[3:7]) != 1.0
+    zero = talos.q_rest.copy()
+    zero[3:7] = 0.0
+    with pytest.raises(gaussqp.DefinitionError, match="norm 0"):
+        talos.configuration(zero)
+
+
+# -- 3 (end). a joint already past its limit ------------------------------------------------------
+def test_joint_limit_rows_are_never_empty(panda, rng):
+    lim = JointLimits(horizon=0.05)
+    lim.bind(panda)
+    for _ in range(200):
+        q = panda.q_rest + rng.uniform(-4, 4, 7)
+        v = rng.normal(0, 5, 7)
+        rows = lim.rows(panda.update(q, v))
+        assert np.all(rows.lo <= rows.hi) and not np.any(np.isnan(rows.lo)) and not np.any(np.isnan(rows.hi))
+
+
+def test_a_robot_past_its_limit_gets_a_recovery_answer(panda):
+    q = panda.q_rest.copy()
+    q[3] = panda.model.upperPositionLimit[3] + 0.05  # joint 4 past its upper limit
+    v = np.zeros(7)
+    v[3] = 0.3  # and still moving out
+    ctrl = gaussqp.Controller(panda, [hand()], metric="M^-1", joint_law=gaussqp.GravityCompensation(),
+                              constraints=[TorqueBounds(), JointLimits(horizon=0.05)], on_infeasible="relax")
+    cmd = ctrl.compute(q, v, 0.0)
+    assert finite_command(cmd)
+    assert cmd.qdd[3] <= -v[3] / 0.05 + 1e-6  # its outward velocity is brought to zero over the horizon
+    assert np.all(np.abs(cmd.u) <= panda.u_max * (1 + 1e-7))
+
+
+def test_relax_that_cannot_help_says_why(panda):
+    """Rows that contradict each other whatever the tasks: the message must not advise relax."""
+    both = LinearInequality(np.hstack([np.zeros((2, 7)), np.vstack([np.eye(7)[0], -np.eye(7)[0]])]), [-1.0, -1.0])
+    ctrl = gaussqp.Controller(panda, [hand()], metric="M^-1", joint_law=gaussqp.GravityCompensation(),
+                              constraints=[both], on_infeasible="relax")
+    with pytest.raises(gaussqp.InfeasibleProblemError) as info:
+        ctrl.compute(panda.q_rest, np.zeros(7), 0.0)
+    assert "even with every hard task relaxed" in str(info.value)
+    assert "Pass on_infeasible='relax'" not in str(info.value)
+    assert info.value.problem is not None
