@@ -8,6 +8,7 @@ optional ``shift``. Every unknown key or type is an error that names the file, s
 
 from __future__ import annotations
 
+import difflib
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,8 +19,9 @@ from .constraints import Constraint, JointLimits, TorqueBounds
 from .controller import Controller
 from .errors import GaussQPError, ScenarioError
 from .joint_laws import GravityCompensation, JointLaw, RestPosture
+from .linalg import as_scalar
 from .robot import Robot, load_robot
-from .sim import SimulationResult, simulate
+from .sim import INTEGRATORS, SimulationResult, simulate, tick_count
 from .tasks import FramePoseTask, FramePositionTask, JointTrajectoryTask, Task
 from .trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory
 
@@ -49,11 +51,13 @@ class Scenario:
 
 
 class _Section:
-    """A table of the file whose keys are consumed one by one; leftovers are errors."""
+    """A table of the file whose keys are consumed one by one, each checked against the type,
+    size and range the schema gives it; leftovers are errors. Every message names the section
+    and the key (the file's path is added by :func:`load_scenario`)."""
 
-    def __init__(self, data: dict, where: str) -> None:
+    def __init__(self, data, where: str) -> None:
         if not isinstance(data, dict):
-            raise ScenarioError(f"{where} must be a table, got {data!r}")
+            raise ScenarioError(f"{where} must be a table, got {_show(data)}")
         self.data, self.where, self.used = data, where, set()
 
     def get(self, key: str, default=None, required: bool = False):
@@ -64,10 +68,68 @@ class _Section:
         self.used.add(key)
         return self.data[key]
 
+    def number(self, key: str, default=None, required: bool = False, lo: float | None = None,
+               lo_open: bool = False, integer: bool = False):
+        """A finite number (not a bool, not a string) in range; ``integer`` asks for a whole number."""
+        value = self.get(key, default, required)
+        if value is None or value is default:
+            return value
+        if integer and not (isinstance(value, int) and not isinstance(value, bool)):
+            raise ScenarioError(f"{self.where}: {key} must be a whole number, got {_show(value)}")
+        try:
+            return as_scalar(value, f"{key}", lo=lo, lo_open=lo_open)
+        except GaussQPError as exc:
+            raise ScenarioError(f"{self.where}: {exc}") from None
+
+    def string(self, key: str, default=None, required: bool = False, choices: tuple[str, ...] | None = None):
+        value = self.get(key, default, required)
+        if value is None or value is default:
+            return value
+        if not isinstance(value, str):
+            raise ScenarioError(f"{self.where}: {key} must be a string, got {_show(value)}")
+        if choices is not None and value not in choices:
+            raise ScenarioError(f"{self.where}: {key} must be one of {list(choices)}, got {value!r}")
+        return value
+
+    def boolean(self, key: str, default: bool) -> bool:
+        value = self.get(key, default)
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{self.where}: {key} must be true or false, got {_show(value)}")
+        return value
+
+    def vector(self, key: str, size: int | None = None, default=None, required: bool = False,
+               scalar: bool = False):
+        """A flat list of finite numbers (of ``size`` if given); ``scalar`` also takes one number."""
+        value = self.get(key, default, required)
+        if value is None or value is default:
+            return value
+        return _vector(value, size, f"{self.where}: {key}", scalar)
+
     def done(self) -> None:
         extra = sorted(set(self.data) - self.used)
         if extra:
             raise ScenarioError(f"{self.where}: unknown key(s) {extra}")
+
+
+def _show(value) -> str:
+    """A short rendering of a value and its TOML type for messages."""
+    kind = {bool: "boolean", int: "integer", float: "float", str: "string", list: "array", dict: "table"}
+    return f"{str(value)[:60]!s} ({kind.get(type(value), type(value).__name__)})"
+
+
+def _vector(value, size: int | None, where: str, scalar: bool = False) -> np.ndarray:
+    """A flat list of finite numbers as an array; nested lists, strings and booleans are refused."""
+    if scalar and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return _vector([value], None, where)  # one number for every entry
+    if not isinstance(value, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
+        raise ScenarioError(f"{where} must be a list of numbers{'' if size is None else f' ({size} of them)'}, "
+                            f"got {_show(value)}")
+    if size is not None and len(value) != size:
+        raise ScenarioError(f"{where} must have {size} entries, got {len(value)}")
+    a = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(a)):
+        raise ScenarioError(f"{where} must be finite, got {value}")
+    return a
 
 
 def _position(value, robot: Robot, frame: str, q0: np.ndarray, axes: str, shift, where: str) -> np.ndarray:
@@ -76,80 +138,92 @@ def _position(value, robot: Robot, frame: str, q0: np.ndarray, axes: str, shift,
             raise ScenarioError(f"{where}: a position is a list of numbers or \"start\", got {value!r}")
         robot.update(q0, np.zeros(robot.nv))
         value = robot.frame_placement(robot.frame_id(frame)).translation[["xyz".index(a) for a in axes]]
-    return np.asarray(value, dtype=float) + np.asarray(shift if shift is not None else 0.0, dtype=float)
+    else:
+        value = _vector(value, len(axes) if axes else None, where)
+    return value + (0.0 if shift is None else shift)
 
 
 def _trajectory(spec: dict, robot: Robot, frame: str | None, q0: np.ndarray, axes: str, where: str) -> Trajectory:
     s = _Section(spec, where)
-    kind = s.get("type", required=True)
+    kind = s.string("type", required=True, choices=("constant", "figure_eight", "sinusoid", "minimum_jerk"))
+    dim = len(axes) if axes else None
 
     def pos(key: str):
-        return _position(s.get(key, required=True), robot, frame or "", q0, axes, s.get("shift"), f"{where}.{key}")
+        return _position(s.get(key, required=True), robot, frame or "", q0, axes,
+                         s.vector("shift", dim, scalar=True), f"{where}.{key}")
 
     if kind == "constant":
         traj = Constant(pos("value"))
     elif kind == "figure_eight":
-        traj = FigureEight(pos("center"), float(s.get("period", required=True)), float(s.get("half_width", 0.1)),
-                           float(s.get("half_height", 0.15)), tuple(s.get("horizontal", (0.0, 1.0, 0.0))),
-                           tuple(s.get("vertical", (0.0, 0.0, 1.0))))
+        traj = FigureEight(pos("center"), s.number("period", required=True, lo=0.0, lo_open=True),
+                           s.number("half_width", 0.1, lo=0.0), s.number("half_height", 0.15, lo=0.0),
+                           tuple(s.vector("horizontal", 3, (0.0, 1.0, 0.0))),
+                           tuple(s.vector("vertical", 3, (0.0, 0.0, 1.0))))
     elif kind == "sinusoid":
-        traj = Sinusoid(pos("offset"), s.get("amplitude", required=True), float(s.get("period", required=True)),
-                        s.get("phase", 0.0))
-    elif kind == "minimum_jerk":
-        traj = MinimumJerk(pos("start"), np.asarray(s.get("goal", required=True), float),
-                           float(s.get("duration", required=True)))
+        traj = Sinusoid(pos("offset"), s.vector("amplitude", dim, required=True, scalar=True),
+                        s.number("period", required=True, lo=0.0, lo_open=True),
+                        s.vector("phase", dim, 0.0, scalar=True))
     else:
-        raise ScenarioError(f"{where}: unknown trajectory type {kind!r} "
-                            "(constant, figure_eight, sinusoid, minimum_jerk)")
+        start = pos("start")
+        traj = MinimumJerk(start, s.vector("goal", start.size, required=True),
+                           s.number("duration", required=True, lo=0.0, lo_open=True))
     s.done()
     return traj
 
 
+def _gain(s: _Section, key: str, default):
+    """A gain: one number, or one per task row."""
+    return s.vector(key, None, default, scalar=True) if isinstance(s.data.get(key), list) else s.number(key, default, lo=0.0)
+
+
 def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str) -> Task:
     s = _Section(spec, where)
-    kind = s.get("type", required=True)
-    common = dict(kp=s.get("kp", 100.0), kd=s.get("kd"), weight=s.get("weight"))
+    kind = s.string("type", required=True, choices=("joint_trajectory", "frame_position", "frame_pose"))
+    common = dict(kp=_gain(s, "kp", 100.0), kd=_gain(s, "kd", None), weight=s.number("weight", lo=0.0, lo_open=True))
     if kind == "joint_trajectory":
-        target = _trajectory(s.get("target", required=True), robot, None, q0, "", f"{where}.target") \
-            if isinstance(s.data.get("target"), dict) else s.get("target", required=True)
-        task = JointTrajectoryTask(target, name=s.get("name", "joints"), **common)
-    elif kind in ("frame_position", "frame_pose"):
-        frame = s.get("frame", required=True)
-        axes = s.get("axes", "xyz") if kind == "frame_position" else "xyz"
+        if isinstance(s.data.get("target"), dict):
+            target = _trajectory(s.get("target"), robot, None, q0, "", f"{where}.target")
+        else:
+            target = s.vector("target", robot.nv, required=True)
+        task = JointTrajectoryTask(target, name=s.string("name", "joints"), **common)
+    else:
+        frame = s.string("frame", required=True)
+        axes = s.string("axes", "xyz") if kind == "frame_position" else "xyz"
         target = _trajectory(s.get("target", required=True), robot, frame, q0, axes, f"{where}.target")
         if kind == "frame_position":
-            task = FramePositionTask(frame, target, name=s.get("name"), axes=axes, **common)
+            task = FramePositionTask(frame, target, name=s.string("name"), axes=axes, **common)
         else:
-            task = FramePoseTask(frame, target, np.asarray(s.get("rotation", required=True), float),
-                                 name=s.get("name"), **common)
-    else:
-        raise ScenarioError(f"{where}: unknown task type {kind!r} (joint_trajectory, frame_position, frame_pose)")
+            rotation = s.get("rotation", required=True)
+            if not (isinstance(rotation, list) and len(rotation) == 3):
+                raise ScenarioError(f"{where}: rotation must be a 3×3 array (three rows of three numbers)")
+            rows = [_vector(row, 3, f"{where}: rotation row {i}") for i, row in enumerate(rotation)]
+            task = FramePoseTask(frame, target, np.array(rows), name=s.string("name"), **common)
     s.done()
     return task
 
 
-def _constraint(spec: dict, where: str) -> Constraint:
+def _constraint(spec: dict, robot: Robot, where: str) -> Constraint:
     s = _Section(spec, where)
-    kind = s.get("type", required=True)
+    kind = s.string("type", required=True, choices=("torque_bounds", "joint_limits"))
     if kind == "torque_bounds":
-        con = TorqueBounds(s.get("u_min"), s.get("u_max"))
-    elif kind == "joint_limits":
-        con = JointLimits(float(s.get("horizon", 0.05)), bool(s.get("position", True)), bool(s.get("velocity", True)))
+        con = TorqueBounds(s.vector("u_min", robot.nu, scalar=True), s.vector("u_max", robot.nu, scalar=True))
     else:
-        raise ScenarioError(f"{where}: unknown constraint type {kind!r} (torque_bounds, joint_limits)")
+        con = JointLimits(s.number("horizon", 0.05, lo=0.0, lo_open=True), s.boolean("position", True),
+                          s.boolean("velocity", True))
     s.done()
     return con
 
 
-def _joint_law(spec: dict, where: str) -> JointLaw | None:
+def _joint_law(spec: dict, robot: Robot, where: str) -> JointLaw | None:
     s = _Section(spec, where)
     parts: list[JointLaw] = []
     rest = s.get("rest_posture")
     if rest is not None:
         r = _Section(rest, f"{where}.rest_posture")
-        parts.append(RestPosture(float(r.get("kp", 10.0)), r.get("kd"), r.get("q_rest")))
+        parts.append(RestPosture(r.number("kp", 10.0, lo=0.0), r.number("kd", None, lo=0.0),
+                                 r.vector("q_rest", robot.nq)))
         r.done()
-    if s.get("gravity_compensation", False):
+    if s.boolean("gravity_compensation", False):
         parts.append(GravityCompensation())
     s.done()
     if not parts:
@@ -160,15 +234,39 @@ def _joint_law(spec: dict, where: str) -> JointLaw | None:
     return law
 
 
+def resolve(name: str | Path) -> Path:
+    """A scenario by path, or a shipped one by name: ``"figure_eight"``, ``"figure_eight.toml"``
+    or ``"tasks/figure_eight.toml"`` all find the copy installed with gaussqp from any folder."""
+    path = Path(name)
+    if path.is_file():
+        return path
+    if path.is_dir():
+        raise ScenarioError(f"{path} is a folder; give one scenario file (`gaussqp run --list` lists the shipped ones)")
+    shipped = {p.stem: p for p in scenario_files()}
+    stem = path.name[:-5] if path.name.endswith(".toml") else path.name
+    if stem in shipped and (path.parent == Path(".") or path.parent.name == "tasks"):
+        return shipped[stem]
+    hint = difflib.get_close_matches(stem, list(shipped), n=3)
+    raise ScenarioError(f"scenario file {path} does not exist" + (f"; did you mean {hint}?" if hint else "")
+                        + f" (shipped: {sorted(shipped)})")
+
+
 def load_scenario(path: str | Path) -> Scenario:
-    """Read a scenario file into a :class:`Scenario`; errors name the file, section and key."""
-    path = Path(path)
+    """Read a scenario file (or a shipped one by name, :func:`resolve`) into a :class:`Scenario`.
+
+    Every value is checked for its type, size and range; errors name the file, section and key.
+    """
+    path = resolve(path)
     try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ScenarioError(f"scenario file {path} does not exist") from None
+        data = tomllib.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not UTF-8 text ({exc})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ScenarioError(f"{path}: nested too deeply to be a scenario") from None
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot be read ({exc})") from None
     unknown = sorted(set(data) - SECTIONS)
     if unknown:
         raise ScenarioError(f"{path}: unknown section(s) {unknown}; expected {sorted(SECTIONS)}")
@@ -178,37 +276,59 @@ def load_scenario(path: str | Path) -> Scenario:
         if str(path) in str(exc):
             raise
         raise type(exc)(f"{path}: {exc}") from exc
+    except RecursionError:
+        raise ScenarioError(f"{path}: nested too deeply to be a scenario") from None
 
 
 def _build(data: dict, path: Path) -> Scenario:
+    if not isinstance(data.get("description", ""), str):
+        raise ScenarioError("description must be a string")
+    for key in ("tasks", "constraints"):
+        if not isinstance(data.get(key, []), list):
+            raise ScenarioError(f"{key} must be an array of tables ([[{key}]])")
     rs = _Section(data.get("robot", {}), "[robot]")
-    plant = load_robot(rs.get("name", required=True), armature=rs.get("armature"))
-    payload = rs.get("payload_kg")
+    plant = load_robot(rs.string("name", required=True), armature=rs.number("armature", lo=0.0))
+    payload = rs.number("payload_kg", lo=0.0)
     if payload:
-        plant = plant.with_payload(float(payload))
+        plant = plant.with_payload(payload)
     model = plant
     pert = rs.get("perturbed")
     if pert is not None:
         p = _Section(pert, "[robot].perturbed")
-        model = plant.perturbed(int(p.get("seed", 0)), float(p.get("mass", 0.0)), float(p.get("com", 0.0)),
-                                float(p.get("inertia", 0.0)))
+        model = plant.perturbed(int(p.number("seed", 0, lo=0, integer=True)), p.number("mass", 0.0, lo=0.0),
+                                p.number("com", 0.0, lo=0.0), p.number("inertia", 0.0, lo=0.0))
         p.done()
     rs.done()
     ss = _Section(data.get("simulation", {}), "[simulation]")
     start = ss.get("q0", "rest")
-    q0 = plant.q_rest.copy() if start == "rest" else np.asarray(start, dtype=float)
+    if start == "rest":
+        q0 = plant.q_rest.copy()
+    elif isinstance(start, str):
+        raise ScenarioError(f"[simulation]: q0 must be \"rest\" or a list of {plant.nq} numbers, got {start!r}")
+    else:
+        q0 = plant.configuration(_vector(start, plant.nq, "[simulation]: q0"), "[simulation]: q0")
     tasks = [_task(t, plant, q0, f"[[tasks]] #{i + 1}") for i, t in enumerate(data.get("tasks", []))]
-    constraints = [_constraint(c, f"[[constraints]] #{i + 1}") for i, c in enumerate(data.get("constraints", []))]
-    law = _joint_law(data.get("joint_law", {}), "[joint_law]")
+    constraints = [_constraint(c, plant, f"[[constraints]] #{i + 1}") for i, c in enumerate(data.get("constraints", []))]
+    law = _joint_law(data.get("joint_law", {}), plant, "[joint_law]")
     cs = _Section(data.get("controller", {}), "[controller]")
-    ctrl = Controller(model, tasks, metric=cs.get("metric", "M^-1"), joint_law=law, constraints=constraints,
-                      solver=cs.get("solver", "auto"), qp_backend=cs.get("qp_backend", "daqp-native"),
-                      on_infeasible=cs.get("on_infeasible", "raise"))
+    metric = cs.get("metric", "M^-1")
+    if not isinstance(metric, str):
+        raise ScenarioError(f"[controller]: metric must be a name (\"M^-2\", \"M^-1\", \"I\", \"torque-limited\"), "
+                            f"got {_show(metric)}")
+    ctrl = Controller(model, tasks, metric=metric, joint_law=law, constraints=constraints,
+                      solver=cs.string("solver", "auto"), qp_backend=cs.string("qp_backend", "daqp-native"),
+                      on_infeasible=cs.string("on_infeasible", "raise", choices=("raise", "relax")))
     cs.done()
-    v0 = _start_velocity(ss.get("v0", "zero"), plant, ctrl, q0, f"{path} [simulation].v0")
-    sim = {k: ss.get(k) for k in ("dt", "control_dt", "integrator") if k in ss.data}
-    duration = float(ss.get("duration", required=True))
+    v0 = _start_velocity(ss.get("v0", "zero"), plant, ctrl, q0, "[simulation].v0")
+    sim = {}
+    for key in ("dt", "control_dt"):
+        if key in ss.data:
+            sim[key] = ss.number(key, lo=0.0, lo_open=True)
+    if "integrator" in ss.data:
+        sim["integrator"] = ss.string("integrator", choices=INTEGRATORS)
+    duration = ss.number("duration", required=True, lo=0.0, lo_open=True)
     ss.done()
+    tick_count(duration, sim.get("control_dt", sim.get("dt", 1e-3)), plant)
     return Scenario(path.stem, plant, ctrl, q0, v0, duration, sim)
 
 
@@ -220,7 +340,7 @@ def _start_velocity(spec, plant: Robot, ctrl: Controller, q0: np.ndarray, where:
         return ctrl.matching_velocity(q0)
     if isinstance(spec, str):
         raise ScenarioError(f"{where}: \"zero\", \"on_path\" or a list of {plant.nv} numbers, got {spec!r}")
-    return np.asarray(spec, dtype=float)
+    return _vector(spec, plant.nv, where)
 
 
 def scenario_files() -> list[Path]:

@@ -287,12 +287,7 @@ def simulate(
     ratio = int(round(control_dt / dt))
     if ratio < 1 or abs(ratio * dt - control_dt) > 1e-9 * control_dt:
         raise ScenarioError(f"control_dt must be a multiple of dt (got dt = {dt:g} s, control_dt = {control_dt:g} s)")
-    n_ticks = int(round(duration / control_dt))
-    log_bytes = 8 * n_ticks * (plant.nq + plant.nv + plant.nu + 1)
-    if n_ticks < 1 or log_bytes > MAX_LOG_BYTES:
-        raise ScenarioError(f"simulate: {duration:g} s at control_dt = {control_dt:g} s is {n_ticks:,} ticks "
-                            f"({log_bytes / 2**30:.3g} GiB of logs); need between 1 tick and "
-                            f"{MAX_LOG_BYTES / 2**30:g} GiB")
+    n_ticks = tick_count(duration, control_dt, plant)
     if not isinstance(sensor_noise, (tuple, list)) or len(sensor_noise) != 2:
         raise ShapeError(f"simulate: sensor_noise is (sigma_q [rad], sigma_v [rad/s]), got {sensor_noise!r}")
     sensor_noise = tuple(as_scalar(x, "simulate: sensor_noise", lo=0.0) for x in sensor_noise)
@@ -357,6 +352,18 @@ def simulate(
             "duration": duration, "dt": dt, "control_dt": control_dt, "integrator": integrator,
             "sensor_noise": list(sensor_noise), "seed": seed}
     return SimulationResult(log_t, log_q, log_v, log_u, pos, tgt, wall, meta, log_f, log_gap)
+
+
+def tick_count(duration: float, control_dt: float, plant: Robot) -> int:
+    """Control ticks in ``duration``; :class:`ScenarioError` unless at least one and the logs fit
+    in :data:`MAX_LOG_BYTES`."""
+    n_ticks = int(round(duration / control_dt))
+    log_bytes = 8 * n_ticks * (plant.nq + plant.nv + plant.nu + 1)
+    if n_ticks < 1 or log_bytes > MAX_LOG_BYTES:
+        raise ScenarioError(f"simulate: {duration:g} s at control_dt = {control_dt:g} s is {n_ticks:,} ticks "
+                            f"({log_bytes / 2**30:.3g} GiB of logs); need between 1 tick and "
+                            f"{MAX_LOG_BYTES / 2**30:g} GiB")
+    return n_ticks
 
 
 def same_kinematics(a: Robot, b: Robot) -> bool:

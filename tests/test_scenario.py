@@ -55,7 +55,7 @@ duration = 0.1
 @pytest.mark.parametrize("edit,match", [
     (lambda s: s + "\n[extra]\n", r"unknown section\(s\) \['extra'\]"),
     (lambda s: s.replace('axes = "x"', 'axes = "x"\nkpp = 3'), r"\[\[tasks\]\] #1: unknown key\(s\) \['kpp'\]"),
-    (lambda s: s.replace('"frame_position"', '"frame_force"'), "unknown task type 'frame_force'"),
+    (lambda s: s.replace('"frame_position"', '"frame_force"'), r"type must be one of \[.*'frame_position'.*got 'frame_force'"),
     (lambda s: s.replace('"end_effector"', '"no_frame"'), "no frame 'no_frame'"),
     (lambda s: s.replace("duration = 0.1", ""), r"\[simulation\]: missing key 'duration'"),
     (lambda s: s.replace('"prismatic2"', '"robot_x"'), "unknown robot 'robot_x'"),
@@ -81,3 +81,67 @@ def test_cli_run(tmp_path, capsys):
     assert "RMS error" in capsys.readouterr().out
     assert gaussqp.SimulationResult.load(npz).q.shape == (100, 2)
     assert main(["run", str(tmp_path / "none.toml")]) == 2
+
+
+# -- malformed files (issue 7 §5): every one is a GaussQPError naming file, section and key --------
+import re  # noqa: E402
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+VALUES = ['"high"', "true", "false", "[[[[1.0]]]]", "inf", "-inf", "nan", "1e15", "-1", "0", "[1, 2]", "[]",
+          '"start"', "{}", '{ type = "constant" }', '["a", "b"]', "[1.0, true]", "3", "0.5"]
+ASSIGNMENT = re.compile(r"^(\s*)(\w+)(\s*=\s*)(.+?)(\s*#.*)?$", re.MULTILINE)
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_malformed_scenarios_are_errors_not_tracebacks(tmp_path, data):
+    source = data.draw(st.sampled_from(FILES), label="file").read_text()
+    lines = list(ASSIGNMENT.finditer(source))
+    hit = data.draw(st.sampled_from(lines), label="line")
+    value = data.draw(st.sampled_from(VALUES), label="value")
+    text = source[:hit.start(4)] + value + source[hit.end(4):]
+    path = tmp_path / "mutant.toml"
+    path.write_text(text)
+    try:
+        scenario = load_scenario(path)
+    except gaussqp.GaussQPError as exc:
+        assert str(path) in str(exc)
+        return
+    try:
+        scenario.run(duration=0.005)
+    except gaussqp.GaussQPError:
+        pass
+
+
+@pytest.mark.parametrize("content,match", [
+    (b"\xff\xfe[robot]\n", "not UTF-8"),
+    (("x = " + "[" * 5000 + "]" * 5000 + "\n").encode(), "nested too deeply|not valid TOML"),
+    (BASE.replace('name = "prismatic2"', 'name = "prismatic2"\narmature = "heavy"').encode(),
+     r"\[robot\]: armature must be a number"),
+    (BASE.replace("duration = 0.1", 'duration = "long"').encode(), r"\[simulation\]: duration must be a number"),
+    (BASE.replace("duration = 0.1", "duration = inf").encode(), r"\[simulation\]: duration must be finite"),
+    (BASE.replace("duration = 0.1", "duration = 1e15").encode(), "GiB of logs"),
+    (BASE.replace("duration = 0.1", "duration = 0.1\ndt = 0").encode(), r"\[simulation\]: dt must be > 0"),
+    (BASE.replace('axes = "x"', 'axes = "x"\nkp = "high"').encode(), r"\[\[tasks\]\] #1: kp must be a number"),
+    (BASE.replace('axes = "x"', 'axes = "x"\nkp = true').encode(), r"\[\[tasks\]\] #1: kp must be a number"),
+    (BASE.replace("duration = 0.1", "duration = 0.1\nq0 = [0.1]").encode(), r"q0 must have 2 entries"),
+    (BASE.replace("value = [0.5]", 'value = "far"').encode(), "a position is a list of numbers"),
+])
+def test_bad_values_name_file_section_and_key(tmp_path, content, match):
+    path = tmp_path / "bad.toml"
+    path.write_bytes(content)
+    with pytest.raises(gaussqp.GaussQPError, match=match) as err:
+        load_scenario(path).run(duration=0.01)
+    assert str(path) in str(err.value) or "GiB" in str(err.value)
+
+
+def test_a_shipped_scenario_is_found_by_name_from_any_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    for name in ("figure_eight", "figure_eight.toml", "tasks/figure_eight.toml"):
+        assert load_scenario(name).name == "figure_eight"
+    with pytest.raises(gaussqp.ScenarioError, match="is a folder"):
+        load_scenario(tmp_path)
+    with pytest.raises(gaussqp.ScenarioError, match="did you mean"):
+        load_scenario("figure_eigth")
