@@ -9,20 +9,25 @@ Run: python examples/muscle_arm.py
 import numpy as np
 
 import gaussqp
-from gaussqp.bench import MUSCLE_START, muscle_arm_circle
 from gaussqp.constraints import TorqueBounds
+
+START = np.array([0.3, 1.2])  # joint angles [rad]
 
 
 def main() -> None:
     arm = gaussqp.load_robot("muscle_arm")
     print(f"{arm}: D =\n{arm.D}\nmuscles {arm.actuator_names}, 0 ≤ u ≤ {arm.u_max[0]:g} N")
-    circle, v0 = muscle_arm_circle(arm)
+    arm.update(START, np.zeros(2))
+    hand_xz = arm.frame_placement(arm.frame_id("hand")).translation[[0, 2]]
+    # a 5 cm circle in the x–z plane through the hand's start, one turn per 2 s
+    circle = gaussqp.Sinusoid(hand_xz - [0.0, 0.05], 0.05, period=2.0, phase=[0.0, np.pi / 2])
 
     def controller(**kw):
         task = gaussqp.FramePositionTask("hand", circle, kp=100, axes="xz", name="hand")
         return gaussqp.Controller(arm, [task], metric="I", joint_law=gaussqp.GravityCompensation(), **kw)
 
-    q, v = MUSCLE_START, np.zeros(2)
+    q, v = START, np.zeros(2)
+    v0 = controller().matching_velocity(START)  # start moving with the circle
     for label, ctrl in (("closed form (eq. 22)", controller(solver="closed-form")),
                         ("QP, 0 ≤ u", controller(constraints=[TorqueBounds()]))):
         cmd = ctrl.compute(q, v, 0.25)

@@ -200,8 +200,10 @@ def format_solvers(rows: list[dict]) -> str:
         lines.append(problem)
         lines.append(f"  {'solver':<12} {'µs med':>8} {'µs p90':>8} {'QP share':>9} {'iters':>6} "
                      f"{'max dev':>9} {'violates':>9} {'fails':>6}")
+        lines.append("  (µs per tick; QP share: ticks that needed the QP; max dev: relative to the exact answer; "
+                     "violates: ticks outside a bound)")
         for r in (r for r in rows if r["problem"] == problem):
-            fmt = lambda x, f: "—" if x is None else format(x, f)  # noqa: E731
+            fmt = lambda x, f: format(x, f) if x is not None else "—".rjust(int(f.split(".")[0]))  # noqa: E731
             lines.append(f"  {r['solver']:<12} {fmt(r['us_median'], '8.1f')} {fmt(r['us_p90'], '8.1f')} "
                          f"{r['qp_share']:>9.1%} {fmt(r['iterations_median'], '6.0f')} {r['max_deviation']:>9.1e} "
                          f"{r['bound_violations']:>9.1%} {r['failures']:>6d}")

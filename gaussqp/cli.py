@@ -1,4 +1,4 @@
-"""The ``gaussqp`` command: ``reproduce`` (the paper's evaluation, Example 1), ``run`` (a scenario
+"""The ``gaussqp`` command line: ``reproduce`` (the paper's evaluation, Example 1), ``run`` (a scenario
 file), ``view`` (Meshcat scenes) and ``bench`` (tick cost, QP backends)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GaussQPError
+from .errors import GaussQPError, ScenarioError
 
 
 def _write_json(path: str | None, payload) -> None:
@@ -35,14 +35,18 @@ def _reproduce(args: argparse.Namespace) -> int:
     runs = evaluation.reproduce(quick=args.quick, progress=not args.no_progress)
     print("Table 1 (simulated Panda; paper: Sarcos Master Arm)")
     print(evaluation.table(runs))
-    wheel = evaluation.reaction_wheel_case(duration=1.0 if args.quick else 2.0)
-    print("N = I, fast cycle, perfect model — why the plant needs rotor armature:")
+    duration = 1.0 if args.quick else evaluation.REACTION_WHEEL_S
+    wheel = evaluation.reaction_wheel_case(duration=duration)
+    print(f"N = I, 4 s cycle, perfect model, {duration:g} s simulated{' (--quick)' if args.quick else ''} — "
+          "why the plant needs rotor armature:")
     for row in wheel:
         if row["rms_m"] is None:
-            print(f"  armature {row['armature_kg_m2']:g} kg·m²: diverged — {row['diverged']}")
+            when = row.get("diverged_at_s")
+            print(f"  armature {row['armature_kg_m2']:g} kg·m²: the wrist runs away and the closed loop fails"
+                  + (f" at t = {when:.3f} s" if when is not None else "") + f" — {row['diverged'].splitlines()[0]}")
         else:
             print(f"  armature {row['armature_kg_m2']:<3g} kg·m²: max |q̇7| = {row['max_abs_v7']:.3g} rad/s, "
-                  f"final |q7 − q7_rest| = {row['final_q7_offset']:.3g} rad, hand RMS = {row['rms_m']:.3g} m")
+                  f"final |q7 − q7_rest| = {row['final_q7_offset']:.3g} rad, hand RMS = {1e3 * row['rms_m']:.3g} mm")
     if not args.no_figures:
         from .plots import write_figures
 
@@ -69,16 +73,23 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .scenario import load_scenario
+    from .scenario import load_scenario, scenario_files
 
+    if args.list:
+        for path in scenario_files():
+            print(f"{path.stem:<24} {_description(path)}")
+        return 0
+    if args.scenario is None:
+        raise ScenarioError("name a scenario file or a shipped scenario (gaussqp run --list)")
     scenario = load_scenario(args.scenario)
     result = scenario.run(duration=args.duration, progress=not args.no_progress)
     ctrl = scenario.controller
     print(f"{scenario.name}: {scenario.plant.name}, metric {ctrl.metric.name}, solver {ctrl.solver}, "
           f"{result.t[-1] + result.meta['control_dt']:g} s simulated at {result.realtime_factor:.1f}× real time")
-    for name, rms in result.rms_errors.items():
-        print(f"  task {name!r}: RMS error {rms:.4g}")
-    print(f"  |u| max {np.abs(result.u).max():.4g}, u in [{result.u.min():.4g}, {result.u.max():.4g}]")
+    for task in ctrl.tasks:
+        print(f"  task {task.name!r}: RMS error {result.rms_errors[task.name]:.4g} {task_unit(task)}")
+    unit = "N·m" if scenario.plant.fully_actuated else "N (actuator units)"
+    print(f"  |u| max {np.abs(result.u).max():.4g} {unit}, u in [{result.u.min():.4g}, {result.u.max():.4g}] {unit}")
     if result.closure_gap is not None:
         print(f"  loop closure: largest gap {result.closure_gap.max():.3g} m, "
               f"largest constraint force {np.abs(result.constraint_forces).max():.3g} N")
@@ -112,35 +123,103 @@ def _view(args: argparse.Namespace) -> int:
         scene.close()
 
 
+DESCRIPTION = """gaussqp: robot control as the least motor effort under a metric N that meets the task
+exactly (Peters, Mistry, Udwadia, Cory, Nakanishi & Schaal 2005), in closed form or as a QP."""
+
+
+def _description(path: Path) -> str:
+    from .scenario import tomllib
+
+    try:
+        return str(tomllib.loads(path.read_text()).get("description", ""))
+    except (OSError, ValueError):
+        return ""
+
+
+def task_unit(task) -> str:
+    """The unit of a task's logged error, for printed numbers."""
+    from .tasks import FramePoseTask, FramePositionTask, ImpedanceTask, JointTrajectoryTask
+
+    if isinstance(task, (FramePositionTask, ImpedanceTask)):
+        return "m"
+    if isinstance(task, FramePoseTask):
+        return "(m and rad, 6-D)"
+    if isinstance(task, JointTrajectoryTask):
+        return "rad (or m for prismatic joints)"
+    return "(task units)"
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (value > 0 and np.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="gaussqp", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
-    rep = sub.add_parser("reproduce", help="re-run the paper's evaluation (Table 1, Figs. 2-4) or Example 1")
-    rep.add_argument("case", nargs="?", choices=["table1", "example1"], default="table1")
-    rep.add_argument("--quick", action="store_true", help="short runs (CI): half a cycle per row")
-    rep.add_argument("--json", metavar="PATH", help="write every number as JSON")
-    rep.add_argument("--figures", metavar="DIR", default="gaussqp-figures", help="where the PNG figures go")
+    from . import __version__
+
+    fmt = argparse.ArgumentDefaultsHelpFormatter
+    parser = argparse.ArgumentParser(prog="gaussqp", description=DESCRIPTION, formatter_class=fmt)
+    parser.add_argument("--version", action="version", version=f"gaussqp {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    rep = sub.add_parser("reproduce", formatter_class=fmt, help="re-run the paper's evaluation or its Example 1",
+                         description="table1: the figure-eight at 8 s and 4 s per cycle, laws (29) N = M^-2, (30) "
+                         "N = M^-1 and (31) N = I, perfect and perturbed model; prints Table 1 in millimetres beside "
+                         "the paper's, the armature (reaction-wheel) case, writes Figs. 2-4. example1: the paper's "
+                         "two prismatic links, bare Theorem 1 against a joint-space stabiliser.")
+    rep.add_argument("case", nargs="?", choices=["table1", "example1"], default="table1",
+                     help="table1 = Table 1 and Figs. 2-4; example1 = the paper's Example 1")
+    rep.add_argument("--quick", action="store_true", help="short runs for a smoke test: half a cycle per row")
+    rep.add_argument("--json", metavar="PATH", help="also write every number as JSON to PATH")
+    rep.add_argument("--figures", metavar="DIR", default="gaussqp-figures", help="folder for the PNG figures")
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    rep.add_argument("--no-progress", action="store_true", help="no progress bars")
+    rep.add_argument("--no-progress", action="store_true",
+                     help="no progress bars (they are off anyway when stderr is not a terminal)")
     rep.set_defaults(func=_reproduce)
-    run = sub.add_parser("run", help="simulate a scenario file (tasks/*.toml)")
-    run.add_argument("scenario", help="path to a .toml scenario")
-    run.add_argument("--duration", type=float, help="override [simulation].duration")
-    run.add_argument("--json", metavar="PATH")
-    run.add_argument("--save", metavar="NPZ", help="write the logs (t, q, v, u, task positions)")
-    run.add_argument("--no-progress", action="store_true")
+    run = sub.add_parser("run", formatter_class=fmt, help="simulate a scenario file (tasks/*.toml)",
+                         description="Simulate a declarative scenario: a .toml path, or a shipped scenario by name "
+                         "(gaussqp run --list). Prints each task's RMS error and the torque range.")
+    run.add_argument("scenario", nargs="?", help="a .toml file, or the name of a shipped scenario (e.g. figure_eight)")
+    run.add_argument("--list", action="store_true", help="list the shipped scenarios and exit")
+    run.add_argument("--duration", type=_positive, metavar="S", help="simulated seconds (default: the file's)")
+    run.add_argument("--json", metavar="PATH", help="write the RMS errors and run settings as JSON")
+    run.add_argument("--save", metavar="NPZ", help="write the logs (t, q, v, u, task positions and targets)")
+    run.add_argument("--no-progress", action="store_true",
+                     help="no progress bar (off anyway when stderr is not a terminal)")
     run.set_defaults(func=_run)
-    view = sub.add_parser("view", help="simulate and watch a scene in Meshcat (live, or --html PAGE)")
-    view.add_argument("name", choices=["figure-eight", "muscle-arm", "five-bar", "wall"])
-    view.add_argument("--html", metavar="PATH", help="write a standalone animated page instead of serving it")
-    view.add_argument("--duration", type=float, default=4.0)
+    view = sub.add_parser("view", formatter_class=fmt, help="simulate a scene and watch it in Meshcat",
+                          description="Simulate a scene, then serve it in Meshcat's live viewer (the URL is printed; "
+                          "Ctrl-C stops it) or, with --html, write a standalone page with the motion animated.")
+    view.add_argument("name", choices=["figure-eight", "muscle-arm", "five-bar", "wall"],
+                      help="figure-eight: the Panda's hand on the paper's path; muscle-arm: four muscles that only "
+                      "pull, coloured by activation; five-bar: a closed chain tracing a circle; wall: the hand "
+                      "sliding along a wall while pressing on it")
+    view.add_argument("--html", metavar="PATH", help="write a standalone animated page to PATH instead of serving")
+    view.add_argument("--duration", type=_positive, default=4.0, metavar="S", help="simulated seconds")
     view.set_defaults(func=_view)
-    ben = sub.add_parser("bench", help="benchmarks")
-    ben.add_argument("what", choices=["tick", "solvers"])
-    ben.add_argument("--plot", metavar="PNG", help="solvers: write a bar chart")
-    ben.add_argument("--json", metavar="PATH")
-    ben.add_argument("--states", type=int, default=400, help="states sampled from a closed-loop run")
-    ben.add_argument("--repeats", type=int, default=3)
+    ben = sub.add_parser("bench", formatter_class=fmt, help="benchmarks: tick cost, QP backends",
+                         description="tick: µs per control tick per metric against the Pinocchio floor on the same "
+                         "states, and the simulation's real-time factor. solvers: every QP backend, auto and the "
+                         "closed form on three problems (µs per tick, QP share, iterations, accuracy, failures).")
+    ben.add_argument("what", choices=["tick", "solvers"], help="tick = control-tick cost; solvers = QP backends")
+    ben.add_argument("--plot", metavar="PNG", help="solvers: also write a bar chart")
+    ben.add_argument("--json", metavar="PATH", help="write the rows as JSON")
+    ben.add_argument("--states", type=_count, default=400, help="states sampled from a closed-loop run")
+    ben.add_argument("--repeats", type=_count, default=3, help="timing passes over the states (median reported)")
     ben.set_defaults(func=_bench)
     return parser
 

@@ -12,8 +12,10 @@ Setting (the paper's "Evaluations" section, transposed to a simulated Franka Pan
   last link into a reaction wheel (:func:`reaction_wheel_case`);
 * two model conditions: ``perfect`` (controller model = plant) and ``perturbed`` (controller
   model = ``plant.perturbed(seed=PERTURB_SEED, **PERTURBATION)``);
-* 1 kHz control, semi-implicit Euler at 1 ms; the arm starts on the path with the path's
-  velocity (``q̇0 = J⁺ ẋ_d(0)``), so the RMS measures tracking, not a start-up transient.
+* 1 kHz control (zero-order hold), the plant integrated by classical RK4 at 1 ms
+  (:data:`INTEGRATOR`: explicit Euler's own error dominated the perfect-model rows); the arm
+  starts on the path with the path's velocity (``q̇0 = J⁺ ẋ_d(0)``), so the RMS — over every
+  control tick of the run, from t = 0 — measures tracking, not a start-up transient.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .controller import Controller
-from .errors import NonFiniteError
+from .errors import GaussQPError
 from .joint_laws import paper_joint_law
 from .robot import Robot, load_robot
 from .sim import SimulationResult, simulate
@@ -40,6 +42,10 @@ PERTURBATION = {"mass": 0.2, "com": 0.01, "inertia": 0.2}
 TASK_KP, TASK_KD = 100.0, 20.0
 REST_KP = 10.0
 HAND = "panda_hand"
+#: The plant's integrator in the evaluation (the table must measure the controller, not the plant).
+INTEGRATOR = "rk4"
+#: How long the reaction-wheel case runs [s]: long enough for the bare wrist to run away.
+REACTION_WHEEL_S = 6.0
 
 
 @dataclass
@@ -83,6 +89,7 @@ def run_figure_eight(plant: Robot, model: Robot, metric: str, period: float, cyc
     path = hand_path(plant, period)
     q0, v0 = start_on_path(plant, path)
     ctrl = figure_eight_controller(model, metric, path)
+    sim_options.setdefault("integrator", INTEGRATOR)
     return simulate(ctrl, cycles * period, plant=plant, q0=q0, v0=v0, progress=progress, **sim_options)
 
 
@@ -100,40 +107,54 @@ def reproduce(quick: bool = False, progress: bool = False) -> list[Run]:
     return runs
 
 
-def reaction_wheel_case(duration: float = 2.0) -> list[dict]:
+def reaction_wheel_case(duration: float = REACTION_WHEEL_S) -> list[dict]:
     """``N = I`` on a perfect model, fast cycle, with and without armature: the wrist's spin.
 
-    One row per plant (same keys as the Table 1 rows, ``case = "reaction_wheel"``) with the
-    largest ``|q̇7|`` (rad/s), the final ``|q7 − q7_rest|`` (rad) and the hand's RMS error — or,
-    should the closed loop blow up, the error that says when (``rms_m`` is then ``None``).
+    One row per plant (same keys as the Table 1 rows, ``case = "reaction_wheel"``, plus
+    ``duration_s``) with the largest ``|q̇7|`` (rad/s), the final ``|q7 − q7_rest|`` (rad) and the
+    hand's RMS error — or, should the closed loop blow up, the error and the time it happened
+    (``rms_m`` is then ``None``, ``diverged_at_s`` the simulated time).
     """
     rows = []
     for armature in (ARMATURE, 0.0):
         robot = load_robot("panda", armature=armature)
         row = {"case": "reaction_wheel", "metric": "I", "cycle_s": 4.0, "model": "perfect",
-               "armature_kg_m2": armature}
+               "armature_kg_m2": armature, "duration_s": duration}
         try:
             res = run_figure_eight(robot, robot, "I", 4.0, cycles=duration / 4.0)
             row.update(rms_m=res.rms_task_error, max_abs_v7=float(np.abs(res.v[:, 6]).max()),
                        final_q7_offset=float(abs(res.q[-1, 6] - robot.q_rest[6])))
-        except NonFiniteError as exc:  # the unstable case may diverge: that is the finding
-            row.update(rms_m=None, diverged=str(exc))
+        except GaussQPError as exc:  # the unstable case diverges: that is the finding
+            row.update(rms_m=None, diverged=str(exc), diverged_at_s=getattr(exc, "t", None))
         rows.append(row)
     return rows
 
 
 def table(runs: list[Run]) -> str:
-    """Table 1's layout (slow / fast RMS per metric) for each model condition, beside the paper's."""
-    lines = []
+    """Table 1's layout (RMS hand error in millimetres, 8 s and 4 s per cycle, per metric) for each
+    model condition, beside the paper's numbers, with what the runs were."""
+    first = runs[0].result.meta
+    cycles = {r.cycle_s: r.result.t[-1] + first["control_dt"] for r in runs}
+    lines = [f"RMS of the hand's position error over every control tick of each run "
+             f"({', '.join(f'{s:g} s per cycle: {d:g} s simulated' for s, d in cycles.items())}); "
+             f"plant integrated with {first['integrator']} at {first['dt'] * 1e3:g} ms, control at "
+             f"{1.0 / first['control_dt']:g} Hz."]
+    if any(d < 2 * s - 1e-9 for s, d in cycles.items()):
+        lines.append("QUICK RUN (--quick): half a cycle per row — not the paper's two cycles.")
+    lines.append("")
     for model_name in dict.fromkeys(r.model for r in runs):
-        lines.append(f"Model: {model_name}")
-        lines.append(f"{'Metric':<8} {'Slow RMS [m]':>13} {'Fast RMS [m]':>13}   {'paper slow':>10} {'paper fast':>10}")
+        lines.append(f"Model: {model_name}" + (" (controller's model: ±20 % mass and inertia, ±1 cm CoM per link, "
+                                                f"seed {PERTURB_SEED})" if model_name == "perturbed" else ""))
+        lines.append(f"{'Metric':<8} {'8 s cycle [mm]':>15} {'4 s cycle [mm]':>15}   {'paper 8 s':>10} {'paper 4 s':>10}")
         for metric in METRICS:
             cells = {r.cycle_s: r.result.rms_task_error for r in runs if r.model == model_name and r.metric == metric}
             paper = PAPER_TABLE1[metric]
-            lines.append(f"N = {metric:<4} {cells.get(8.0, float('nan')):>13.4g} {cells.get(4.0, float('nan')):>13.4g}"
-                         f"   {paper[0]:>10.4f} {paper[1]:>10.4f}")
+            lines.append(f"N = {metric:<4} {1e3 * cells.get(8.0, float('nan')):>15.4g} "
+                         f"{1e3 * cells.get(4.0, float('nan')):>15.4g}   {1e3 * paper[0]:>10.1f} {1e3 * paper[1]:>10.1f}")
         lines.append("")
+    lines.append("Why ours are smaller than the paper's: a simulated Panda (rigid, no friction, no sensor noise, no "
+                 "actuator dynamics) against a real Sarcos Master Arm; the perturbed rows have only the stated "
+                 "model error. Compare the ordering of the metrics, not the magnitudes.")
     return "\n".join(lines)
 
 

@@ -267,9 +267,11 @@ class Robot:
     def perturbed(self, seed: int, mass: float = 0.0, com: float = 0.0, inertia: float = 0.0) -> "Robot":
         """A copy with wrong inertial parameters, reproducible from ``seed``.
 
-        Each link's mass is scaled by ``1 + mass·U(−1, 1)``, its centre of mass moved by
-        ``com·U(−1, 1)`` metres along each axis and its rotational inertia scaled by
-        ``1 + inertia·U(−1, 1)`` (fractions, so ``mass=0.2`` means ±20 %).
+        Each link's mass is scaled by ``s_m = 1 + mass·U(−1, 1)``, its centre of mass moved by
+        ``com·U(−1, 1)`` metres along each axis, and its rotational inertia (about the centre of
+        mass) scaled by ``s_m · (1 + inertia·U(−1, 1))`` — the mass's scale and, on top of it,
+        the inertia's own, so the radius of gyration changes only by the ``inertia`` fraction
+        (fractions: ``mass=0.2`` means ±20 %).
         """
         for name, val in (("mass", mass), ("inertia", inertia)):
             if not 0.0 <= val < 1.0:

@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from .controller import Controller
-from .errors import DefinitionError, NonFiniteError, ScenarioError, ShapeError
+from .errors import DefinitionError, GaussQPError, NonFiniteError, ScenarioError, ShapeError
 from .linalg import as_scalar, as_vector
 from .robot import Robot
 
@@ -325,7 +325,11 @@ def simulate(
         v_meas = v_body if sv == 0 else v_body + rng.normal(0.0, sv, nv_c)
         if touching and sensed is None:
             sensed = np.zeros(3)  # nothing measured before the first step
-        cmd = controller.compute(q_meas, v_meas, t, sensed)
+        try:
+            cmd = controller.compute(q_meas, v_meas, t, sensed)
+        except GaussQPError as exc:
+            exc.t = t  # when, in simulated time, the controller gave up
+            raise
         u = cmd.u
         log_t[k], log_q[k], log_v[k], log_u[k] = t, q, v, u
         if from_commands:
@@ -340,8 +344,10 @@ def simulate(
             if touching:
                 sensed = -log_f[k, -3:]  # the surface pushes the hand with f; the hand pushes with −f
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-            raise NonFiniteError(f"plant state became non-finite at t = {t + control_dt:g} s "
+            exc = NonFiniteError(f"plant state became non-finite at t = {t + control_dt:g} s "
                                  f"({controller!r}); the closed loop is unstable")
+            exc.t = t + control_dt
+            raise exc
     wall = time.perf_counter() - start
     if from_commands:
         pos = {task.name: np.array([eqs[i].position for eqs in logged]) for i, task in enumerate(controller.tasks)}

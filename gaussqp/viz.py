@@ -11,6 +11,9 @@ animation can only key transforms and visibility reliably), and a force arrow.
 
 from __future__ import annotations
 
+import contextlib
+import io
+
 import numpy as np
 import pinocchio as pin
 
@@ -54,7 +57,11 @@ class MeshcatScene:
         if robot.visual_model is None or robot.visual_model.ngeoms == 0:
             raise ScenarioError(f"robot {robot.name!r} has no visual geometry to draw")
         self.robot = robot
-        self.vis = meshcat.Visualizer() if vis is None else vis
+        if vis is None:
+            # meshcat prints its server's URL on start; the caller says it only where it is live
+            with contextlib.redirect_stdout(io.StringIO()):
+                vis = meshcat.Visualizer()
+        self.vis = vis
         self._pin = MeshcatVisualizer(robot.model, robot.visual_model, robot.visual_model)
         self._pin.initViewer(viewer=self.vis)
         self._pin.loadViewerModel(rootNodeName="robot")

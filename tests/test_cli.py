@@ -4,6 +4,8 @@ import json
 
 import pytest
 
+import gaussqp
+
 from gaussqp.cli import main
 
 
@@ -11,7 +13,8 @@ def test_reproduce_quick_writes_table_json_and_figures(tmp_path, capsys):
     out = tmp_path / "rows.json"
     assert main(["reproduce", "--quick", "--json", str(out), "--figures", str(tmp_path / "figs"), "--no-progress"]) == 0
     text = capsys.readouterr().out
-    assert "Slow RMS [m]" in text and "0.0122" in text and "armature 0 " in text
+    assert "8 s cycle [mm]" in text and "12.2" in text and "armature 0 " in text and "QUICK RUN" in text
+    assert "rk4" in text
     every = json.loads(out.read_text())
     assert all({"metric", "cycle_s", "model", "rms_m"} <= set(r) for r in every)
     rows = [r for r in every if r["case"] == "table1"]
@@ -48,3 +51,56 @@ def test_error_exit_code(capsys, monkeypatch):
     monkeypatch.setattr(ev, "reproduce", boom)
     assert main(["reproduce", "--no-figures"]) == 2
     assert "gaussqp: error: bad scenario" in capsys.readouterr().err
+
+
+def test_help_is_plain_text_with_every_choice_explained(capsys):
+    for argv in (["--help"], ["reproduce", "--help"], ["run", "--help"], ["view", "--help"], ["bench", "--help"]):
+        with pytest.raises(SystemExit) as done:
+            main(argv)
+        assert done.value.code == 0
+        text = capsys.readouterr().out
+        assert "``" not in text and ":class:" not in text and ":func:" not in text
+    with pytest.raises(SystemExit):
+        main(["view", "--help"])
+    view_help = " ".join(capsys.readouterr().out.split())
+    assert all(name in view_help for name in ("figure-eight:", "muscle-arm:", "five-bar:", "wall:"))
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert capsys.readouterr().out.startswith(f"gaussqp {gaussqp.__version__}")
+
+
+def test_run_lists_and_finds_shipped_scenarios(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--list"]) == 0
+    assert "figure_eight" in capsys.readouterr().out
+    assert main(["run", "prismatic_example1", "--duration", "0.05", "--no-progress"]) == 0
+    assert "RMS error" in capsys.readouterr().out
+    assert main(["run", str(tmp_path)]) == 2
+    assert "is a folder" in capsys.readouterr().err
+
+
+def test_a_non_editable_install_finds_its_robots_and_scenarios(tmp_path):
+    """Install the wheel's contents (no dependencies) into a folder and use it from elsewhere."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    target = tmp_path / "site"
+    build = subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "--no-build-isolation", "-q",
+                            "--target", str(target), str(root)], capture_output=True, text=True)
+    if build.returncode != 0 and "hatchling" in build.stderr:
+        build = subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(target),
+                                str(root)], capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr[-2000:]
+    code = ("import gaussqp, sys; assert gaussqp.__file__.startswith(sys.argv[1]), gaussqp.__file__; "
+            "from gaussqp.scenario import load_scenario, scenario_files; "
+            "assert {p.stem for p in scenario_files()} >= {'figure_eight', 'five_bar_circle'}; "
+            "s = load_scenario('figure_eight'); print(s.name); "
+            "print(gaussqp.load_robot('muscle_arm').nu)")
+    env = {k: v for k, v in __import__("os").environ.items() if k != "PYTHONPATH"}
+    env["PYTHONPATH"] = str(target)
+    out = subprocess.run([sys.executable, "-c", code, str(target)], cwd=tmp_path, capture_output=True, text=True,
+                         env=env)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["figure_eight", "4"]

@@ -113,3 +113,11 @@ def test_frame_pose_task_converges(panda):
     panda.update(res.q[-1], res.v[-1])
     final = panda.frame_placement(panda.frame_id("panda_hand"))
     assert np.linalg.norm(pin.log3(goal_R @ final.rotation.T)) < 1e-3
+
+
+def test_reaction_wheel_runs_until_the_bare_wrist_runs_away():
+    """Long enough to show it: without armature the closed loop fails (and says when) before the
+    default duration ends; with armature the wrist stays slow for the whole run."""
+    geared, bare = evaluation.reaction_wheel_case()
+    assert bare["rms_m"] is None and 1.0 < bare["diverged_at_s"] < evaluation.REACTION_WHEEL_S
+    assert geared["max_abs_v7"] < 1.0 and geared["duration_s"] == evaluation.REACTION_WHEEL_S
