@@ -23,13 +23,14 @@ with hard tasks only it is exactly Theorem 3 (``z = B⁺ r``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .constraints import ClosureEquation, Rows
 from .errors import ScenarioError
-from .linalg import RCOND, SPDSolver, pinv_solve
+from .linalg import RCOND, SPDSolver, all_finite, pinv_solve
 from .tasks import TaskEquation
 
 #: Slack (in the row's units, scaled by 1 + |value|) within which a row counts as satisfied.
@@ -60,6 +61,10 @@ class CondensedQP:
     lam0: np.ndarray | None = None
     Lam: np.ndarray | None = None
     basis: np.ndarray | None = None
+    #: Row values are ``G z + G_offset`` in the rows' own units, bounded by ``row_lo``/``row_hi``.
+    G_offset: np.ndarray | None = None
+    row_lo: np.ndarray | None = None
+    row_hi: np.ndarray | None = None
 
     def answer(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(u, q̈)`` for a solution ``z``."""
@@ -135,7 +140,7 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
         E, e = consistent_equalities(E, e, rcond)
     G = lo = hi = None
     if rows:
-        blocks, los, his = [], [], []
+        blocks, los, his, offsets = [], [], [], []
         for r in rows:
             Gz = np.zeros((r.lo.size, Y.shape[1]))
             offset = np.zeros(r.lo.size)
@@ -152,9 +157,13 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
                 Gz += r.G_f @ basis @ Lam
                 offset += r.G_f @ basis @ lam0
             blocks.append(Gz)
+            offsets.append(offset)
             los.append(r.lo - offset)
             his.append(r.hi - offset)
         G, lo, hi = np.vstack(blocks), np.concatenate(los), np.concatenate(his)
+        return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows, lam0, Lam, basis,
+                           np.concatenate(offsets), np.concatenate([r.lo for r in rows]),
+                           np.concatenate([r.hi for r in rows]))
     return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows, lam0, Lam, basis)
 
 
@@ -186,16 +195,23 @@ def rejection(qp: CondensedQP, z: np.ndarray | None) -> str | None:
     hard rows met (``‖E z − e‖ ≤ FEASIBILITY_TOL · (1 + ‖e‖)``), every inequality row within
     :data:`FEASIBILITY_TOL` in the row's own units (the row and the amount are named).
     """
-    if z is None or not np.all(np.isfinite(z)):
+    if z is None or not all_finite(z):
         return "non-finite answer"
+    if qp.E is not None:
+        gap = qp.E @ z - qp.e
+        if gap @ gap > FEASIBILITY_TOL**2 * (1.0 + math.sqrt(float(qp.e @ qp.e))) ** 2:
+            return f"its answer misses the hard task rows by {math.sqrt(float(gap @ gap)):.3g}"
+    if qp.G is not None:
+        # the rows' values G z + offset, in their own units: the check of `violations`, vectorised
+        val = qp.G @ z + qp.G_offset
+        with np.errstate(invalid="ignore"):  # inf − inf on a free side is no violation
+            out = np.maximum(val - qp.row_hi, qp.row_lo - val) > FEASIBILITY_TOL * (1.0 + np.abs(val))
+        if not out.any():
+            return None
     u, qdd = qp.answer(z)
     f = qp.forces(z)
-    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(qdd)) and np.all(np.isfinite(f))):
+    if not (all_finite(u) and all_finite(qdd) and all_finite(f)):
         return "its answer maps to non-finite torques, accelerations or forces"
-    if qp.E is not None:
-        gap = float(np.linalg.norm(qp.E @ z - qp.e))
-        if gap > FEASIBILITY_TOL * (1.0 + float(np.linalg.norm(qp.e))):
-            return f"its answer misses the hard task rows by {gap:.3g}"
     bad = violations(qp.rows, qdd, u, f)
     if bad:
         label, value, lo, hi = max(bad, key=lambda row: max(row[1] - row[3], row[2] - row[1]))
