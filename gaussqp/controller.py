@@ -8,16 +8,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import hierarchy, solvers
 from . import qp as qpmod
-from . import solvers
 from .closed_form import RESIDUAL_TOL
 from .closed_form import solve as theorem3
-from .constraints import Constraint, LoopClosure, Rows, SurfaceContact
+from .constraints import Constraint, Rows, SurfaceContact
+from .contacts import Contact
 from .errors import DefinitionError, InfeasibleProblemError, InfeasibleTaskError, NonFiniteError, ScenarioError, SolverError
 from .joint_laws import JointLaw
 from .linalg import RCOND, all_finite, as_rcond, as_scalar, as_vector
 from .metrics import MetricLike, as_metric
 from .robot import Robot, RobotState
+from .stack import ContactSet
 from .tasks import Task, TaskEquation
 from .tasks.base import describe_nonfinite
 
@@ -32,7 +34,8 @@ def _instances(items, kind: type, what: str, expected: str) -> list:
     out = list(items)
     for i, item in enumerate(out):
         if not isinstance(item, kind):
-            raise DefinitionError(f"{what}[{i}] must be a {kind.__name__}, got {item!r:.80} ({type(item).__name__})")
+            kinds = " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
+            raise DefinitionError(f"{what}[{i}] must be a {kinds}, got {item!r:.80} ({type(item).__name__})")
     return out
 ON_INFEASIBLE = ("raise", "relax")
 
@@ -111,7 +114,8 @@ class Controller:
         if joint_law is not None:
             joint_law.bind(robot)
         self.constraints = _instances(constraints or [], Constraint, "constraints", "a list of Constraint")
-        contacts = _instances(contacts or [], SurfaceContact, "contacts", "a list of SurfaceContact")
+        contacts = _instances(contacts or [], (Contact, SurfaceContact), "contacts",
+                              "a list of contacts (SoleContact, PointContact, SurfaceContact)")
         for con in self.constraints:
             con.bind(robot)
         if solver == "closed-form" and self.constraints:
@@ -126,23 +130,23 @@ class Controller:
         self._backend = None if solver == "closed-form" else solvers.backend(qp_backend if solver == "auto" else solver)
         #: Asked when the chosen backend fails or returns an answer that violates a row.
         self._fallback = None if self._backend is None else solvers.backend(solvers.fallback_for(self._backend.name))
-        self._hard = [t.weight is None and not t.acts_on_forces for t in self.tasks]
+        self._hard = [t.hard for t in self.tasks]
         #: Equalities with reaction forces — the robot's loop closures, then the contacts; their
         #: forces are eliminated from the problem (qp.project_closures) and stacked in this order.
-        self.closures = [LoopClosure(a, b) for a, b in robot.loop_closures] + contacts
-        for closure in self.closures:
-            closure.bind(robot)
-        sizes = [c.size for c in self.closures]
-        offsets = dict(zip((id(c) for c in self.closures), np.cumsum([0] + sizes[:-1])))
-        n_forces = int(sum(sizes))
-        self._force_rows = [c.force_rows(int(offsets[id(c)]), n_forces) for c in contacts]
+        self.contacts = ContactSet(robot, contacts)
         for task in self.tasks:
-            if task.acts_on_forces:
-                if id(task.contact) not in offsets:
-                    raise ScenarioError(f"task {task.name!r}: its contact {task.contact.name!r} is not in contacts=")
-                task.place(int(offsets[id(task.contact)]), n_forces)
+            target = getattr(task, "contact", None)
+            if target is not None and not any(c is target for c in self.contacts.contacts):
+                raise ScenarioError(f"task {task.name!r}: its contact {target.name!r} is not in contacts=")
+        self._levels = sorted({t.priority for t in self.tasks if t.priority is not None})
+        if self._levels:
+            loose = [t.name for t in self.tasks if t.weight is not None and t.priority is None]
+            if loose:
+                raise ScenarioError(f"tasks {loose} have a weight but no priority: in a prioritised stack every "
+                                    "soft task needs a level (priority=k; its weight then counts within the level)")
         self._closed_form_first = solver in SOLVERS
-        self._theorem3 = self._closed_form_first and all(self._hard) and not self.closures
+        self._theorem3 = (self._closed_form_first and all(self._hard) and not self.contacts.closures
+                          and not self.contacts.contacts and not any(t.priority is not None for t in self.tasks))
         self._bound_active = False  # "auto": an inequality was active at the last QP answer
         self.exact = bool(exact)
         self.rcond = as_rcond(rcond)
@@ -164,6 +168,7 @@ class Controller:
         q = robot.configuration(q)
         v = as_vector(v, robot.nv, "v")
         state = robot.update(q, v)
+        closures, force_rows = self._contacts(state, t)
         if external_force is not None:  # the sensor: logged by force tasks, used in eq. (32) with force_frame
             state.external_force = as_vector(external_force, 3, "external_force")
             if self._force_fid is not None:
@@ -172,12 +177,9 @@ class Controller:
         for task, e in zip(self.tasks, eqs):
             if not all_finite(e.b):
                 raise NonFiniteError(describe_nonfinite(task, t))
-        u1 = None
-        if self.joint_law is not None:
-            tau1 = self.joint_law.torque(state)
-            u1 = tau1 if self._D is None else robot.D_pinv @ tau1
+        u1 = None if self.joint_law is None else self._u1(state)
         L = self.metric.factor(state)
-        rows = [con.rows(state) for con in self.constraints] + self._force_rows
+        rows = [con.rows(state) for con in self.constraints] + force_rows
         # "auto" tries the closed form first, except right after a tick whose QP answer had an
         # active inequality: bounds bind on streaks of ticks, and the answer is the same either way.
         if self._theorem3 and not self._bound_active:
@@ -188,38 +190,88 @@ class Controller:
                 residuals = self._split_residual(sol.task_error, eqs)
                 self._check_exact(eqs, residuals, sol.rank, t)
                 return self._command(sol.u, sol.qdd, residuals, eqs, sol.rank, start, "closed-form")
-            return self._solve_qp(state, eqs, L, u1, rows, t, start, closed_form_tried=True)
-        return self._solve_qp(state, eqs, L, u1, rows, t, start)
+            return self._solve_qp(state, eqs, L, u1, rows, closures, t, start, closed_form_tried=True)
+        return self._solve_qp(state, eqs, L, u1, rows, closures, t, start)
+
+    def problem(self, q, v, t: float) -> qpmod.CondensedQP:
+        """The tick's condensed problem at ``(q, v, t)`` without solving it — its matrices
+        (``P, c, E, e, G, lo, hi``, ``levels``), the maps back to ``(u, q̈, f)`` and the labelled
+        rows — for inspection or another solver (:meth:`qp.CondensedQP.answer` reads a ``z``)."""
+        q = self.robot.configuration(q)
+        state = self.robot.update(q, as_vector(v, self.robot.nv, "v"))
+        t = as_scalar(t, "t")
+        closures, force_rows = self._contacts(state, t)
+        eqs = [task.evaluate(state, t) for task in self.tasks]
+        u1 = None if self.joint_law is None else self._u1(state)
+        rows = [con.rows(state) for con in self.constraints] + force_rows
+        return self._build(state, eqs, self.metric.factor(state), u1, rows, closures)
+
+    def remove_contact(self, name: str, t: float, duration: float = 0.1) -> None:
+        """Break contact ``name`` from time ``t`` [s], its force ramped to zero over ``duration`` [s]."""
+        self.contacts.remove(name, t, duration)
+
+    def add_contact(self, contact, t: float, duration: float = 0.1) -> None:
+        """Make ``contact`` from time ``t`` [s], its force bounds ramped up over ``duration`` [s]."""
+        self.contacts.add(contact, t, duration)
+
+    def _contacts(self, state: RobotState, t: float):
+        """The equalities active at ``t`` (closure equations) and their force rows; records where
+        each contact's force sits in the stacked ``f`` (``state.contact_slices``)."""
+        active = self.contacts.update(t)
+        offset = 0
+        for item, _ in active:
+            state.contact_slices[id(item)] = offset
+            offset += item.size
+        state.n_forces = offset
+        for key in state.contact_slices:
+            state.contact_slices[key] = (state.contact_slices[key], offset)
+        closures = [item.equation(state) for item, _ in active]
+        force_rows = [item.force_rows(state.contact_slices[id(item)][0], offset, activity)
+                      for item, activity in active if hasattr(item, "force_rows")]
+        return closures, force_rows
+
+    def _u1(self, state: RobotState):
+        tau1 = self.joint_law.torque(state)
+        return tau1 if self._D is None else self.robot.D_pinv @ tau1
 
     def matching_velocity(self, q, t: float = 0.0) -> np.ndarray:
         """The least-squares joint velocity that moves every hard task with its target and keeps
         the loop closures closed — a start "on the path" for a simulation."""
         q = self.robot.configuration(q)
         state = self.robot.update(q, np.zeros(self.robot.nv))
-        eqs = [e for e, h in zip((task.evaluate(state, t) for task in self.tasks), self._hard) if h]
-        closures = [c.equation(state) for c in self.closures]
+        closures, _ = self._contacts(state, t)
+        eqs = [e for e, h in zip((task.evaluate(state, t) for task in self.tasks), self._hard) if h and not e.on_forces]
         A = np.vstack([e.A for e in eqs] + [c.J for c in closures])
         rhs = np.concatenate([e.velocity_target for e in eqs] + [np.zeros(c.J.shape[0]) for c in closures])
         return np.linalg.lstsq(A, rhs, rcond=None)[0]
 
     # -- the QP path ---------------------------------------------------------------------------
     def _split(self, eqs: list[TaskEquation]):
-        """Hard acceleration tasks, soft ``(weight, equation)`` pairs, and force tasks."""
+        """Hard equations, soft ``(weight, equation)`` pairs (weighted stack), and the priority
+        levels ``(priority, [(name, weight, equation), …])`` (prioritised stack, else None)."""
         hard = [e for e, h in zip(eqs, self._hard) if h]
-        soft = [(task.weight, e) for task, e, h in zip(self.tasks, eqs, self._hard)
-                if not h and not task.acts_on_forces]
-        forces = [e for task, e in zip(self.tasks, eqs) if task.acts_on_forces]
-        return hard, soft, forces
+        if not self._levels:
+            return hard, [(task.weight, e) for task, e, h in zip(self.tasks, eqs, self._hard) if not h], None
+        levels = [(k, [(task.name, 1.0 if task.weight is None else task.weight, e)
+                       for task, e in zip(self.tasks, eqs) if task.priority == k]) for k in self._levels]
+        return hard, [], levels
 
-    def _solve_qp(self, state: RobotState, eqs, L, u1, rows: list[Rows], t: float, start: float,
+    def _build(self, state, eqs, L, u1, rows, closures, relax: bool = False) -> qpmod.CondensedQP:
+        hard, soft, levels = self._split(eqs)
+        if relax:  # the hard tasks become soft: heavily weighted, or the first level of a hierarchy
+            names = [t.name for t, h in zip(self.tasks, self._hard) if h]
+            if levels is None:
+                hard, soft = [], soft + [(qpmod.RELAX_WEIGHT, e) for e in hard]
+            else:
+                hard, levels = [], [(-1, [(n, 1.0, e) for n, e in zip(names, hard)])] + levels
+        return qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows, closures, self.rcond, levels)
+
+    def _solve_qp(self, state: RobotState, eqs, L, u1, rows: list[Rows], closures, t: float, start: float,
                   closed_form_tried: bool = False) -> Command:
-        hard, soft, force_tasks = self._split(eqs)
-        closures = [c.equation(state) for c in self.closures]
-        problem = qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows, closures, force_tasks,
-                              self.rcond)
+        problem = self._build(state, eqs, L, u1, rows, closures)
         if self._closed_form_first and not self._bound_active and not closed_form_tried:
-            # the equality-constrained optimum in closed form (soft tasks, closures, contacts):
-            # the answer whenever it meets every inequality
+            # the equality-constrained optimum in closed form (soft tasks, priorities, closures,
+            # contacts): the answer whenever it meets every inequality
             z, rank = qpmod.equality_optimum(problem, self.rcond)
             u, qdd = problem.answer(z)
             f = problem.forces(z)
@@ -233,7 +285,7 @@ class Controller:
             u, qdd = problem.answer(res.z)
             f = problem.forces(res.z)
             return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path, res.iterations, forces=f)
-        return self._infeasible(state, eqs, L, u1, rows, problem, notes, t, start, (hard, soft, force_tasks, closures))
+        return self._infeasible(state, eqs, L, u1, rows, closures, problem, notes, t, start)
 
     def _solve(self, problem: qpmod.CondensedQP) -> tuple[solvers.BackendResult, str, list[str]]:
         """The chosen backend, then the fallback; an answer counts only once :func:`qp.rejection`
@@ -241,7 +293,11 @@ class Controller:
         backend that failed, what went wrong."""
         notes: list[str] = []
         for backend in (self._backend, self._fallback):
-            res = solvers.run(backend, problem.P, problem.c, problem.E, problem.e, problem.G, problem.lo, problem.hi)
+            if problem.levels is None:
+                res = solvers.run(backend, problem.P, problem.c, problem.E, problem.e, problem.G, problem.lo, problem.hi)
+            else:
+                res = hierarchy.solve(backend, problem.P, problem.E, problem.e, problem.G, problem.lo, problem.hi,
+                                      problem.levels, self.rcond)
             reason = qpmod.rejection(problem, res.z) if res.found else res.status
             if reason is None:
                 path = backend.name if not notes else f"{backend.name} (after {notes[0]})"
@@ -249,31 +305,32 @@ class Controller:
             notes.append(f"{backend.name}: {reason}")
         return solvers.BackendResult(None, False, "; ".join(notes), None), "", notes
 
-    def _infeasible(self, state, eqs, L, u1, rows, problem, notes, t, start, parts) -> Command:
+    def _infeasible(self, state, eqs, L, u1, rows, closures, problem, notes, t, start) -> Command:
         """No backend answered: relax the hard tasks, or explain (InfeasibleProblemError / SolverError)."""
-        hard, soft, force_tasks, closures = parts
         z, _ = qpmod.equality_optimum(problem, self.rcond)
         found = qpmod.violations(rows, *reversed(problem.answer(z)), problem.forces(z))
         culprits: dict[str, list[str]] = {}
+        hard_eqs = [e for e, h in zip(eqs, self._hard) if h]
         for task, eq, is_hard in zip(self.tasks, eqs, self._hard):
             if not is_hard or not found:
                 continue
-            alone = qpmod.build(state.M_solver, state.F, [eq], soft, L, u1, self._D, rows, closures, rcond=self.rcond)
+            alone = qpmod.build(state.M_solver, state.F, [eq], [], L, u1, self._D, rows, closures, self.rcond)
             z_alone = qpmod.equality_optimum(alone, self.rcond)[0]
             u_alone, qdd_alone = alone.answer(z_alone)
             for label, *_ in qpmod.violations(rows, qdd_alone, u_alone, alone.forces(z_alone)):
                 culprits.setdefault(label, []).append(repr(task.name))
         violations = [(label, value, lo, hi, culprits.get(label, [])) for label, value, lo, hi in found]
         relaxed_notes: list[str] = []
-        if self.on_infeasible == "relax":
-            relaxed = qpmod.build(state.M_solver, state.F, [], soft + [(qpmod.RELAX_WEIGHT, e) for e in hard], L, u1,
-                                  self._D, rows, closures, force_tasks, self.rcond)
+        if self.on_infeasible == "relax" and hard_eqs:
+            relaxed = self._build(state, eqs, L, u1, rows, closures, relax=True)
             again, path, relaxed_notes = self._solve(relaxed)
             if again.found:
                 u, qdd = relaxed.answer(again.z)
                 f = relaxed.forces(again.z)
                 return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path,
                                      again.iterations, relaxed=True, forces=f)
+        elif self.on_infeasible == "relax":
+            relaxed_notes = notes
         if not found and not relaxed_notes:
             raise SolverError(f"at t = {t:g}: no QP backend answered although the unbounded answer meets every "
                               f"bound (a numerical failure, not an infeasible problem): {'; '.join(notes)}")
@@ -311,7 +368,7 @@ class Controller:
         """``‖A_i q̈ − b_i‖`` per task at the answer's acceleration (``‖A_i f − b_i‖`` for force tasks)."""
         out = {}
         for task, e in zip(self.tasks, eqs):
-            err = e.A @ (f if task.acts_on_forces else qdd) - e.b
+            err = e.A @ (f if e.on_forces else qdd) - e.b
             out[task.name] = math.sqrt(float(err @ err))
         return out
 

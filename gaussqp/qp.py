@@ -65,6 +65,8 @@ class CondensedQP:
     G_offset: np.ndarray | None = None
     row_lo: np.ndarray | None = None
     row_hi: np.ndarray | None = None
+    #: Strict priority levels (:class:`gaussqp.hierarchy.Level`), or None for the weighted problem.
+    levels: list | None = None
 
     def answer(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(u, q̈)`` for a solution ``z``."""
@@ -100,16 +102,19 @@ def project_closures(M_solver: SPDSolver, closures: list[ClosureEquation], qdd0:
 
 def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: list[tuple[float, TaskEquation]],
           L: np.ndarray | None, u1: np.ndarray | None, D: np.ndarray | None, rows: list[Rows],
-          closures: list[ClosureEquation] | None = None,
-          force_tasks: list[TaskEquation] | None = None, rcond: float = RCOND) -> CondensedQP:
+          closures: list[ClosureEquation] | None = None, rcond: float = RCOND,
+          levels: list[tuple[int, list[tuple[str, float, TaskEquation]]]] | None = None) -> CondensedQP:
     """Assemble the condensed QP for one tick (see the module docstring).
 
     ``M_solver`` factors ``M``; ``F = −(C + G)``; ``L``, ``u1``, ``D`` as in
     :func:`gaussqp.closed_form.solve` (``None`` = identity / zero / identity); ``closures``
-    (loop closures, rigid contacts) are eliminated by :func:`project_closures`; ``force_tasks``
-    are hard rows ``A f = b`` on the stacked closure forces ``f`` (e.g. a desired normal force).
-    The hard rows reach the backends as :func:`consistent_equalities` (full row rank, the
-    least-squares-consistent right-hand side).
+    (loop closures, contacts) are eliminated by :func:`project_closures`. A task equation acts
+    on ``q̈`` or, with ``on_forces``, on the stacked closure forces ``f`` (a desired normal force,
+    a wrench regularisation): either way it becomes rows ``C z ≈ e`` (:func:`task_rows`).
+    ``hard`` rows reach the backends as :func:`consistent_equalities` (full row rank, the
+    least-squares-consistent right-hand side); ``soft`` ``(w, eq)`` pairs add ``w ‖C z − e‖²`` to
+    the objective; ``levels`` (``(priority, [(task name, weight, eq), …])``, in order) make the
+    problem a strict hierarchy (:mod:`gaussqp.hierarchy`) whose last level is the effort ``‖z‖²``.
     """
     n = F.size
     m = n if D is None else D.shape[1]
@@ -120,24 +125,26 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
     lam0 = Lam = basis = None
     if closures:
         qdd0, Y, lam0, Lam, basis = project_closures(M_solver, closures, qdd0, Y)
+    maps = (Y, qdd0, basis, Lam, lam0)
     H = np.eye(Y.shape[1])
     c = np.zeros(Y.shape[1])
     for w, eq in soft:
-        C = eq.A @ Y
+        C, e = task_rows(eq, *maps)
         H += w * (C.T @ C)
-        c -= w * (C.T @ (eq.b - eq.A @ qdd0))
+        c -= w * (C.T @ e)
     E = e = None
     if hard:
-        A = np.vstack([eq.A for eq in hard])
-        E, e = A @ Y, np.concatenate([eq.b for eq in hard]) - A @ qdd0
-    if force_tasks:
-        if basis is None:
-            raise ScenarioError("a contact-force task needs a contact (or closure) on the controller")
-        Sf = np.vstack([eq.A for eq in force_tasks]) @ basis
-        E_f, e_f = Sf @ Lam, np.concatenate([eq.b for eq in force_tasks]) - Sf @ lam0
-        E, e = (E_f, e_f) if E is None else (np.vstack([E, E_f]), np.concatenate([e, e_f]))
-    if E is not None:
-        E, e = consistent_equalities(E, e, rcond)
+        parts = [task_rows(eq, *maps) for eq in hard]
+        E, e = consistent_equalities(np.vstack([p[0] for p in parts]), np.concatenate([p[1] for p in parts]), rcond)
+    hierarchy = None
+    if levels is not None:
+        from .hierarchy import Level
+
+        hierarchy = []
+        for priority, members in levels:
+            parts = [(np.sqrt(w), task_rows(eq, *maps)) for _, w, eq in members]
+            hierarchy.append(Level(priority, np.vstack([s * C for s, (C, _) in parts]),
+                                   np.concatenate([s * r for s, (_, r) in parts]), [name for name, _, _ in members]))
     G = lo = hi = None
     if rows:
         blocks, los, his, offsets = [], [], [], []
@@ -163,8 +170,19 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
         G, lo, hi = np.vstack(blocks), np.concatenate(los), np.concatenate(his)
         return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows, lam0, Lam, basis,
                            np.concatenate(offsets), np.concatenate([r.lo for r in rows]),
-                           np.concatenate([r.hi for r in rows]))
-    return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows, lam0, Lam, basis)
+                           np.concatenate([r.hi for r in rows]), hierarchy)
+    return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows, lam0, Lam, basis, levels=hierarchy)
+
+
+def task_rows(eq: TaskEquation, Y, qdd0, basis, Lam, lam0) -> tuple[np.ndarray, np.ndarray]:
+    """A task's rows on ``z``: ``C = A Y``, ``e = b − A q̈0`` on accelerations; on forces
+    (``f = basis (λ0 + Λ z)``) ``C = A basis Λ``, ``e = b − A basis λ0``."""
+    if not eq.on_forces:
+        return eq.A @ Y, eq.b - eq.A @ qdd0
+    if basis is None:
+        raise ScenarioError("a contact-force task needs a contact (or closure) on the controller")
+    S = eq.A @ basis
+    return S @ Lam, eq.b - S @ lam0
 
 
 def consistent_equalities(E: np.ndarray, e: np.ndarray, rcond: float = RCOND) -> tuple[np.ndarray, np.ndarray]:
@@ -225,8 +243,14 @@ def equality_optimum(qp: CondensedQP, rcond: float = RCOND) -> tuple[np.ndarray,
 
     ``z = H⁻¹(g + Bᵀν)`` with ``(B H⁻¹ Bᵀ) ν = r − B H⁻¹ g`` (pseudo-inverse: an inconsistent
     hard stack gets the least-squares answer), ``H = I + Σ w CᵀC``, ``g = −c/2``.
-    With no soft task (``H = I``, ``g = 0``) this is Theorem 3's ``z = B⁺ r``.
+    With no soft task (``H = I``, ``g = 0``) this is Theorem 3's ``z = B⁺ r``. A prioritised
+    problem gets the lexicographic closed form (:func:`gaussqp.hierarchy.closed_form`).
     """
+    if qp.levels is not None:
+        from .hierarchy import closed_form as lexicographic
+
+        z, ranks = lexicographic(qp.levels, qp.E, qp.e, qp.P.shape[0], rcond)
+        return z, int(sum(ranks))
     H, g = 0.5 * qp.P, -0.5 * qp.c
     soft = not np.array_equal(H, np.eye(H.shape[0]))
     if qp.E is None:

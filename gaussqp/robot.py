@@ -12,7 +12,7 @@ import copy
 import difflib
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +36,11 @@ _ERD_ROBOTS: dict[str, tuple[str, tuple[str, ...]]] = {
     "kinova": ("j2s6s200_end_effector", ()),
     "talos": ("gripper_left_base_link", ()),
 }
+#: Humanoids standing on rectangular soles: robot → (sole frames, sole length × width [m]). Their
+#: reference posture is lowered so that the lowest sole corner is at z = 0 (a flat floor).
+FEET: dict[str, tuple[tuple[str, ...], tuple[float, float]]] = {
+    "talos": (("left_sole_link", "right_sole_link"), (0.20, 0.13)),
+}
 
 
 @dataclass
@@ -52,6 +57,10 @@ class RobotState:
     external_force: np.ndarray | None = None
     #: Its generalised force ``Jᵀ F_C`` (eq. 32: ``u = M q̈ + C + G + Jᵀ F_C``).
     tau_ext: np.ndarray | None = None
+    #: Where each active contact's force sits in the stacked forces ``f``: ``id(contact) → (offset,
+    #: n_forces)`` (set by the controller each tick), and the stack's size.
+    contact_slices: dict = field(default_factory=dict)
+    n_forces: int = 0
 
     @property
     def F(self) -> np.ndarray:
@@ -231,6 +240,24 @@ class Robot:
             fixed[lo:hi] /= norm
         return q if fixed is None else fixed
 
+    @property
+    def floating(self) -> bool:
+        """Whether the root joint is a free-flyer (a floating base: ``D`` selects the actuated joints)."""
+        return self.model.njoints > 1 and self.model.joints[1].shortname() == "JointModelFreeFlyer"
+
+    def standing(self, q: np.ndarray, soles: tuple[str, ...], size: tuple[float, float]) -> np.ndarray:
+        """``q`` with the free-flyer moved vertically so that the lowest corner of the rectangular
+        ``soles`` (``size`` = length × width, centred on each sole frame) is at z = 0."""
+        if not self.floating:
+            raise ScenarioError(f"robot {self.name!r} has no free-flyer root to lower onto the floor")
+        q = self.configuration(q).copy()
+        pin.framesForwardKinematics(self.model, self.data, q)
+        half = 0.5 * np.asarray(size, dtype=float)
+        corners = [self.data.oMf[self.frame_id(s)].act(np.array([sx * half[0], sy * half[1], 0.0]))
+                   for s in soles for sx in (-1, 1) for sy in (-1, 1)]
+        q[2] -= min(c[2] for c in corners)
+        return q
+
     # -- one tick ------------------------------------------------------------------------------
     def update(self, q: np.ndarray, v: np.ndarray) -> RobotState:
         """Compute ``M`` (symmetrised), ``h = C + G``, joint Jacobians and frame placements.
@@ -258,10 +285,30 @@ class Robot:
 
     def frame_drift(self, fid: int) -> np.ndarray:
         """``J̇ q̇`` of frame ``fid`` (6, world-aligned): its classical acceleration at ``q̈ = 0``."""
+        self._zero_acceleration_kinematics()
+        return pin.getFrameClassicalAcceleration(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED).vector
+
+    def _zero_acceleration_kinematics(self) -> None:
         if not self._drift_ready:
             pin.forwardKinematics(self.model, self.data, self._q, self._v, np.zeros(self.nv))
+            self._com_drift = None
             self._drift_ready = True
-        return pin.getFrameClassicalAcceleration(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED).vector
+
+    def com(self) -> np.ndarray:
+        """Centre of mass (world, m) at the last :meth:`update`."""
+        return self.data.com[0]
+
+    def com_jacobian(self) -> np.ndarray:
+        """``J_com`` (3 × nv) at the last :meth:`update` (``computeAllTerms`` computes it)."""
+        return self.data.Jcom
+
+    def com_drift(self) -> np.ndarray:
+        """``J̇_com q̇``: the centre of mass's acceleration at ``q̈ = 0``."""
+        self._zero_acceleration_kinematics()
+        if self._com_drift is None:
+            pin.centerOfMass(self.model, self.data, pin.KinematicLevel.ACCELERATION, False)
+            self._com_drift = self.data.acom[0].copy()
+        return self._com_drift
 
     # -- model error ---------------------------------------------------------------------------
     def perturbed(self, seed: int, mass: float = 0.0, com: float = 0.0, inertia: float = 0.0) -> "Robot":
@@ -340,7 +387,10 @@ def _load_erd(name: str) -> Robot:
         keep = [i for i in range(wrapper.model.nq) if not any(
             wrapper.model.idx_qs[j] <= i < wrapper.model.idx_qs[j] + wrapper.model.nqs[j] for j in ids)]
         q0 = q0[keep]
-    return Robot(model, name, q_rest=q0, end_effector=frame, visual_model=visual)
+    robot = Robot(model, name, q_rest=q0, end_effector=frame, visual_model=visual)
+    if name in FEET:
+        robot.q_rest = robot.standing(robot.q_rest, *FEET[name])
+    return robot
 
 
 def muscle_matrix(moment_arms) -> np.ndarray:
@@ -364,7 +414,7 @@ def shipped_robot_path(name: str) -> Path | None:
     return None
 
 
-def _load_urdf(path: Path, name: str) -> Robot:
+def _load_urdf(path: Path, name: str, floating_base: bool = False) -> Robot:
     """A URDF, with the actuation and loop closures of a ``<name>.json`` beside it when there is one.
 
     Sidecar keys: ``moment_arms``, ``muscles``, ``force_min``, ``force_max`` (muscle pairs, eq. 20);
@@ -372,13 +422,16 @@ def _load_urdf(path: Path, name: str) -> Robot:
     origins coincide), ``q_rest``, ``end_effector``.
     """
     try:
-        model = pin.buildModelFromUrdf(str(path))
+        model = (pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer()) if floating_base
+                 else pin.buildModelFromUrdf(str(path)))
     except Exception as exc:  # pinocchio raises bare RuntimeError/ValueError
         raise UnknownRobotError(f"cannot read URDF {path}: {exc}") from exc
     end_effector = model.frames[model.nframes - 1].name if model.nframes > 1 else None
     sidecar = path.with_suffix(".json")
     spec = json.loads(sidecar.read_text()) if sidecar.is_file() else {}
     kw: dict = {"end_effector": spec.get("end_effector", end_effector), "q_rest": spec.get("q_rest")}
+    if floating_base and ("moment_arms" in spec or "actuated" in spec):
+        raise ScenarioError(f"robot {name!r}: floating_base=True cannot be combined with the actuation in {sidecar.name}")
     if "moment_arms" in spec:
         D = muscle_matrix(spec["moment_arms"])
         kw.update(D=D, u_min=spec["force_min"], u_max=np.full(D.shape[1], float(spec["force_max"])),
@@ -399,7 +452,8 @@ def _load_urdf(path: Path, name: str) -> Robot:
     return robot
 
 
-def load_robot(name: str | Path, armature: float | np.ndarray | None = None) -> Robot:
+def load_robot(name: str | Path, armature: float | np.ndarray | None = None, *,
+               floating_base: bool = False) -> Robot:
     """Load a robot by name or URDF path.
 
     Resolution order: a robot shipped in ``robots/`` (``"prismatic2"``, the paper's Example 1;
@@ -408,16 +462,21 @@ def load_robot(name: str | Path, armature: float | np.ndarray | None = None) -> 
     an example-robot-data robot (``"panda"`` as a 7-DOF arm with the fingers locked, ``"ur5"``,
     ``"kinova"``, ``"talos"`` and the rest of its catalogue), then a path to a ``.urdf`` file.
     ``armature`` (kg·m², scalar or per joint) adds rotor inertia to the model.
+    ``floating_base=True`` gives a URDF a free-flyer root (example-robot-data's legged robots,
+    ``"talos"`` among them, have one already): ``D`` then selects the actuated joints and the
+    configuration's quaternion stays on the Lie group (``pinocchio.integrate``/``difference``).
+    ``"talos"`` is ``talos_reduced.urdf`` on a free-flyer (nq 39, nv 38, 32 actuators), standing
+    in its SRDF ``half_sitting`` posture lowered so that its soles' lowest corner is at z = 0.
     """
     text = str(name)
     shipped = shipped_robot_path(text)
     if shipped is not None:
-        robot = _load_urdf(shipped, text)
+        robot = _load_urdf(shipped, text, floating_base)
     elif text.endswith(".urdf"):
         path = Path(text)
         if not path.is_file():
             raise UnknownRobotError(f"URDF file {path} does not exist")
-        robot = _load_urdf(path, path.stem)
+        robot = _load_urdf(path, path.stem, floating_base)
     else:
         import example_robot_data
 

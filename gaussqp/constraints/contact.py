@@ -51,8 +51,9 @@ class SurfaceContact(Constraint):
             return ClosureEquation(self.normal[None, :] @ J, -np.array([self.normal @ drift]), self.name)
         return ClosureEquation(J, -drift, self.name)
 
-    def force_rows(self, offset: int, n_forces: int) -> Rows:
-        """Friction pyramid and minimum normal force on this contact's block of the stacked forces."""
+    def force_rows(self, offset: int, n_forces: int, activity: float = 1.0) -> Rows:
+        """Friction pyramid and minimum normal force on this contact's block of the stacked forces
+        (``activity`` is accepted for the contact-set interface; a surface contact is never ramped)."""
         n, (t1, t2) = self.normal, self.tangents
         if self.sliding:
             G = np.zeros((1, n_forces))

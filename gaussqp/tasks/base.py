@@ -22,6 +22,7 @@ class TaskEquation:
     target: np.ndarray  #: desired position x_d(t)
     error: np.ndarray  #: task error used by the attractor (x_d − x, or the SO(3) log for rotations)
     velocity_target: np.ndarray | None = None  #: desired task velocity (A q̇ should equal it on the path)
+    on_forces: bool = False  #: the rows act on the stacked contact forces ``f`` (``A f = b``), not on ``q̈``
 
 
 def gain_matrix(gain, dim: int, name: str) -> np.ndarray:
@@ -64,19 +65,25 @@ class Task:
     Subclasses implement :meth:`bind` (check names against the robot) and :meth:`evaluate`.
     ``kd`` defaults to critical damping ``2 √K_P``. ``weight=None`` makes the task hard (met
     exactly); a positive weight makes it soft (``w ‖A q̈ − b‖²`` in the QP's objective).
+    ``priority=k`` (an integer ≥ 0, 0 first) puts it at level ``k`` of a strict hierarchy, where
+    ``weight`` (default 1) weighs it against the other tasks of its level
+    (:mod:`gaussqp.hierarchy`).
     """
 
     dim: int
-    #: True for tasks whose rows act on contact forces instead of accelerations.
-    acts_on_forces = False
 
-    def __init__(self, name: str, dim: int, kp, kd=None, weight: float | None = None) -> None:
+    def __init__(self, name: str, dim: int, kp, kd=None, weight: float | None = None,
+                 priority: int | None = None) -> None:
         if not isinstance(name, str) or not name:
             raise DefinitionError(f"a task name must be a non-empty string, got {name!r}")
         self.name = name
         self.dim = dim
         self.weight = None if weight is None else as_scalar(weight, f"task {name!r}: weight (None = hard)",
                                                             lo=0.0, lo_open=True)
+        if priority is not None and (isinstance(priority, bool) or not isinstance(priority, (int, np.integer))
+                                     or priority < 0):
+            raise DefinitionError(f"task {name!r}: priority must be None or an integer level >= 0, got {priority!r}")
+        self.priority = None if priority is None else int(priority)
         self.Kp = gain_matrix(kp, dim, f"task {name!r} kp")
         self.Kd = gain_matrix(2.0 * np.sqrt(np.diag(self.Kp)) if kd is None else kd, dim, f"task {name!r} kd")
 
@@ -84,10 +91,16 @@ class Task:
         """``ẍ_d + K_D (ẋ_d − ẋ) + K_P e`` (eq. 9 with e = x_d − x)."""
         return sample.acc + self.Kd @ (sample.vel - velocity) + self.Kp @ error
 
+    @property
+    def hard(self) -> bool:
+        """Met exactly, above every priority level (no weight, no priority)."""
+        return self.weight is None and self.priority is None
+
     def bind(self, robot: Robot) -> None:
         """Resolve names against ``robot``; raise a :class:`~gaussqp.GaussQPError` naming what is missing."""
 
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
+        """``A q̈ = b`` (or ``A f = b`` on contact forces) at ``state`` and time ``t`` [s]."""
         raise NotImplementedError
 
     def __repr__(self) -> str:

@@ -19,29 +19,31 @@ from .base import Task, TaskEquation, as_trajectory
 class ContactForceTask(Task):
     """Press with normal force ``force(t)`` [N] at ``contact`` (a :class:`SurfaceContact`)."""
 
-    acts_on_forces = True
 
-    def __init__(self, contact: SurfaceContact, force, name: str | None = None) -> None:
-        super().__init__(name or f"{contact.name} force", 1, 0.0, 0.0)
+    def __init__(self, contact: SurfaceContact, force, name: str | None = None, weight: float | None = None,
+                 priority: int | None = None) -> None:
+        if not isinstance(contact, SurfaceContact):
+            raise ScenarioError(f"ContactForceTask needs a SurfaceContact, got {type(contact).__name__}")
+        super().__init__(name or f"{contact.name} force", 1, 0.0, 0.0, weight, priority)
         self.contact = contact
         self.trajectory = as_trajectory(force, 1, self.name)
 
     def bind(self, robot: Robot) -> None:
         """Checked by the controller, which places the contact in its stack of forces."""
 
-    def place(self, offset: int, n_forces: int) -> None:
-        """Select this contact's normal force in the controller's stack of forces."""
-        self._A = np.zeros((1, n_forces))
-        if self.contact.sliding:
-            self._A[0, offset] = 1.0
-        else:
-            self._A[0, offset:offset + 3] = self.contact.normal
-
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
-        if not hasattr(self, "_A"):
-            raise ScenarioError(f"task {self.name!r}: its contact is not among the controller's contacts")
+        """One row on the stacked forces: this contact's normal force ``= force(t)``."""
+        if id(self.contact) not in state.contact_slices:
+            raise ScenarioError(f"task {self.name!r}: its contact {self.contact.name!r} is not among the "
+                                "controller's contacts")
+        offset, n_forces = state.contact_slices[id(self.contact)]
+        A = np.zeros((1, n_forces))
+        if self.contact.sliding:
+            A[0, offset] = 1.0
+        else:
+            A[0, offset:offset + 3] = self.contact.normal
         s = self.trajectory(t)
         measured = np.full(1, np.nan) if state.external_force is None else \
             np.array([-self.contact.normal @ state.external_force])
         # the plane pushes with f_n along n, the robot presses with F_C = −f_n n: f_n = −n · F_C
-        return TaskEquation(self._A, s.pos, measured, s.pos, s.pos - measured, s.vel)
+        return TaskEquation(A, s.pos, measured, s.pos, s.pos - measured, s.vel, on_forces=True)

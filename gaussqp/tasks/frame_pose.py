@@ -5,11 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..errors import ShapeError
-from ..linalg import as_matrix
 from ..robot import Robot, RobotState
 from ..trajectories import Sample
 from .base import Task, TaskEquation, as_trajectory
+from .orientation import as_rotation, rotation_error
 
 
 class FramePoseTask(Task):
@@ -21,15 +20,13 @@ class FramePoseTask(Task):
     """
 
     def __init__(self, frame: str, position, rotation, kp=100.0, kd=None, name: str | None = None,
-                 weight: float | None = None) -> None:
-        super().__init__(name or frame, 6, kp, kd, weight)
+                 weight: float | None = None, priority: int | None = None) -> None:
+        super().__init__(name or frame, 6, kp, kd, weight, priority)
         self.frame = frame
         self.trajectory = as_trajectory(position, 3, self.name)
         if isinstance(rotation, pin.SE3):
             rotation = rotation.rotation
-        self.rotation = as_matrix(rotation, (3, 3), f"task {self.name!r} rotation")
-        if not np.allclose(self.rotation.T @ self.rotation, np.eye(3), atol=1e-8) or np.linalg.det(self.rotation) < 0:
-            raise ShapeError(f"task {self.name!r}: rotation is not a rotation matrix")
+        self.rotation = as_rotation(rotation, f"task {self.name!r} rotation")
 
     def bind(self, robot: Robot) -> None:
         self._fid = robot.frame_id(self.frame)
@@ -40,7 +37,7 @@ class FramePoseTask(Task):
         J = robot.frame_jacobian(fid)
         placement = robot.frame_placement(fid)
         R_d = self.rotation
-        error = np.concatenate([s.pos - placement.translation, pin.log3(R_d @ placement.rotation.T)])
+        error = np.concatenate([s.pos - placement.translation, rotation_error(R_d, placement.rotation)])
         sample6 = Sample(np.zeros(6), np.concatenate([s.vel, np.zeros(3)]), np.concatenate([s.acc, np.zeros(3)]))
         b = self.attractor(sample6, error, J @ state.v) - robot.frame_drift(fid)
         pose = np.concatenate([placement.translation, pin.log3(placement.rotation)])

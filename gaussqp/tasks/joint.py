@@ -18,9 +18,10 @@ class JointTrajectoryTask(Task):
     ``pinocchio.difference``.
     """
 
-    def __init__(self, target, kp=100.0, kd=None, name: str = "joints", weight: float | None = None) -> None:
+    def __init__(self, target, kp=100.0, kd=None, name: str = "joints", weight: float | None = None,
+                 priority: int | None = None) -> None:
         trajectory = as_trajectory(target, np.size(target) if not hasattr(target, "dim") else target.dim, name)
-        super().__init__(name, trajectory.dim, kp, kd, weight)
+        super().__init__(name, trajectory.dim, kp, kd, weight, priority)
         self.trajectory = trajectory
 
     def bind(self, robot: Robot) -> None:

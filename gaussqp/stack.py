@@ -1,0 +1,100 @@
+"""The active contact set, changed between ticks: made and broken with the force ramped.
+
+The controller's equalities with reaction forces are the robot's loop closures, then its
+contacts (:mod:`gaussqp.contacts`, or the arm's :class:`~gaussqp.constraints.SurfaceContact`);
+their forces are stacked in that order into ``f``. :meth:`ContactSet.remove` ramps a contact's
+normal-force bounds ``[f_min, f_max]`` linearly to zero over ``duration`` seconds — through its
+cone the whole wrench follows — and drops it at the end; :meth:`ContactSet.add` makes a contact
+with the bounds ramped up from zero the same way. So the wrench, and with it the torques, change
+no faster than the ramp implies.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .constraints import LoopClosure, SurfaceContact
+from .contacts import Contact
+from .errors import DefinitionError
+from .linalg import as_scalar
+from .robot import Robot
+
+
+@dataclass
+class _Ramp:
+    start: float  #: simulated time the ramp starts [s]
+    duration: float  #: [s]
+    rising: bool  #: True: being made (0 → 1); False: being removed (1 → 0)
+
+    def activity(self, t: float) -> float:
+        s = 1.0 if self.duration <= 0 else min(max((t - self.start) / self.duration, 0.0), 1.0)
+        return s if self.rising else 1.0 - s
+
+
+class ContactSet:
+    """Loop closures (always active) and contacts (each active, being made, or being removed)."""
+
+    def __init__(self, robot: Robot, contacts: list) -> None:
+        self.robot = robot
+        self.closures = [LoopClosure(a, b) for a, b in robot.loop_closures]
+        for closure in self.closures:
+            closure.bind(robot)
+        self.contacts: list = []
+        self._ramps: dict[int, _Ramp] = {}
+        for contact in contacts:
+            self._check(contact)
+            contact.bind(robot)
+            self.contacts.append(contact)
+        self._version = 0
+
+    def _check(self, contact) -> None:
+        if not isinstance(contact, (Contact, SurfaceContact)):
+            raise DefinitionError(f"a contact must be a gaussqp contact (SoleContact, PointContact, SurfaceContact), "
+                                  f"got {type(contact).__name__}")
+        if any(c is contact or c.name == contact.name for c in getattr(self, "contacts", [])):
+            raise DefinitionError(f"contact {contact.name!r} is already in the contact set")
+
+    def find(self, name: str):
+        """The contact called ``name`` (a :class:`DefinitionError` listing the names otherwise)."""
+        for contact in self.contacts:
+            if contact.name == name:
+                return contact
+        raise DefinitionError(f"no contact {name!r}; the active contacts are {[c.name for c in self.contacts]}")
+
+    def remove(self, name: str, t: float, duration: float = 0.1) -> None:
+        """Break contact ``name``: its force ramps to zero from ``t`` over ``duration`` [s], then it goes."""
+        contact = self.find(name)
+        duration = as_scalar(duration, "contact removal duration [s]", lo=0.0)
+        if not isinstance(contact, Contact):
+            raise DefinitionError(f"contact {name!r} ({type(contact).__name__}) has no force bounds to ramp")
+        self._ramps[id(contact)] = _Ramp(as_scalar(t, "t"), duration, rising=False)
+
+    def add(self, contact, t: float, duration: float = 0.1) -> None:
+        """Make ``contact`` (its frame should be on the surface, at rest): its force bounds ramp up
+        from zero at ``t`` over ``duration`` [s]."""
+        self._check(contact)
+        contact.bind(self.robot)
+        self.contacts.append(contact)
+        self._ramps[id(contact)] = _Ramp(as_scalar(t, "t"), as_scalar(duration, "contact ramp [s]", lo=0.0),
+                                         rising=True)
+        self._version += 1
+
+    def update(self, t: float) -> list[tuple[object, float]]:
+        """The equalities active at ``t`` with their activity: closures first (activity 1), then
+        contacts; a contact whose removal ramp has ended is dropped here (between ticks)."""
+        done = [c for c in self.contacts if id(c) in self._ramps and not self._ramps[id(c)].rising
+                and self._ramps[id(c)].activity(t) <= 0.0]
+        for contact in done:
+            self.contacts.remove(contact)
+            del self._ramps[id(contact)]
+            self._version += 1
+        out: list[tuple[object, float]] = [(c, 1.0) for c in self.closures]
+        for contact in self.contacts:
+            ramp = self._ramps.get(id(contact))
+            out.append((contact, 1.0 if ramp is None else ramp.activity(t)))
+        return out
+
+    @property
+    def version(self) -> int:
+        """Changes whenever the set of equalities changes (offsets into ``f`` move then)."""
+        return self._version

@@ -1,0 +1,39 @@
+"""A posture on the actuated joints (the usual last-but-one level of a whole-body stack)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..robot import Robot, RobotState
+from .base import Task, TaskEquation
+
+
+class PostureTask(Task):
+    """Hold the joints at ``target`` (a configuration, default the robot's reference posture):
+    ``A = S`` (the rows of the joints: all of them on a fixed base, all but the free-flyer's six
+    on a floating base), ``b = K_D (0 − S q̇) + K_P S (q_d ⊖ q)`` with ``⊖`` Pinocchio's
+    ``difference`` (the free-flyer is never asked to move by this task)."""
+
+    def __init__(self, target=None, kp=10.0, kd=None, name: str = "posture", weight: float | None = None,
+                 priority: int | None = None) -> None:
+        super().__init__(name, 1, 0.0, 0.0, weight, priority)  # gains sized at bind time
+        self._target, self._kp, self._kd = target, kp, kd
+
+    def bind(self, robot: Robot) -> None:
+        """Size the task on the robot's joints and check its target configuration."""
+        first = 6 if robot.floating else 0
+        self.dim = robot.nv - first
+        Task.__init__(self, self.name, self.dim, self._kp, self._kd, self.weight, self.priority)
+        self.q_target = robot.q_rest.copy() if self._target is None else robot.configuration(
+            self._target, f"task {self.name!r} target")
+        self._first = first
+        self._A = np.eye(robot.nv)[first:]
+        self._model = robot.model
+        self._zero = np.zeros(self.dim)
+
+    def evaluate(self, state: RobotState, t: float) -> TaskEquation:
+        error = pin.difference(self._model, state.q, self.q_target)[self._first:]
+        v = state.v[self._first:]
+        b = self.Kp @ error - self.Kd @ v
+        return TaskEquation(self._A, b, -error, self._zero, error, self._zero)

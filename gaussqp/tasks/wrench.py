@@ -1,0 +1,38 @@
+"""A contact's wrench (or force) as a task: regularisation towards a reference, or a desired force."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..contacts.base import Contact
+from ..errors import DefinitionError
+from ..linalg import as_vector
+from ..robot import Robot, RobotState
+from .base import Task, TaskEquation
+
+
+class ContactWrenchTask(Task):
+    """``λ_c = λ_ref`` on contact ``contact``'s wrench (its ``size`` components in the contact axes:
+    force, then torque for a sole). Soft (``weight``, e.g. 1e-3) it regularises the distribution of
+    forces between contacts (TSID's force regularisation); hard or at a level it asks for a force.
+    ``reference`` defaults to zero (no preferred wrench: the least one)."""
+
+    def __init__(self, contact: Contact, reference=None, name: str | None = None, weight: float | None = 1e-3,
+                 priority: int | None = None) -> None:
+        if not isinstance(contact, Contact):
+            raise DefinitionError(f"ContactWrenchTask needs a gaussqp.contacts.Contact, got {type(contact).__name__}")
+        super().__init__(name or f"{contact.name} wrench", contact.size, 0.0, 0.0, weight, priority)
+        self.contact = contact
+        self.reference = np.zeros(contact.size) if reference is None else as_vector(
+            reference, contact.size, f"task {self.name!r} reference")
+
+    def bind(self, robot: Robot) -> None:
+        """The controller checks that the contact is among its contacts."""
+
+    def evaluate(self, state: RobotState, t: float) -> TaskEquation:
+        offset, n_forces = state.contact_slices.get(id(self.contact), (None, state.n_forces))
+        A = np.zeros((self.dim, n_forces))
+        if offset is not None:  # an inactive contact exerts nothing: the rows are empty
+            A[:, offset:offset + self.dim] = np.eye(self.dim)
+        return TaskEquation(A, self.reference, np.full(self.dim, np.nan), self.reference, np.zeros(self.dim),
+                            on_forces=True)
