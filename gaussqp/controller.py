@@ -16,7 +16,7 @@ from .constraints import Constraint, Rows, SurfaceContact
 from .contacts import Contact
 from .errors import DefinitionError, InfeasibleProblemError, InfeasibleTaskError, NonFiniteError, ScenarioError, SolverError
 from .joint_laws import JointLaw
-from .linalg import RCOND, all_finite, as_rcond, as_scalar, as_vector
+from .linalg import RCOND, SPDSolver, all_finite, as_rcond, as_scalar, as_vector
 from .metrics import MetricLike, as_metric
 from .robot import Robot, RobotState
 from .stack import ContactSet
@@ -177,7 +177,7 @@ class Controller:
         for task, e in zip(self.tasks, eqs):
             if not all_finite(e.b):
                 raise NonFiniteError(describe_nonfinite(task, t))
-        u1 = None if self.joint_law is None else self._u1(state)
+        u1 = None if self.joint_law is None else self._u1(state, closures)
         L = self.metric.factor(state)
         rows = [con.rows(state) for con in self.constraints] + force_rows
         # "auto" tries the closed form first, except right after a tick whose QP answer had an
@@ -202,7 +202,7 @@ class Controller:
         t = as_scalar(t, "t")
         closures, force_rows = self._contacts(state, t)
         eqs = [task.evaluate(state, t) for task in self.tasks]
-        u1 = None if self.joint_law is None else self._u1(state)
+        u1 = None if self.joint_law is None else self._u1(state, closures)
         rows = [con.rows(state) for con in self.constraints] + force_rows
         return self._build(state, eqs, self.metric.factor(state), u1, rows, closures)
 
@@ -230,9 +230,22 @@ class Controller:
                       for item, activity in active if hasattr(item, "force_rows")]
         return closures, force_rows
 
-    def _u1(self, state: RobotState):
+    def _u1(self, state: RobotState, closures) -> np.ndarray:
+        """The joint law's ``τ1`` as actuator commands ``u1``. With ``D = I``, ``u1 = τ1``. Otherwise,
+        without contacts, ``u1 = D⁺ τ1``; with contacts, the actuator part of the least-norm
+        ``(u, λ)`` with ``D u + J_cᵀ λ = τ1`` — the contact wrenches carry what the actuators cannot
+        (a floating base's weight), so that ``τ1 = C + G`` (gravity compensation) gives the static
+        command that holds the robot still, ``q̈0 = 0`` at rest, rather than the actuated part of
+        ``C + G`` alone (which lets the robot fall and makes every effort metric meaningless)."""
         tau1 = self.joint_law.torque(state)
-        return tau1 if self._D is None else self.robot.D_pinv @ tau1
+        if self._D is None:
+            return tau1
+        if not closures:
+            return self.robot.D_pinv @ tau1
+        Jc = closures[0].J if len(closures) == 1 else np.vstack([c.J for c in closures])
+        D = self._D
+        K = SPDSolver(D @ D.T + Jc.T @ Jc, "contact-consistent actuation [D, J_cᵀ][D, J_cᵀ]ᵀ")
+        return D.T @ K.solve(tau1)
 
     def matching_velocity(self, q, t: float = 0.0) -> np.ndarray:
         """The least-squares joint velocity that moves every hard task with its target and keeps

@@ -20,13 +20,13 @@ and the carriage's 2 mg feel gravity (≈ 2e-5 N on the hand).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
 from .errors import ScenarioError
-from .linalg import as_vector
+from .linalg import as_scalar, as_vector
 from .robot import Robot
 
 #: Mass of each of the two sliding carriage bodies [kg]: negligible against the arm (its
@@ -87,12 +87,41 @@ class Surface:
 
 @dataclass
 class FrictionalContact:
-    """A unilateral point contact of ``frame`` with the plane through ``point`` with normal ``normal``."""
+    """A unilateral point contact of a point of ``frame`` (``offset`` in the frame, default its
+    origin) with the plane through ``point`` with normal ``normal``."""
 
     frame: str
     point: np.ndarray
     normal: np.ndarray
     mu: float
+    offset: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    group: str = ""  #: what the point belongs to (a sole), for reports
+
+
+class Floor:
+    """A flat floor at height ``height`` (normal +z) the robot stands on: each rectangular sole
+    touches it at its four corners, each corner a unilateral point contact with Coulomb friction
+    ``mu`` (as :class:`Table`) — so a foot can lift, tilt and slip."""
+
+    def __init__(self, height: float = 0.0, mu: float = 0.3, name: str = "floor") -> None:
+        self.height = as_scalar(height, "floor height [m]")
+        self.mu = as_scalar(mu, "floor friction mu", lo=0.0)
+        self.name = name
+
+    def attach(self, robot: Robot, soles: dict[str, tuple[float, float]]) -> Robot:
+        """A copy of ``robot`` (the plant) whose ``soles`` (frame → length × width [m]) rest on this floor."""
+        plant = robot.copy()
+        plant.name = f"{robot.name} on {self.name}"
+        contacts = list(robot.frictional_contacts)
+        for frame, (length, width) in soles.items():
+            robot.frame_id(frame)
+            for sx in (1, -1):
+                for sy in (1, -1):
+                    contacts.append(FrictionalContact(frame, np.array([0.0, 0.0, self.height]), np.array([0.0, 0.0, 1.0]),
+                                                      self.mu, np.array([0.5 * sx * length, 0.5 * sy * width, 0.0]),
+                                                      frame))
+        plant.frictional_contacts = contacts
+        return plant
 
 
 class Table:

@@ -246,11 +246,25 @@ class Robot:
         return self.model.njoints > 1 and self.model.joints[1].shortname() == "JointModelFreeFlyer"
 
     def standing(self, q: np.ndarray, soles: tuple[str, ...], size: tuple[float, float]) -> np.ndarray:
-        """``q`` with the free-flyer moved vertically so that the lowest corner of the rectangular
-        ``soles`` (``size`` = length × width, centred on each sole frame) is at z = 0."""
+        """``q`` with each sole levelled by its own (ankle) joint — Talos's ``half_sitting`` soles
+        are rolled by 1.7 mrad, which would leave two corners of each foot in the air — then the
+        free-flyer moved vertically so that the lowest corner of the rectangular ``soles``
+        (``size`` = length × width, centred on each sole frame) is at z = 0."""
         if not self.floating:
             raise ScenarioError(f"robot {self.name!r} has no free-flyer root to lower onto the floor")
         q = self.configuration(q).copy()
+        for _ in range(3):  # a few Newton steps on each sole's tilt about its parent joint's axis
+            pin.computeJointJacobians(self.model, self.data, q)
+            pin.updateFramePlacements(self.model, self.data)
+            for sole in soles:
+                frame = self.model.frames[self.frame_id(sole)]
+                R = self.data.oMf[self.frame_id(sole)].rotation
+                tilt = np.cross(R[:, 2], [0.0, 0.0, 1.0])  # rotation vector that levels the sole
+                J = pin.getJointJacobian(self.model, self.data, frame.parentJoint, pin.WORLD)[3:]
+                col = self.model.idx_vs[frame.parentJoint]
+                axis = J[:, col]
+                if self.model.nvs[frame.parentJoint] == 1 and axis @ axis > 0.5:
+                    q[self.model.idx_qs[frame.parentJoint]] += float(axis @ tilt) / float(axis @ axis)
         pin.framesForwardKinematics(self.model, self.data, q)
         half = 0.5 * np.asarray(size, dtype=float)
         corners = [self.data.oMf[self.frame_id(s)].act(np.array([sx * half[0], sy * half[1], 0.0]))

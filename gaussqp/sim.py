@@ -156,9 +156,9 @@ class _FrictionalPlant:
         self._fids = [robot.frame_id(c.frame) for c in self.contacts]
         self._solver = pin.ADMMConstraintSolver(3 * len(self.contacts))
         self._settings = pin.ADMMSolverSettings()
-        self._settings.absolute_feasibility_tol = 1e-10
-        self._settings.absolute_complementarity_tol = 1e-10
-        self._settings.max_iterations = 500
+        self._settings.absolute_feasibility_tol = 1e-9
+        self._settings.absolute_complementarity_tol = 1e-9
+        self._settings.max_iterations = 5000
         self._forces = np.zeros(3 * len(self.contacts))
 
     @property
@@ -171,8 +171,13 @@ class _FrictionalPlant:
             fr = self.model.frames[fid]
             R_world = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), -c.normal).matrix()
             R_local = self.data.oMi[fr.parentJoint].rotation.T @ R_world
-            pc = pin.PointContactConstraintModel(self.model, fr.parentJoint, pin.SE3(R_local, fr.placement.translation),
-                                                 0, pin.SE3(np.eye(3), c.point))
+            local = fr.placement.act(c.offset)  # the contact point in its joint's frame
+            # Pinocchio measures the relative velocity at the second placement: put it where the
+            # robot's point is now (on the plane's side of the gap), so both placements coincide
+            here = self.data.oMi[fr.parentJoint].act(local)
+            anchor = here - (c.normal @ (here - c.point)) * c.normal
+            pc = pin.PointContactConstraintModel(self.model, fr.parentJoint, pin.SE3(R_local, local),
+                                                 0, pin.SE3(np.eye(3), anchor))
             pc.setFriction(c.mu)
             cm = pin.ConstraintModel(pc)
             cms.append(cm)
@@ -209,7 +214,7 @@ class _FrictionalPlant:
         return pin.integrate(model, q, h * v_next), v_next
 
     def _gap(self, i: int, c) -> float:
-        return float(c.normal @ (self.data.oMf[self._fids[i]].translation - c.point))
+        return float(c.normal @ (self.data.oMf[self._fids[i]].act(c.offset) - c.point))
 
     def forces(self) -> np.ndarray:
         """Force of each contact on the robot's frame (world axes) over the last step."""
@@ -219,6 +224,29 @@ class _FrictionalPlant:
         """Signed distance of each contact point above its plane [m]."""
         pin.framesForwardKinematics(self.model, self.data, q)
         return np.array([self._gap(i, c) for i, c in enumerate(self.contacts)])
+
+
+@dataclass
+class Push:
+    """An external force ``force`` [N, world axes] on the origin of ``frame`` from ``start`` for
+    ``duration`` seconds — part of the plant, unknown to the controller."""
+
+    frame: str
+    force: np.ndarray
+    start: float
+    duration: float
+
+    def __post_init__(self) -> None:
+        self.force = as_vector(self.force, 3, f"push on {self.frame!r}: force [N]")
+        self.start = as_scalar(self.start, f"push on {self.frame!r}: start [s]", lo=0.0)
+        self.duration = as_scalar(self.duration, f"push on {self.frame!r}: duration [s]", lo=0.0, lo_open=True)
+
+    def torque(self, plant: Robot, data, q: np.ndarray, t: float) -> np.ndarray | None:
+        """``Jᵀ F`` while the push acts at ``t``, else None."""
+        if not self.start <= t < self.start + self.duration:
+            return None
+        J = pin.computeFrameJacobian(plant.model, data, q, plant.frame_id(self.frame), pin.LOCAL_WORLD_ALIGNED)
+        return J[:3].T @ self.force
 
 
 def _step_contacts(plant: _FrictionalPlant, q, v, tau, h):
@@ -256,6 +284,7 @@ def simulate(
     sensor_noise: tuple[float, float] = (0.0, 0.0),
     seed: int = 0,
     progress: bool = False,
+    pushes: list[Push] | None = None,
 ) -> SimulationResult:
     """Run ``controller`` in closed loop on ``plant`` for ``duration`` seconds.
 
@@ -266,7 +295,8 @@ def simulate(
     dt: integration step; control_dt: control period (default ``dt``; a multiple of ``dt``).
     integrator: ``"euler"`` (semi-implicit) or ``"rk4"``.
     sensor_noise: standard deviations (rad, rad/s) of Gaussian noise on the measured q and v.
-    progress: show a progress bar (tqdm).
+    progress: show a progress bar (tqdm), only where stderr is a terminal.
+    pushes: external forces on the plant (:class:`Push`), unknown to the controller.
     """
     if not isinstance(controller, Controller):
         raise DefinitionError(f"simulate() needs a gaussqp.Controller, got {type(controller).__name__}")
@@ -303,6 +333,12 @@ def simulate(
     v = np.zeros(plant.nv) if v0 is None else as_vector(v0, plant.nv, "v0").copy()
     rng = np.random.default_rng(seed)
     sq, sv = sensor_noise
+    pushes = list(pushes or [])
+    for push in pushes:
+        if not isinstance(push, Push):
+            raise DefinitionError(f"pushes must be gaussqp.sim.Push objects, got {type(push).__name__}")
+        plant.frame_id(push.frame)
+    push_data = plant.model.createData()
     log_t, log_q, log_v, log_u = (np.empty(n_ticks), np.empty((n_ticks, plant.nq)),
                                   np.empty((n_ticks, plant.nv)), np.empty((n_ticks, plant.nu)))
     closed = dynamics.n_constraints > 0
@@ -337,8 +373,12 @@ def simulate(
         tau = u if plant.fully_actuated else plant.D @ u
         if closed:
             log_gap[k] = dynamics.gaps(q)
-        for _ in range(ratio):
-            q, v = step(dynamics, q, v, tau, dt)
+        for sub in range(ratio):
+            tau_k = tau
+            for push in pushes:
+                extra = push.torque(plant, push_data, q, t + sub * dt)
+                tau_k = tau_k if extra is None else tau_k + extra
+            q, v = step(dynamics, q, v, tau_k, dt)
         if closed:
             log_f[k] = dynamics.forces()
             if touching:
