@@ -331,7 +331,8 @@ class Controller:
             z_alone = qpmod.equality_optimum(alone, self.rcond)[0]
             u_alone, qdd_alone = alone.answer(z_alone)
             for label, *_ in qpmod.violations(rows, qdd_alone, u_alone, alone.forces(z_alone)):
-                culprits.setdefault(label, []).append(repr(task.name))
+                if repr(task.name) not in culprits.setdefault(label, []):
+                    culprits[label].append(repr(task.name))
         violations = [(label, value, lo, hi, culprits.get(label, [])) for label, value, lo, hi in found]
         relaxed_notes: list[str] = []
         if self.on_infeasible == "relax" and hard_eqs:

@@ -17,9 +17,10 @@ Three solvers, which must agree whenever the problem has a unique answer (tests)
 * :func:`daqp_hierarchical` — DAQP's hierarchical solve (``break_points``): inequalities handled
   exactly, every level in one active-set run.
 * :func:`cascade` — one ordinary QP per level on any backend, each level keeping the previous
-  levels' optimal task values ``C_j z = C_j z_j*`` as equalities; a level's Hessian ``2 CᵀC`` is
+  levels' optimal task values ``C_j z = C_j z_j*`` (to :data:`CASCADE_KEEP`); a level's Hessian ``2 CᵀC`` is
   only semi-definite, so :data:`CASCADE_EPS` ``· (1 + ‖C‖²) ‖z − z_prev‖²`` is added to make it
-  definite (the level's optimum moves by ``O(ε)``; the last level, ``‖z‖²``, is definite as it is).
+  definite and the level is re-solved centred on its last answer (proximal-point passes: the
+  ε-bias shrinks by ``ε/(σ² + ε)`` per pass); the last level, ``‖z‖²``, is definite as it is.
 """
 
 from __future__ import annotations
@@ -30,10 +31,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from .linalg import RCOND
-from .solvers import SETTINGS, Backend, BackendResult, run
+from .solvers import ACCURACY, SETTINGS, Backend, BackendResult, run
 
-#: Proximal weight that makes each cascade level's QP strictly convex (relative to ``1 + ‖C‖²``).
-CASCADE_EPS = 1e-10
+#: DAQP regularises each soft level by ``rho_soft``: its default 1e-6 gave a 30 % error on a level
+#: of condition 3e3; 1e-9 is exact there to ~3e-9 but, on a Talos stack, let a hard bound slip by
+#: 0.04 %; 1e-12 solved that one and lost a level elsewhere. So :func:`solve` tries these in turn
+#: and takes the first answer that meets the hard rows.
+DAQP_RHO_SOFT = (1e-9, 1e-12, 1e-6)
+#: Proximal weight that makes each cascade level's QP strictly convex (relative to ``1 + ‖C‖²``),
+#: and how many proximal-point passes (centred on the last answer) each level gets at most.
+CASCADE_EPS, CASCADE_PASSES = 1e-8, 4
+#: Relative width within which the cascade keeps a level's optimal task value below it: the
+#: backend's stated accuracy (:data:`gaussqp.solvers.ACCURACY`), at least this.
+CASCADE_KEEP = 1e-7
 
 
 @dataclass
@@ -71,83 +81,146 @@ def closed_form(levels: list[Level], E: np.ndarray | None, e: np.ndarray | None,
     return z, ranks
 
 
-def daqp_hierarchical(P: np.ndarray, E, e, G, lo, hi, levels: list[Level]) -> BackendResult:
-    """DAQP's hierarchical QP: level 0 the hard rows (equalities and inequalities), then each
-    task level as equality rows, the objective ``½ zᵀPz`` the final tie-break."""
+def daqp_hierarchical(P: np.ndarray, E, e, G, lo, hi, levels: list[Level], rcond: float = RCOND,
+                      rho_soft: float | None = None) -> BackendResult:
+    """DAQP's hierarchical QP, with each level's residual as explicit variables.
+
+    DAQP normalises every row before measuring its slack, so a level handed to it as rows
+    ``C z ≈ e`` would be solved in row-normalised units (a different least-squares problem, and
+    the within-level weights would vanish). Instead each level ``k`` gets residual variables
+    ``s_k = C_k z − e_k`` (equalities at the top, with the hard rows and the inequalities), and
+    level ``k`` is the unit rows ``s_k = 0`` — whose normalised slack *is* ``‖C_k z − e_k‖``. The
+    objective ``½ zᵀPz (+ ½ ‖s‖²)`` is the final tie-break (``s`` is fixed by then).
+    """
     import daqp
 
+    from .qp import consistent_equalities
+
     n = P.shape[0]
-    blocks_A, up, low, sense, breaks = [], [], [], [], []
+    reduced = [consistent_equalities(lv.C, lv.e, rcond) for lv in levels if lv.C.shape[0]]
+    sizes = [C.shape[0] for C, _ in reduced]
+    ns = int(sum(sizes))
+    width = n + ns
+
+    def padded(A):
+        return np.hstack([A, np.zeros((A.shape[0], ns))])
+
+    blocks_A, up, low, sense = [], [], [], []
     if G is not None:
-        blocks_A.append(G)
+        blocks_A.append(padded(G))
         up.append(np.minimum(hi, 1e30))
         low.append(np.maximum(lo, -1e30))
         sense.append(np.zeros(G.shape[0], dtype=ctypes.c_int))
     if E is not None and E.shape[0]:
-        blocks_A.append(E)
+        blocks_A.append(padded(E))
         up.append(e)
         low.append(e)
         sense.append(np.full(E.shape[0], 5, dtype=ctypes.c_int))
-    count = sum(a.shape[0] for a in blocks_A)
-    if count:
-        breaks.append(count)
-    for lv in levels:
-        if lv.C.shape[0] == 0:
-            continue
-        blocks_A.append(lv.C)
-        up.append(lv.e)
-        low.append(lv.e)
-        sense.append(np.full(lv.C.shape[0], 5, dtype=ctypes.c_int))
-        count += lv.C.shape[0]
-        breaks.append(count)
-    A = np.vstack(blocks_A) if blocks_A else np.zeros((0, n))
-    x, _, flag, info = daqp.solve(P, np.zeros(n), A, np.concatenate(up) if up else np.zeros(0),
-                                  np.concatenate(low) if low else np.zeros(0),
-                                  np.concatenate(sense) if sense else np.zeros(0, dtype=ctypes.c_int),
-                                  break_points=np.array(breaks, dtype=ctypes.c_int), **SETTINGS["daqp"])
-    found = flag in (1, 2) and bool(np.all(np.isfinite(x)))
+    offset = n
+    for (C, r), k in zip(reduced, sizes):  # s_k = C_k z − e_k
+        row = np.zeros((k, width))
+        row[:, :n] = C
+        row[:, offset:offset + k] = -np.eye(k)
+        blocks_A.append(row)
+        up.append(r)
+        low.append(r)
+        sense.append(np.full(k, 5, dtype=ctypes.c_int))
+        offset += k
+    breaks = [sum(a.shape[0] for a in blocks_A)]
+    offset = n
+    for k in sizes:  # level k: s_k = 0
+        row = np.zeros((k, width))
+        row[:, offset:offset + k] = np.eye(k)
+        blocks_A.append(row)
+        up.append(np.zeros(k))
+        low.append(np.zeros(k))
+        sense.append(np.full(k, 5, dtype=ctypes.c_int))
+        offset += k
+        breaks.append(breaks[-1] + k)
+    H = np.zeros((width, width))
+    H[:n, :n] = P
+    H[n:, n:] = np.eye(ns)
+    x, _, flag, info = daqp.solve(H, np.zeros(width), np.vstack(blocks_A), np.concatenate(up), np.concatenate(low),
+                                  np.concatenate(sense), break_points=np.array(breaks, dtype=ctypes.c_int),
+                                  rho_soft=DAQP_RHO_SOFT[0] if rho_soft is None else rho_soft,
+                                  **SETTINGS["daqp"])
+    found = flag > 0 and bool(np.all(np.isfinite(x)))  # DAQP: positive exit flags are solutions
     status = {1: "optimal", 2: "optimal (a lower level not met exactly)", -1: "infeasible",
               -4: "iteration limit"}.get(flag, f"exit flag {flag}")
-    return BackendResult(np.asarray(x) if found else None, found, status,
+    return BackendResult(np.asarray(x)[:n] if found else None, found, status,
                          int(info.get("iterations", 0)) if isinstance(info, dict) else None)
 
 
 def cascade(backend: Backend, P: np.ndarray, E, e, G, lo, hi, levels: list[Level],
             rcond: float = RCOND) -> BackendResult:
-    """One QP per level on ``backend``; each level's optimal ``C_k z`` becomes an equality below."""
-    from .qp import consistent_equalities
+    """One QP per level on ``backend``; each level's optimal ``C_k z`` is kept below it.
 
+    The kept values are two-sided rows ``|C_k z − t_k| ≤ κ (1 + |t_k|)`` next to the inequalities,
+    ``κ = max(CASCADE_KEEP, ACCURACY[backend])`` (an exact equality on a value reached at a
+    bound is, to a backend's tolerance, often infeasible — even quadprog's, at a degenerate vertex).
+    """
     n = P.shape[0]
-    fixed_C = [E] if E is not None and E.shape[0] else []
-    fixed_t = [e] if E is not None and E.shape[0] else []
+    keep = max(CASCADE_KEEP, ACCURACY.get(backend.name, 1e-6))
+    n_bounds = 0 if G is None else G.shape[0]
+    kept_G = [] if G is None else [G]
+    kept_lo = [] if G is None else [lo]
+    kept_hi = [] if G is None else [hi]
     z = np.zeros(n)
     iterations = 0
+
     for lv in levels:
         if lv.C.shape[0] == 0:
             continue
         eps = CASCADE_EPS * (1.0 + np.linalg.norm(lv.C, 2) ** 2)
         H = 2.0 * (lv.C.T @ lv.C + eps * np.eye(n))
-        c = -2.0 * (lv.C.T @ lv.e + eps * z)
-        Eq, eq = _stacked(fixed_C, fixed_t, rcond, consistent_equalities)
-        res = run(backend, H, c, Eq, eq, G, lo, hi)
-        if not res.found:
-            return BackendResult(None, False, f"level {lv.priority} ({', '.join(lv.tasks)}): {res.status}",
-                                 res.iterations)
-        z = res.z
-        iterations += res.iterations or 0
-        fixed_C.append(lv.C)
-        fixed_t.append(lv.C @ z)
-    Eq, eq = _stacked(fixed_C, fixed_t, rcond, consistent_equalities)
-    res = run(backend, P, np.zeros(n), Eq, eq, G, lo, hi)
+        for _ in range(CASCADE_PASSES):  # proximal-point passes: each shrinks the ε-bias by ε/(σ² + ε)
+            res = _widening(backend, H, -2.0 * (lv.C.T @ lv.e + eps * z), E, e, kept_G, kept_lo, kept_hi, n_bounds)
+            if not res.found:
+                return BackendResult(None, False, f"level {lv.priority} ({', '.join(lv.tasks)}): {res.status}",
+                                     res.iterations)
+            step = float(np.linalg.norm(lv.C @ (res.z - z)))
+            z = res.z
+            iterations += res.iterations or 0
+            if step <= 1e-12 * (1.0 + float(np.linalg.norm(lv.e))):
+                break
+        t = lv.C @ z
+        slack = keep * (1.0 + np.abs(t))
+        kept_G.append(lv.C)
+        kept_lo.append(t - slack)
+        kept_hi.append(t + slack)
+    res = _widening(backend, P, np.zeros(n), E, e, kept_G, kept_lo, kept_hi, n_bounds)
     if not res.found:
         return BackendResult(None, False, f"effort level: {res.status}", res.iterations)
     return BackendResult(res.z, True, "optimal", iterations + (res.iterations or 0))
 
 
-def _stacked(Cs, ts, rcond, reduce):
-    if not Cs:
-        return None, None
-    return reduce(np.vstack(Cs), np.concatenate(ts), rcond)
+def _widening(backend, H, c, E, e, Gs, los, his, n_bounds: int) -> BackendResult:
+    """Solve with the kept rows; should the backend find them infeasible (a value kept at a
+    degenerate vertex, to its precision), widen the kept slabs ×10, at most twice."""
+    G = np.vstack(Gs) if Gs else None
+    lo = np.concatenate(los) if Gs else None
+    hi = np.concatenate(his) if Gs else None
+    res = run(backend, H, c, E, e, G, lo, hi)
+    for _ in range(2):
+        if res.found or G is None:
+            break
+        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        widened = np.arange(lo.size) >= n_bounds  # only the kept rows, never the inequalities
+        half = np.where(widened & np.isfinite(half), 10.0 * half, half)
+        lo, hi = np.where(widened, mid - half, lo), np.where(widened, mid + half, hi)
+        res = run(backend, H, c, E, e, G, lo, hi)
+    return res
+
+
+def _meets_hard_rows(z, E, e, G, lo, hi, tol: float = 1e-7) -> bool:
+    """The top level holds at ``z``: ``E z = e`` and ``lo ≤ G z ≤ hi`` within ``tol (1 + |·|)``."""
+    if E is not None and E.shape[0] and np.any(np.abs(E @ z - e) > tol * (1 + np.abs(e))):
+        return False
+    if G is None:
+        return True
+    g = G @ z
+    with np.errstate(invalid="ignore"):
+        return not bool(np.any(np.maximum(g - hi, lo - g) > tol * (1 + np.abs(g))))
 
 
 def solve(backend: Backend, P, E, e, G, lo, hi, levels: list[Level], rcond: float = RCOND) -> BackendResult:
@@ -156,7 +229,13 @@ def solve(backend: Backend, P, E, e, G, lo, hi, levels: list[Level], rcond: floa
     try:
         with np.errstate(all="ignore"):
             if backend.name in ("daqp-native", "daqp"):
-                return daqp_hierarchical(P, E, e, G, lo, hi, levels)
+                tried = []
+                for rho in DAQP_RHO_SOFT:
+                    res = daqp_hierarchical(P, E, e, G, lo, hi, levels, rcond, rho)
+                    if res.found and _meets_hard_rows(res.z, E, e, G, lo, hi):
+                        return res
+                    tried.append(f"rho_soft {rho:g}: {res.status if not res.found else 'hard rows not met'}")
+                return BackendResult(None, False, "DAQP hierarchical: " + "; ".join(tried), None)
             return cascade(backend, P, E, e, G, lo, hi, levels, rcond)
     except Exception as exc:  # noqa: BLE001 - a backend's own exception types
         return BackendResult(None, False, f"{type(exc).__name__}: {exc}", None)

@@ -176,7 +176,7 @@ class DaqpBackend(Backend):
         sense = np.zeros(upper.size, dtype=np.intc)
         sense[n_in:] = 5  # equality rows
         x, _, flag, info = daqp.solve(P, c, A, upper, lower, sense, **SETTINGS["daqp"])
-        found = flag in (1, 2) and bool(np.all(np.isfinite(x)))
+        found = flag > 0 and bool(np.all(np.isfinite(x)))  # DAQP: positive exit flags are solutions
         return BackendResult(np.asarray(x) if found else None, found, _DAQP_STATUS.get(flag, f"exit flag {flag}"),
                              int(info.get("iterations", 0)) if isinstance(info, dict) else None)
 

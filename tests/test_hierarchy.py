@@ -1,0 +1,215 @@
+"""Strict priorities: the lexicographic closed form, DAQP's hierarchical solve and the per-level
+cascade agree; each level is optimal given the levels above (checked independently, level by
+level); a lower level never worsens a higher one; with weights only, the weighted QP."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import gaussqp
+from gaussqp import hierarchy, qp, solvers
+from gaussqp.hierarchy import Level
+
+#: Agreement of the cascade with the exact hierarchy: it keeps each level's optimal value within
+#: hierarchy.CASCADE_KEEP (1e-7 relative), which ill-conditioned random levels amplify ~100×.
+CASCADE_TOL = 1e-5
+BOUNDED_TOL = 1e-3
+
+
+def null_space(A, tol=1e-10):
+    if A.shape[0] == 0:
+        return np.eye(A.shape[1])
+    U, s, Vt = np.linalg.svd(A)
+    rank = int(np.sum(s > tol * max(1.0, s[0] if s.size else 0.0)))
+    return Vt[rank:].T
+
+
+def independent_check(levels, z, tol):
+    """Level by level, the best any z in the optimal set of the levels above can do, by an
+    explicit parametrisation z = z_prev + N y (numpy lstsq), against what z achieves."""
+    n = z.size
+    base, N = np.zeros(n), np.eye(n)
+    for lv in levels:
+        if N.shape[1] == 0:
+            break
+        y = np.linalg.lstsq(lv.C @ N, lv.e - lv.C @ base, rcond=None)[0]
+        best = lv.C @ (base + N @ y) - lv.e
+        got = lv.C @ z - lv.e
+        assert np.linalg.norm(got) <= np.linalg.norm(best) + tol * (1 + np.linalg.norm(lv.e)), lv.priority
+        base = base + N @ y
+        N = N @ null_space(lv.C @ N)
+    # last level: least norm among the lexicographic optima
+    assert np.linalg.norm(z) <= np.linalg.norm(base - N @ (N.T @ base)) + tol * (1 + np.linalg.norm(z))
+
+
+@st.composite
+def random_hierarchy(draw):
+    rng = np.random.default_rng(draw(st.integers(0, 2**31 - 1)))
+    n = draw(st.integers(3, 9))
+    levels = []
+    for k in range(draw(st.integers(1, 4))):
+        rows = draw(st.integers(1, n))
+        C = rng.normal(size=(rows, n))
+        if rows > 1 and draw(st.booleans()):  # a rank-deficient level
+            C[-1] = C[0] * 0.5
+        levels.append(Level(k, C, rng.normal(size=rows), [f"task{k}"]))
+    return n, levels
+
+
+@settings(max_examples=60, deadline=None)
+@given(problem=random_hierarchy())
+def test_closed_form_daqp_and_cascade_agree_on_random_hierarchies(problem):
+    n, levels = problem
+    z_cf, _ = hierarchy.closed_form(levels, None, None, n)
+    independent_check(levels, z_cf, 1e-8)
+    P = 2.0 * np.eye(n)
+    res = hierarchy.daqp_hierarchical(P, None, None, None, None, None, levels)
+    assert res.found, res.status
+    np.testing.assert_allclose(res.z, z_cf, atol=1e-6 * (1 + np.linalg.norm(z_cf)))
+    casc = hierarchy.cascade(solvers.backend("quadprog"), P, None, None, None, None, None, levels)
+    assert casc.found, casc.status
+    if well_conditioned(levels):  # the cascade's stated accuracy holds (see hierarchy.cascade)
+        np.testing.assert_allclose(casc.z, z_cf, atol=CASCADE_TOL * (1 + np.linalg.norm(z_cf)))
+
+
+def well_conditioned(levels) -> bool:
+    """Whether every level's smallest non-zero singular value leaves the cascade's proximal bias,
+    ``(ε/(σ² + ε))^passes`` with ``ε = CASCADE_EPS (1 + ‖C‖²)``, below the compared tolerance."""
+    for lv in levels:
+        sv = np.linalg.svd(lv.C, compute_uv=False)
+        sv = sv[sv > 1e-10 * sv[0]]
+        eps = hierarchy.CASCADE_EPS * (1 + sv[0] ** 2)
+        if (eps / (sv[-1] ** 2 + eps)) ** hierarchy.CASCADE_PASSES > 1e-7:
+            return False
+    return True
+
+
+@settings(max_examples=40, deadline=None)
+@given(problem=random_hierarchy())
+def test_with_bounds_daqp_and_cascade_agree(problem):
+    """Box bounds that bind: DAQP's hierarchy stays in the box, and it and the cascade (on
+    quadprog, the controller's fallback) reach the same value on every level, to the cascade's
+    accuracy on such problems (BOUNDED_TOL: its kept slabs let a lower level gain ~1e-4 at a
+    degenerate vertex of the box)."""
+    n, levels = problem
+    z_free, _ = hierarchy.closed_form(levels, None, None, n)
+    width = 0.5 * np.abs(z_free).max() + 0.05
+    G, lo, hi = np.eye(n), np.full(n, -width), np.full(n, width)
+    P = 2.0 * np.eye(n)
+    res = hierarchy.solve(solvers.backend("daqp-native"), P, None, None, G, lo, hi, levels)
+    casc = hierarchy.cascade(solvers.backend("quadprog"), P, None, None, G, lo, hi, levels)
+    assert res.found, res.status
+    assert np.all(res.z <= hi + 1e-7) and np.all(res.z >= lo - 1e-7)
+    if not (casc.found and well_conditioned(levels)):
+        return
+    assert np.all(casc.z <= hi + 1e-7) and np.all(casc.z >= lo - 1e-7)
+    for lv in levels:  # lexicographic: equal so far, level by level
+        r1, r2 = np.linalg.norm(lv.C @ res.z - lv.e), np.linalg.norm(lv.C @ casc.z - lv.e)
+        assert abs(r1 - r2) <= BOUNDED_TOL * (1 + r1), lv.priority
+
+
+def test_daqp_hierarchy_matches_the_published_toy():
+    """toolchain.md: x0 + x1 = 1; then x0 = 2; then x1 = 2 (conflicting) gives (2, −1)."""
+    levels = [Level(0, np.array([[1.0, 1.0]]), np.array([1.0]), ["a"]),
+              Level(1, np.array([[1.0, 0.0]]), np.array([2.0]), ["b"]),
+              Level(2, np.array([[0.0, 1.0]]), np.array([2.0]), ["c"])]
+    z, ranks = hierarchy.closed_form(levels, None, None, 2)
+    np.testing.assert_allclose(z, [2.0, -1.0], atol=1e-12)
+    assert ranks == [1, 1, 0]
+    res = hierarchy.daqp_hierarchical(2 * np.eye(2), None, None, None, None, None, levels)
+    np.testing.assert_allclose(res.z, [2.0, -1.0], atol=1e-9)
+
+
+def test_weights_only_is_the_weighted_qp(rng):
+    """One level holding the soft tasks (weights) and the effort rows equals today's weighted QP."""
+    n = 6
+    C1, e1, C2, e2 = rng.normal(size=(2, n)), rng.normal(size=2), rng.normal(size=(3, n)), rng.normal(size=3)
+    w1, w2 = 3.0, 0.2
+    level = Level(0, np.vstack([np.sqrt(w1) * C1, np.sqrt(w2) * C2, np.eye(n)]),
+                  np.concatenate([np.sqrt(w1) * e1, np.sqrt(w2) * e2, np.zeros(n)]), ["t1", "t2", "effort"])
+    z, _ = hierarchy.closed_form([level], None, None, n)
+    H = np.eye(n) + w1 * C1.T @ C1 + w2 * C2.T @ C2
+    np.testing.assert_allclose(z, np.linalg.solve(H, w1 * C1.T @ e1 + w2 * C2.T @ e2), atol=1e-10)
+
+
+@pytest.fixture(scope="module")
+def talos():
+    return gaussqp.load_robot("talos")
+
+
+def talos_controller(talos, priorities: bool, solver="auto", reach=(1.2, -0.9, 1.5)):
+    from gaussqp.constraints import TorqueBounds
+    from gaussqp.contacts import SoleContact
+    from gaussqp.tasks import CoMTask, PostureTask
+
+    talos.update(talos.q_rest, np.zeros(talos.nv))
+    c0 = talos.com().copy()
+    feet = [SoleContact("left_sole_link", name="left"), SoleContact("right_sole_link", name="right")]
+    level = (lambda k: {"priority": k}) if priorities else (lambda k: {"weight": [1.0, 1e-1, 1e-3][k]})
+    tasks = [CoMTask(c0[:2], kp=100, kd=20, axes="xy", **level(0)),
+             gaussqp.FramePositionTask("gripper_right_base_link", reach, kp=30, name="hand", **level(1)),
+             PostureTask(kp=10, **level(2))]
+    return gaussqp.Controller(talos, tasks, metric="torque-limited", joint_law=gaussqp.GravityCompensation(),
+                              contacts=feet, constraints=[TorqueBounds()], solver=solver, on_infeasible="relax")
+
+
+@pytest.mark.parametrize("solver", ["daqp-native", "quadprog"])
+def test_talos_hierarchy_agrees_across_solvers_and_levels_are_optimal(talos, solver):
+    """Balance above an out-of-reach hand above posture, with torque bounds and both wrench cones:
+    DAQP's hierarchy and the cascade (quadprog) return the same command, and it is
+    level-by-level optimal (the closed form of the same levels is infeasible here: the hand pulls
+    the centre of pressure out of the soles)."""
+    rng = np.random.default_rng(3)
+    q = talos.configuration(talos.q_rest)
+    v = rng.normal(0, 0.05, talos.nv)
+    reference = talos_controller(talos, True, "daqp-native").compute(q, v, 0.0)
+    assert reference.path == "daqp-native", reference.path
+    ctrl = talos_controller(talos, True, solver)
+    cmd = ctrl.compute(q, v, 0.0)
+    assert cmd.path.startswith(solver), cmd.path
+    # the same lexicographic optimum: every level's residual (the cascade keeps each level's
+    # value to CASCADE_KEEP, so the commands themselves differ by up to ~1e-3 relative)
+    for name in ("com", "hand", "posture"):
+        assert abs(cmd.residuals[name] - reference.residuals[name]) <= BOUNDED_TOL * (1 + reference.residuals[name])
+    assert cmd.residuals["com"] < 1e-6  # balance is met exactly: the hand cannot spoil it
+    assert np.all(np.abs(cmd.u) <= talos.u_max * (1 + 1e-7))
+    problem = ctrl.problem(q, v, 0.0)
+    z = np.linalg.solve(problem.L, cmd.u - problem.u1) if problem.L is not None else cmd.u - problem.u1
+    # independent check, level by level, inside the feasible set: no z in the bounded optimal set
+    # of the levels above does better on a level (small QPs with quadprog)
+    fixed_C, fixed_t = [], []
+    for lv in problem.levels:
+        best = _best_level_value(problem, lv, fixed_C, fixed_t)
+        assert np.linalg.norm(lv.C @ z - lv.e) <= best + 1e-5 * (1 + best), lv.tasks
+        fixed_C.append(lv.C)
+        fixed_t.append(lv.C @ z)
+
+
+def _best_level_value(problem, lv, fixed_C, fixed_t):
+    E = np.vstack(fixed_C) if fixed_C else None
+    e = np.concatenate(fixed_t) if fixed_t else None
+    if E is not None:
+        E, e = qp.consistent_equalities(E, e)
+    n = problem.P.shape[0]
+    H = 2 * (lv.C.T @ lv.C + 1e-10 * np.eye(n))
+    res = solvers.run(solvers.backend("clarabel"), H, -2 * lv.C.T @ lv.e, E, e, problem.G, problem.lo, problem.hi)
+    assert res.found, res.status
+    return np.linalg.norm(lv.C @ res.z - lv.e)
+
+
+def test_a_lower_level_never_worsens_a_higher_one(talos):
+    """Adding the hand level below balance leaves balance's residual as it was."""
+    q, v = talos.q_rest, np.zeros(talos.nv)
+    with_hand = talos_controller(talos, True).compute(q, v, 0.0)
+    assert with_hand.residuals["com"] < 1e-8
+    assert with_hand.residuals["hand"] > 0.1  # the target is out of reach: the hand does what it can
+
+
+def test_weighted_hand_spoils_balance_where_priorities_do_not(talos):
+    """The hand weighted like balance pulls the CoM off its target; above it, balance holds."""
+    q, v = talos.q_rest, np.zeros(talos.nv)
+    strict = talos_controller(talos, True).compute(q, v, 0.0)
+    weighted = talos_controller(talos, False).compute(q, v, 0.0)
+    assert strict.residuals["com"] < 1e-8
+    assert weighted.residuals["com"] > 1e-3
