@@ -88,15 +88,25 @@ def _run(args: argparse.Namespace) -> int:
           f"{result.t[-1] + result.meta['control_dt']:g} s simulated at {result.realtime_factor:.1f}× real time")
     for task in ctrl.tasks:
         print(f"  task {task.name!r}: RMS error {result.rms_errors[task.name]:.4g} {task_unit(task)}")
-    unit = "N·m" if scenario.plant.fully_actuated else "N (actuator units)"
+    unit = "N·m" if scenario.plant.fully_actuated or scenario.plant.floating else "N (actuator units)"
     print(f"  |u| max {np.abs(result.u).max():.4g} {unit}, u in [{result.u.min():.4g}, {result.u.max():.4g}] {unit}")
-    if result.closure_gap is not None:
+    report = None
+    if scenario.legged:
+        from .sim import contact_report
+
+        report = contact_report(result, scenario.plant)
+        for sole, r in report["soles"].items():
+            margin = "—" if r["min_cop_margin_m"] is None else f"{1e3 * r['min_cop_margin_m']:.1f} mm"
+            print(f"  sole {sole!r}: loaded {r['loaded_share']:.0%} of the run, min normal force "
+                  f"{r['min_normal_force_n']:.1f} N, max slip {1e3 * r['max_slip_m']:.3f} mm, min CoP margin {margin}")
+        print(f"  fell: {'YES' if report['fell'] else 'no'} (lowest base height {report['min_base_height_m']:.3f} m)")
+    elif result.closure_gap is not None:
         print(f"  loop closure: largest gap {result.closure_gap.max():.3g} m, "
               f"largest constraint force {np.abs(result.constraint_forces).max():.3g} N")
     if args.save:
         print(f"wrote {result.save(args.save)}")
     _write_json(args.json, {"scenario": scenario.name, "rms_errors": result.rms_errors,
-                            "realtime_factor": result.realtime_factor, **result.meta})
+                            "realtime_factor": result.realtime_factor, "contacts": report, **result.meta})
     return 0
 
 
@@ -138,10 +148,23 @@ def _description(path: Path) -> str:
 
 def task_unit(task) -> str:
     """The unit of a task's logged error, for printed numbers."""
-    from .tasks import FramePoseTask, FramePositionTask, ImpedanceTask, JointTrajectoryTask
+    from .tasks import (
+        CoMTask,
+        ContactWrenchTask,
+        FramePoseTask,
+        FramePositionTask,
+        ImpedanceTask,
+        JointTrajectoryTask,
+        OrientationTask,
+        PostureTask,
+    )
 
-    if isinstance(task, (FramePositionTask, ImpedanceTask)):
+    if isinstance(task, (FramePositionTask, ImpedanceTask, CoMTask)):
         return "m"
+    if isinstance(task, (PostureTask, OrientationTask)):
+        return "rad"
+    if isinstance(task, ContactWrenchTask):
+        return "(N, N·m)"
     if isinstance(task, FramePoseTask):
         return "(m and rad, 6-D)"
     if isinstance(task, JointTrajectoryTask):

@@ -22,7 +22,19 @@ from .joint_laws import GravityCompensation, JointLaw, RestPosture
 from .linalg import as_scalar
 from .robot import Robot, load_robot
 from .sim import INTEGRATORS, SimulationResult, simulate, tick_count
-from .tasks import FramePoseTask, FramePositionTask, JointTrajectoryTask, Task
+from .contacts import PointContact, SoleContact
+from .environment import Floor
+from .sim import Push
+from .tasks import (
+    CoMTask,
+    ContactWrenchTask,
+    FramePoseTask,
+    FramePositionTask,
+    JointTrajectoryTask,
+    OrientationTask,
+    PostureTask,
+    Task,
+)
 from .trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory
 
 if sys.version_info >= (3, 11):
@@ -30,7 +42,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-SECTIONS = {"robot", "controller", "joint_law", "tasks", "constraints", "simulation", "description"}
+SECTIONS = {"robot", "controller", "joint_law", "tasks", "constraints", "simulation", "description", "contacts",
+            "environment", "pushes", "events"}
 
 
 @dataclass
@@ -48,6 +61,11 @@ class Scenario:
     def run(self, duration: float | None = None, progress: bool = False) -> SimulationResult:
         return simulate(self.controller, self.duration if duration is None else duration, plant=self.plant,
                         q0=self.q0, v0=self.v0, progress=progress, **self.sim_options)
+
+    @property
+    def legged(self) -> bool:
+        """Whether the plant stands on a floor (its run has a contact report)."""
+        return bool(self.plant.frictional_contacts)
 
 
 class _Section:
@@ -132,25 +150,28 @@ def _vector(value, size: int | None, where: str, scalar: bool = False) -> np.nda
     return a
 
 
-def _position(value, robot: Robot, frame: str, q0: np.ndarray, axes: str, shift, where: str) -> np.ndarray:
+def _position(value, robot: Robot, frame: str, q0: np.ndarray, axes: str, shift, where: str,
+              com: bool = False) -> np.ndarray:
     if isinstance(value, str):
         if value != "start":
             raise ScenarioError(f"{where}: a position is a list of numbers or \"start\", got {value!r}")
         robot.update(q0, np.zeros(robot.nv))
-        value = robot.frame_placement(robot.frame_id(frame)).translation[["xyz".index(a) for a in axes]]
+        point = robot.com() if com else robot.frame_placement(robot.frame_id(frame)).translation
+        value = point[["xyz".index(a) for a in axes]]
     else:
         value = _vector(value, len(axes) if axes else None, where)
     return value + (0.0 if shift is None else shift)
 
 
-def _trajectory(spec: dict, robot: Robot, frame: str | None, q0: np.ndarray, axes: str, where: str) -> Trajectory:
+def _trajectory(spec: dict, robot: Robot, frame: str | None, q0: np.ndarray, axes: str, where: str,
+                com: bool = False) -> Trajectory:
     s = _Section(spec, where)
     kind = s.string("type", required=True, choices=("constant", "figure_eight", "sinusoid", "minimum_jerk"))
     dim = len(axes) if axes else None
 
     def pos(key: str):
         return _position(s.get(key, required=True), robot, frame or "", q0, axes,
-                         s.vector("shift", dim, scalar=True), f"{where}.{key}")
+                         s.vector("shift", dim, scalar=True), f"{where}.{key}", com)
 
     if kind == "constant":
         traj = Constant(pos("value"))
@@ -176,11 +197,57 @@ def _gain(s: _Section, key: str, default):
     return s.vector(key, None, default, scalar=True) if isinstance(s.data.get(key), list) else s.number(key, default, lo=0.0)
 
 
-def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str) -> Task:
+TASK_TYPES = ("joint_trajectory", "frame_position", "frame_pose", "com", "posture", "orientation", "contact_wrench")
+
+
+def _rotation(rotation, where: str) -> np.ndarray:
+    if not (isinstance(rotation, list) and len(rotation) == 3):
+        raise ScenarioError(f"{where}: rotation must be a 3×3 array (three rows of three numbers)")
+    return np.array([_vector(row, 3, f"{where}: rotation row {i}") for i, row in enumerate(rotation)])
+
+
+def _contact(spec: dict, where: str):
     s = _Section(spec, where)
-    kind = s.string("type", required=True, choices=("joint_trajectory", "frame_position", "frame_pose"))
-    common = dict(kp=_gain(s, "kp", 100.0), kd=_gain(s, "kd", None), weight=s.number("weight", lo=0.0, lo_open=True))
-    if kind == "joint_trajectory":
+    kind = s.string("type", required=True, choices=("sole", "point"))
+    common = dict(normal=s.vector("normal", 3, (0.0, 0.0, 1.0)), mu=s.number("mu", 0.3, lo=0.0),
+                  f_min=s.number("f_min", 5.0 if kind == "sole" else 0.0, lo=0.0),
+                  f_max=s.number("f_max", 1000.0, lo=0.0), name=s.string("name"))
+    frame = s.string("frame", required=True)
+    contact = (SoleContact(frame, s.vector("size", 2, (0.20, 0.13)), **common) if kind == "sole"
+               else PointContact(frame, **common))
+    s.done()
+    return contact
+
+
+def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict | None = None) -> Task:
+    s = _Section(spec, where)
+    kind = s.string("type", required=True, choices=TASK_TYPES)
+    common = dict(kp=_gain(s, "kp", 10.0 if kind == "posture" else 100.0), kd=_gain(s, "kd", None),
+                  weight=s.number("weight", lo=0.0, lo_open=True),
+                  priority=s.number("priority", lo=0, integer=True))
+    if common["priority"] is not None:
+        common["priority"] = int(common["priority"])
+    if kind == "com":
+        axes = s.string("axes", "xyz")
+        target = _trajectory(s.get("target", required=True), robot, None, q0, axes, f"{where}.target", com=True)
+        task = CoMTask(target, name=s.string("name", "com"), axes=axes, **common)
+    elif kind == "posture":
+        target = s.vector("target", robot.nq)
+        task = PostureTask(target, name=s.string("name", "posture"), **common)
+    elif kind == "orientation":
+        rotation = s.get("rotation")
+        task = OrientationTask(s.string("frame", required=True), None if rotation is None else _rotation(rotation, where),
+                               name=s.string("name"), **common)
+    elif kind == "contact_wrench":
+        common.pop("kp"), common.pop("kd")
+        name = s.string("contact", required=True)
+        if name not in contacts:
+            raise ScenarioError(f"{where}: contact {name!r} is not among [[contacts]] {sorted(contacts)}")
+        contact = contacts[name]
+        task = ContactWrenchTask(contact, s.vector("reference", contact.size), name=s.string("name"),
+                                 weight=common["weight"] if common["weight"] is not None or common["priority"] is not None
+                                 else 1e-3, priority=common["priority"])
+    elif kind == "joint_trajectory":
         if isinstance(s.data.get("target"), dict):
             target = _trajectory(s.get("target"), robot, None, q0, "", f"{where}.target")
         else:
@@ -193,11 +260,8 @@ def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str) -> Task:
         if kind == "frame_position":
             task = FramePositionTask(frame, target, name=s.string("name"), axes=axes, **common)
         else:
-            rotation = s.get("rotation", required=True)
-            if not (isinstance(rotation, list) and len(rotation) == 3):
-                raise ScenarioError(f"{where}: rotation must be a 3×3 array (three rows of three numbers)")
-            rows = [_vector(row, 3, f"{where}: rotation row {i}") for i, row in enumerate(rotation)]
-            task = FramePoseTask(frame, target, np.array(rows), name=s.string("name"), **common)
+            task = FramePoseTask(frame, target, _rotation(s.get("rotation", required=True), where),
+                                 name=s.string("name"), **common)
     s.done()
     return task
 
@@ -287,7 +351,8 @@ def _build(data: dict, path: Path) -> Scenario:
         if not isinstance(data.get(key, []), list):
             raise ScenarioError(f"{key} must be an array of tables ([[{key}]])")
     rs = _Section(data.get("robot", {}), "[robot]")
-    plant = load_robot(rs.string("name", required=True), armature=rs.number("armature", lo=0.0))
+    plant = load_robot(rs.string("name", required=True), armature=rs.number("armature", lo=0.0),
+                       floating_base=rs.boolean("floating_base", False))
     payload = rs.number("payload_kg", lo=0.0)
     if payload:
         plant = plant.with_payload(payload)
@@ -307,7 +372,12 @@ def _build(data: dict, path: Path) -> Scenario:
         raise ScenarioError(f"[simulation]: q0 must be \"rest\" or a list of {plant.nq} numbers, got {start!r}")
     else:
         q0 = plant.configuration(_vector(start, plant.nq, "[simulation]: q0"), "[simulation]: q0")
-    tasks = [_task(t, plant, q0, f"[[tasks]] #{i + 1}") for i, t in enumerate(data.get("tasks", []))]
+    for key in ("contacts", "pushes", "events"):
+        if not isinstance(data.get(key, []), list):
+            raise ScenarioError(f"{key} must be an array of tables ([[{key}]])")
+    contact_list = [_contact(c, f"[[contacts]] #{i + 1}") for i, c in enumerate(data.get("contacts", []))]
+    contacts = {c.name: c for c in contact_list}
+    tasks = [_task(t, plant, q0, f"[[tasks]] #{i + 1}", contacts) for i, t in enumerate(data.get("tasks", []))]
     constraints = [_constraint(c, plant, f"[[constraints]] #{i + 1}") for i, c in enumerate(data.get("constraints", []))]
     law = _joint_law(data.get("joint_law", {}), plant, "[joint_law]")
     cs = _Section(data.get("controller", {}), "[controller]")
@@ -317,10 +387,13 @@ def _build(data: dict, path: Path) -> Scenario:
                             f"got {_show(metric)}")
     ctrl = Controller(model, tasks, metric=metric, joint_law=law, constraints=constraints,
                       solver=cs.string("solver", "auto"), qp_backend=cs.string("qp_backend", "daqp-native"),
-                      on_infeasible=cs.string("on_infeasible", "raise", choices=("raise", "relax")))
+                      on_infeasible=cs.string("on_infeasible", "raise", choices=("raise", "relax")),
+                      contacts=[c for c in contact_list if not _starts_later(c.name, data)])
     cs.done()
+    plant = _environment(data.get("environment"), plant, contact_list)
     v0 = _start_velocity(ss.get("v0", "zero"), plant, ctrl, q0, "[simulation].v0")
-    sim = {}
+    sim: dict = {"pushes": [_push(p, f"[[pushes]] #{i + 1}") for i, p in enumerate(data.get("pushes", []))],
+                 "events": [_event(e, contacts, f"[[events]] #{i + 1}") for i, e in enumerate(data.get("events", []))]}
     for key in ("dt", "control_dt"):
         if key in ss.data:
             sim[key] = ss.number(key, lo=0.0, lo_open=True)
@@ -330,6 +403,51 @@ def _build(data: dict, path: Path) -> Scenario:
     ss.done()
     tick_count(duration, sim.get("control_dt", sim.get("dt", 1e-3)), plant)
     return Scenario(path.stem, plant, ctrl, q0, v0, duration, sim)
+
+
+def _environment(spec, plant: Robot, contacts: list) -> Robot:
+    """``[environment]``: ``type = "floor"`` (``mu``, ``height``): the plant stands on a floor
+    touched at the corners of every sole contact."""
+    if spec is None:
+        return plant
+    s = _Section(spec, "[environment]")
+    s.string("type", required=True, choices=("floor",))
+    floor = Floor(s.number("height", 0.0), s.number("mu", 0.3, lo=0.0))
+    s.done()
+    soles = {c.frame: (c.length, c.width) for c in contacts if isinstance(c, SoleContact)}
+    if not soles:
+        raise ScenarioError("[environment]: a floor needs at least one sole contact in [[contacts]]")
+    return floor.attach(plant, soles)
+
+
+def _push(spec, where: str) -> Push:
+    s = _Section(spec, where)
+    push = Push(s.string("frame", required=True), s.vector("force", 3, required=True),
+                s.number("start", required=True, lo=0.0), s.number("duration", required=True, lo=0.0, lo_open=True))
+    s.done()
+    return push
+
+
+def _starts_later(name: str, data: dict) -> bool:
+    """Whether an ``add_contact`` event makes contact ``name`` later (it is not active at t = 0)."""
+    return any(isinstance(e, dict) and e.get("add_contact") == name for e in data.get("events", []))
+
+
+def _event(spec, contacts: dict, where: str):
+    """``{ t, remove_contact = NAME, duration }`` or ``{ t, add_contact = NAME, duration }``."""
+    s = _Section(spec, where)
+    t = s.number("t", required=True, lo=0.0)
+    duration = s.number("duration", 0.1, lo=0.0)
+    remove, add = s.string("remove_contact"), s.string("add_contact")
+    s.done()
+    if (remove is None) == (add is None):
+        raise ScenarioError(f"{where}: give one of remove_contact or add_contact")
+    name = remove or add
+    if name not in contacts:
+        raise ScenarioError(f"{where}: no contact {name!r} in [[contacts]] ({sorted(contacts)})")
+    if remove is not None:
+        return t, lambda ctrl, now: ctrl.remove_contact(name, now, duration)
+    return t, lambda ctrl, now: ctrl.add_contact(contacts[name], now, duration)
 
 
 def _start_velocity(spec, plant: Robot, ctrl: Controller, q0: np.ndarray, where: str) -> np.ndarray:

@@ -19,6 +19,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -285,6 +286,7 @@ def simulate(
     seed: int = 0,
     progress: bool = False,
     pushes: list[Push] | None = None,
+    events: list[tuple[float, Callable[[Controller, float], None]]] | None = None,
 ) -> SimulationResult:
     """Run ``controller`` in closed loop on ``plant`` for ``duration`` seconds.
 
@@ -297,6 +299,8 @@ def simulate(
     sensor_noise: standard deviations (rad, rad/s) of Gaussian noise on the measured q and v.
     progress: show a progress bar (tqdm), only where stderr is a terminal.
     pushes: external forces on the plant (:class:`Push`), unknown to the controller.
+    events: ``(t, action)`` pairs; ``action(controller, t)`` runs before the first tick at or after
+    ``t`` (e.g. ``lambda c, t: c.remove_contact("right", t, 0.1)``).
     """
     if not isinstance(controller, Controller):
         raise DefinitionError(f"simulate() needs a gaussqp.Controller, got {type(controller).__name__}")
@@ -354,8 +358,11 @@ def simulate(
     sensed = None  # contact force F_C the robot exerts (last closure = the environment), one tick old
     logged: list = []
     start = time.perf_counter()
+    pending = sorted(events or [], key=lambda ev: ev[0])
     for k in ticks:
         t = k * control_dt
+        while pending and pending[0][0] <= t + 1e-12:
+            pending.pop(0)[1](controller, t)
         q_body, v_body = (q, v) if body is plant else (q[:nq_c], v[:nv_c])
         q_meas = q_body if sq == 0 else pin.integrate(body.model, q_body, rng.normal(0.0, sq, nv_c))
         v_meas = v_body if sv == 0 else v_body + rng.normal(0.0, sv, nv_c)
@@ -434,3 +441,44 @@ def _task_logs(controller: Controller, plant: Robot, t, q, v):
             pos[task.name].append(eq.position)
             tgt[task.name].append(eq.target)
     return {k: np.array(x) for k, x in pos.items()}, {k: np.array(x) for k, x in tgt.items()}
+
+
+def contact_report(result: SimulationResult, plant: Robot, loaded: float = 1.0) -> dict:
+    """What a legged robot's feet did in a run on an :class:`~gaussqp.environment.Floor`
+    (plant contacts grouped by sole): per sole, the smallest total normal force while loaded
+    (> ``loaded`` N) [N], the largest horizontal slip of the sole frame while loaded [m], the
+    smallest centre-of-pressure margin to the sole's edge while loaded [m]; and whether the
+    robot fell (base below 60 % of its start height, or tilted by more than 0.5 rad).
+    """
+    contacts = plant.frictional_contacts
+    if result.constraint_forces is None or not contacts:
+        raise ScenarioError("contact_report needs a run on a plant with frictional contacts (a Floor)")
+    normals = result.constraint_forces.reshape(len(result.t), len(contacts), 3) @ np.array([0.0, 0.0, 1.0])
+    groups = dict.fromkeys(c.group or c.frame for c in contacts)
+    data = plant.model.createData()
+    report: dict = {"soles": {}}
+    for group in groups:
+        idx = [i for i, c in enumerate(contacts) if (c.group or c.frame) == group]
+        fid = plant.frame_id(contacts[idx[0]].frame)
+        total = normals[:, idx].sum(axis=1)
+        on = total > loaded
+        positions, margins = [], []
+        offsets = np.array([contacts[i].offset for i in idx])
+        half = np.abs(offsets).max(axis=0)[:2]
+        for k in np.flatnonzero(on):
+            pin.framesForwardKinematics(plant.model, data, result.q[k])
+            positions.append(data.oMf[fid].translation[:2].copy())
+            cop = (normals[k, idx] @ offsets[:, :2]) / total[k]
+            margins.append(float(np.min(half - np.abs(cop))))
+        slip = 0.0
+        if positions:
+            p = np.array(positions)
+            slip = float(np.max(np.linalg.norm(p - p[0], axis=1)))
+        report["soles"][group] = {"min_normal_force_n": float(total[on].min()) if on.any() else 0.0,
+                                  "loaded_share": float(on.mean()), "max_slip_m": slip,
+                                  "min_cop_margin_m": float(min(margins)) if margins else None}
+    base_z = result.q[:, 2]
+    tilt = [2.0 * np.arcsin(min(1.0, float(np.linalg.norm(q[3:5])))) for q in result.q]  # roll/pitch of the base
+    report["fell"] = bool(base_z.min() < 0.6 * base_z[0] or max(tilt) > 0.5)
+    report["min_base_height_m"] = float(base_z.min())
+    return report
