@@ -216,3 +216,92 @@ def plot_solvers(rows: list[dict], path) -> None:
     from .plots import solver_bars
 
     solver_bars(rows, path)
+
+
+# -- whole-body ----------------------------------------------------------------------------------
+WHOLE_BODY = {"weighted": "talos_com_sway", "priorities": "talos_com_sway_priorities"}
+
+
+def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
+    """The Talos CoM-sway scenario, weighted and with strict priorities (levels: CoM, posture,
+    then the effort): one closed-loop run each (CoM RMS, min normal force, QP failures), then the
+    tick timed on ``n_states`` states of that run, interleaved state by state with its parts
+    (model update, problem build, solve = tick − build) and with the Pinocchio floor on the same
+    state — ``computeAllTerms`` plus, for each sole, its frame Jacobian and classical
+    acceleration (``forwardKinematics`` at zero acceleration)."""
+    from .scenario import load_scenario
+    from .sim import contact_report
+
+    rows = []
+    for variant, name in WHOLE_BODY.items():
+        scenario = load_scenario(name)
+        failures = 0
+        try:
+            run = scenario.run()
+        except GaussQPError:
+            failures += 1
+            raise
+        ctrl, robot = scenario.controller, scenario.controller.robot
+        com = run.task_position["com"] - run.task_target["com"]
+        err = np.sum(com**2, axis=1)
+        half = len(err) // 2
+        report = contact_report(run, scenario.plant)
+        idx = np.linspace(0, len(run.t) - 1, n_states).astype(int)
+        states = [(run.q[i].copy(), run.v[i].copy(), float(run.t[i])) for i in idx]
+        model, data = robot.model, robot.model.createData()
+        feet = [model.getFrameId(c.frame) for c in ctrl.contacts.contacts]
+        zero = np.zeros(model.nv)
+        tick, floor, update, build = [], [], [], []
+        clock = time.perf_counter_ns
+        for _ in range(repeats):
+            for q, v, t in states:
+                t0 = clock()
+                ctrl.compute(q, v, t)
+                t1 = clock()
+                pin.computeAllTerms(model, data, q, v)
+                pin.updateFramePlacements(model, data)
+                for fid in feet:
+                    pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+                pin.forwardKinematics(model, data, q, v, zero)
+                for fid in feet:
+                    pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+                t2 = clock()
+                robot.update(q, v)
+                t3 = clock()
+                problem = ctrl.problem(q, v, t)
+                t4 = clock()
+                tick.append((t1 - t0) / 1e3)
+                floor.append((t2 - t1) / 1e3)
+                update.append((t3 - t2) / 1e3)
+                build.append((t4 - t3) / 1e3)
+        n_eq = (0 if problem.E is None else problem.E.shape[0]) + sum(lv.C.shape[0] for lv in problem.levels or [])
+        tick_med, floor_med = statistics.median(tick), statistics.median(floor)
+        rows.append({
+            "variant": variant, "scenario": name, "tick_us_median": tick_med, "tick_us_p90": _percentile(tick, 90),
+            "floor_us_median": floor_med, "ratio": tick_med / floor_med,
+            "update_us_median": statistics.median(update), "build_us_median": statistics.median(build),
+            "solve_us_median": max(tick_med - statistics.median(build), 0.0),
+            "com_rms_m": float(np.sqrt(err.mean())), "com_rms_second_half_m": float(np.sqrt(err[half:].mean())),
+            "min_normal_force_n": min(s["min_normal_force_n"] for s in report["soles"].values()),
+            "max_slip_m": max(s["max_slip_m"] for s in report["soles"].values()),
+            "fell": report["fell"], "qp_failures": failures,
+            "n_variables": int(problem.P.shape[0]), "n_equalities": int(n_eq),
+            "n_inequalities": 0 if problem.G is None else int(problem.G.shape[0]),
+            "levels": None if problem.levels is None else len(problem.levels) + 1,
+            "sim_realtime_factor": run.realtime_factor, "samples": len(tick)})
+    return rows
+
+
+def format_whole_body(rows: list[dict]) -> str:
+    lines = [f"{'variant':<11} {'tick µs med/p90':>16} {'floor µs':>9} {'ratio':>6} {'update':>7} {'build':>7} "
+             f"{'solve':>7} {'CoM RMS mm (2nd half)':>22} {'min fn N':>9} {'QP size (var/eq/in)':>20} {'fails':>5}"]
+    for r in rows:
+        lines.append(f"{r['variant']:<11} {r['tick_us_median']:>7.0f} / {r['tick_us_p90']:<6.0f} "
+                     f"{r['floor_us_median']:>9.1f} {r['ratio']:>6.1f} {r['update_us_median']:>7.0f} "
+                     f"{r['build_us_median']:>7.0f} {r['solve_us_median']:>7.0f} "
+                     f"{1e3 * r['com_rms_m']:>12.3f} ({1e3 * r['com_rms_second_half_m']:.3f})"
+                     f" {r['min_normal_force_n']:>9.1f} "
+                     f"{r['n_variables']:>8d}/{r['n_equalities']}/{r['n_inequalities']:<6d} {r['qp_failures']:>5d}")
+    lines.append("(µs per control tick; update/build/solve: its parts; floor: computeAllTerms + each sole's "
+                 "Jacobian and classical acceleration on the same state; priorities: levels CoM, posture, effort)")
+    return "\n".join(lines)

@@ -62,6 +62,9 @@ def _bench(args: argparse.Namespace) -> int:
     if args.what == "tick":
         rows = bench.bench_tick(n_states=args.states, repeats=args.repeats)
         print(bench.format_tick(rows))
+    elif args.what == "whole-body":
+        rows = bench.bench_whole_body(n_states=min(args.states, 200), repeats=args.repeats)
+        print(bench.format_whole_body(rows))
     else:
         rows = bench.bench_solvers(n_states=min(args.states, 200), repeats=args.repeats)
         print(bench.format_solvers(rows))
@@ -237,8 +240,12 @@ def build_parser() -> argparse.ArgumentParser:
     ben = sub.add_parser("bench", formatter_class=fmt, help="benchmarks: tick cost, QP backends",
                          description="tick: µs per control tick per metric against the Pinocchio floor on the same "
                          "states, and the simulation's real-time factor. solvers: every QP backend, auto and the "
-                         "closed form on three problems (µs per tick, QP share, iterations, accuracy, failures).")
-    ben.add_argument("what", choices=["tick", "solvers"], help="tick = control-tick cost; solvers = QP backends")
+                         "closed form on three problems (µs per tick, QP share, iterations, accuracy, failures). "
+                         "whole-body: the Talos CoM-sway scenario, weighted and with strict priorities: µs per "
+                         "tick and its parts against the Pinocchio floor, QP size, CoM RMS, min normal force.")
+    ben.add_argument("what", choices=["tick", "solvers", "whole-body"],
+                     help="tick = control-tick cost; solvers = QP backends; whole-body = Talos CoM sway, "
+                     "weighted and strict priorities")
     ben.add_argument("--plot", metavar="PNG", help="solvers: also write a bar chart")
     ben.add_argument("--json", metavar="PATH", help="write the rows as JSON")
     ben.add_argument("--states", type=_count, default=400, help="states sampled from a closed-loop run")

@@ -123,6 +123,22 @@ class SPDSolver:
         return self._llt.matrixL()
 
 
+def clearly_definite(a: np.ndarray, pivot_rcond: float = 1e-6) -> "SPDSolver | None":
+    """The Cholesky factor of a symmetric ``a`` when it is clearly positive definite — every
+    squared pivot of the factor at least ``pivot_rcond`` times the largest diagonal entry — else
+    None (the caller then takes its rank-revealing path, an SVD). A cheap screen for the common,
+    well-posed case (independent contact rows), never a rank decision on its own."""
+    llt = eigenpy.LLT(a)
+    if llt.info() != eigenpy.ComputationInfo.Success:
+        return None
+    pivots = np.diag(llt.matrixL())
+    if pivots.min() ** 2 < pivot_rcond * float(np.max(np.diag(a))):
+        return None
+    solver = SPDSolver.__new__(SPDSolver)
+    solver._llt = llt
+    return solver
+
+
 _SVD_OPTIONS = int(eigenpy.DecompositionOptions.ComputeThinU) | int(eigenpy.DecompositionOptions.ComputeThinV)
 
 

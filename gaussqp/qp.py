@@ -30,7 +30,7 @@ import numpy as np
 
 from .constraints import ClosureEquation, Rows
 from .errors import ScenarioError
-from .linalg import RCOND, SPDSolver, all_finite, pinv_solve
+from .linalg import RCOND, SPDSolver, all_finite, clearly_definite, pinv_solve
 from .tasks import TaskEquation
 
 #: Slack (in the row's units, scaled by 1 + |value|) within which a row counts as satisfied.
@@ -83,13 +83,20 @@ def project_closures(M_solver: SPDSolver, closures: list[ClosureEquation], qdd0:
     """Eliminate closure forces: the constrained dynamics projected (no force variables).
 
     With ``M q̈ = D u + F + J_cᵀ λ`` and ``J_c q̈ = γ`` (``γ = −J̇_c q̇``), the rows of ``J_c`` are
-    first reduced to an orthonormal basis of their span (an SVD: a planar loop's zero row goes),
+    first reduced to an orthonormal basis of their span (an SVD: a planar loop's zero row goes;
+    skipped when ``J_c M⁻¹ J_cᵀ`` is clearly definite, :func:`~gaussqp.linalg.clearly_definite`),
     then ``λ' = S⁻¹(γ' − J' q̈)`` with ``S = J' M⁻¹ J'ᵀ`` makes ``q̈ = q̈0 + Y z`` satisfy the
     closure for every ``z``: ``q̈0 ← q̈0 + W λ0``, ``Y ← Y + W Λ`` with ``W = M⁻¹J'ᵀ``.
     Returns ``(qdd0, Y, lam0, Lam, basis)``.
     """
-    Jc = np.vstack([c.J for c in closures])
-    gamma = np.concatenate([c.gamma for c in closures])
+    Jc = closures[0].J if len(closures) == 1 else np.vstack([c.J for c in closures])
+    gamma = closures[0].gamma if len(closures) == 1 else np.concatenate([c.gamma for c in closures])
+    W = M_solver.solve(Jc.T)
+    S = clearly_definite(Jc @ W)
+    if S is not None:  # independent rows (two soles, a loop in space): no reduction, basis = I
+        lam0 = S.solve(gamma - Jc @ qdd0)
+        Lam = -S.solve(Jc @ Y)
+        return qdd0 + W @ lam0, Y + W @ Lam, lam0, Lam, np.eye(Jc.shape[0])
     U, sv, _ = np.linalg.svd(Jc, full_matrices=False)
     basis = U[:, : int(np.sum(sv > CLOSURE_RCOND * sv[0]))] if sv.size and sv[0] > 0 else U[:, :0]
     Jr, gr = basis.T @ Jc, basis.T @ gamma
@@ -199,6 +206,8 @@ def consistent_equalities(E: np.ndarray, e: np.ndarray, rcond: float = RCOND) ->
     """
     if E.shape[0] == 0:
         return E, e
+    if E.shape[0] <= E.shape[1] and clearly_definite(E @ E.T) is not None:
+        return E, e  # independent rows: already consistent
     U, sv, Vt = np.linalg.svd(E, full_matrices=False)
     rank = int(np.sum(sv > rcond * sv[0])) if sv[0] > 0 else 0
     if rank == E.shape[0] and E.shape[0] <= E.shape[1]:
