@@ -27,7 +27,7 @@ from .robot import Robot, RobotState, load_robot
 from .scenario import load_scenario
 from .sim import SimulationResult, simulate
 from .tasks import ContactForceTask, FramePoseTask, FramePositionTask, ImpedanceTask, JointTrajectoryTask, Task
-from .trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory, figure_eight
+from .trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory, Waypoints, figure_eight
 
 __version__ = "0.1.0"
 
@@ -43,5 +43,5 @@ __all__ = [
     "Robot", "RobotState", "load_robot",
     "simulate", "SimulationResult",
     "Task", "JointTrajectoryTask", "FramePositionTask", "FramePoseTask", "ImpedanceTask", "ContactForceTask",
-    "Trajectory", "Constant", "Sinusoid", "MinimumJerk", "FigureEight", "figure_eight",
+    "Trajectory", "Constant", "Sinusoid", "MinimumJerk", "FigureEight", "Waypoints", "figure_eight",
 ]

@@ -220,7 +220,8 @@ def rejection(qp: CondensedQP, z: np.ndarray | None) -> str | None:
 
     Checked on every answer before it is returned: finite ``z`` and finite ``(u, q̈, f)``, the
     hard rows met (``‖E z − e‖ ≤ FEASIBILITY_TOL · (1 + ‖e‖)``), every inequality row within
-    :data:`FEASIBILITY_TOL` in the row's own units (the row and the amount are named).
+    :data:`FEASIBILITY_TOL` of its bounds in the row's own units, relative to ``1 + |value| +
+    Σ|terms|`` (the row and the amount are named).
     """
     if z is None or not all_finite(z):
         return "non-finite answer"
@@ -228,22 +229,25 @@ def rejection(qp: CondensedQP, z: np.ndarray | None) -> str | None:
         gap = qp.E @ z - qp.e
         if gap @ gap > FEASIBILITY_TOL**2 * (1.0 + math.sqrt(float(qp.e @ qp.e))) ** 2:
             return f"its answer misses the hard task rows by {math.sqrt(float(gap @ gap)):.3g}"
-    if qp.G is not None:
-        # the rows' values G z + offset, in their own units: the check of `violations`, vectorised
-        val = qp.G @ z + qp.G_offset
+    if qp.G is not None:  # (every row of qp.rows is a row of G)
+        # the rows' values G z + offset, in their own units, each within FEASIBILITY_TOL of its
+        # bounds relative to the size of its terms (a cone row sums forces of hundreds of newtons
+        # to a value near zero: a solver's rounding is relative to the terms, not to the sum)
+        gz = qp.G @ z
+        val = gz + qp.G_offset
+        scale = 1.0 + np.abs(val) + np.abs(qp.G) @ np.abs(z) + np.abs(qp.G_offset)
         with np.errstate(invalid="ignore"):  # inf − inf on a free side is no violation
-            out = np.maximum(val - qp.row_hi, qp.row_lo - val) > FEASIBILITY_TOL * (1.0 + np.abs(val))
+            out = np.maximum(val - qp.row_hi, qp.row_lo - val) > FEASIBILITY_TOL * scale
         if not out.any():
             return None
+        bad = np.flatnonzero(out)
+        i = bad[np.argmax(np.maximum(val - qp.row_hi, qp.row_lo - val)[bad])]
+        label = [lab for r in qp.rows for lab in r.labels][i]
+        limit = qp.row_hi[i] if val[i] > qp.row_hi[i] else qp.row_lo[i]
+        return f"its answer violates {label}: {val[i]:.6g} against the limit {limit:.6g} ({bad.size} row(s) violated)"
     u, qdd = qp.answer(z)
-    f = qp.forces(z)
-    if not (all_finite(u) and all_finite(qdd) and all_finite(f)):
+    if not (all_finite(u) and all_finite(qdd) and all_finite(qp.forces(z))):
         return "its answer maps to non-finite torques, accelerations or forces"
-    bad = violations(qp.rows, qdd, u, f)
-    if bad:
-        label, value, lo, hi = max(bad, key=lambda row: max(row[1] - row[3], row[2] - row[1]))
-        limit = hi if value > hi else lo
-        return f"its answer violates {label}: {value:.6g} against the limit {limit:.6g} ({len(bad)} row(s) violated)"
     return None
 
 

@@ -35,7 +35,7 @@ from .tasks import (
     PostureTask,
     Task,
 )
-from .trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory
+from .trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory, Waypoints
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -166,7 +166,8 @@ def _position(value, robot: Robot, frame: str, q0: np.ndarray, axes: str, shift,
 def _trajectory(spec: dict, robot: Robot, frame: str | None, q0: np.ndarray, axes: str, where: str,
                 com: bool = False) -> Trajectory:
     s = _Section(spec, where)
-    kind = s.string("type", required=True, choices=("constant", "figure_eight", "sinusoid", "minimum_jerk"))
+    kind = s.string("type", required=True, choices=("constant", "figure_eight", "sinusoid", "minimum_jerk",
+                                                    "waypoints"))
     dim = len(axes) if axes else None
 
     def pos(key: str):
@@ -184,6 +185,14 @@ def _trajectory(spec: dict, robot: Robot, frame: str | None, q0: np.ndarray, axe
         traj = Sinusoid(pos("offset"), s.vector("amplitude", dim, required=True, scalar=True),
                         s.number("period", required=True, lo=0.0, lo_open=True),
                         s.vector("phase", dim, 0.0, scalar=True))
+    elif kind == "waypoints":  # offsets from a start ("start" or a point), one per segment
+        start = pos("start")
+        raw = s.get("offsets", required=True)
+        if not isinstance(raw, list) or not raw:
+            raise ScenarioError(f"{where}: offsets must be a list of offsets from the start, one per segment")
+        offsets = [_vector(o, start.size, f"{where}.offsets[{i}]") for i, o in enumerate(raw)]
+        traj = Waypoints([start] + [start + o for o in offsets], s.vector("times", len(offsets), required=True),
+                         s.vector("durations", len(offsets), required=True))
     else:
         start = pos("start")
         traj = MinimumJerk(start, s.vector("goal", start.size, required=True),
@@ -407,14 +416,17 @@ def _build(data: dict, path: Path) -> Scenario:
 
 def _environment(spec, plant: Robot, contacts: list) -> Robot:
     """``[environment]``: ``type = "floor"`` (``mu``, ``height``): the plant stands on a floor
-    touched at the corners of every sole contact."""
+    touched at the corners of every sole contact — of the contact's size, or of ``sole_size``
+    (the real sole, when the controller's contacts use a smaller, safer one)."""
     if spec is None:
         return plant
     s = _Section(spec, "[environment]")
     s.string("type", required=True, choices=("floor",))
     floor = Floor(s.number("height", 0.0), s.number("mu", 0.3, lo=0.0))
+    size = s.vector("sole_size", 2)
     s.done()
-    soles = {c.frame: (c.length, c.width) for c in contacts if isinstance(c, SoleContact)}
+    soles = {c.frame: (c.length, c.width) if size is None else (float(size[0]), float(size[1]))
+             for c in contacts if isinstance(c, SoleContact)}
     if not soles:
         raise ScenarioError("[environment]: a floor needs at least one sole contact in [[contacts]]")
     return floor.attach(plant, soles)
@@ -429,8 +441,11 @@ def _push(spec, where: str) -> Push:
 
 
 def _starts_later(name: str, data: dict) -> bool:
-    """Whether an ``add_contact`` event makes contact ``name`` later (it is not active at t = 0)."""
-    return any(isinstance(e, dict) and e.get("add_contact") == name for e in data.get("events", []))
+    """Whether contact ``name`` is first made by an ``add_contact`` event (it is not active at t = 0)."""
+    events = [e for e in data.get("events", []) if isinstance(e, dict) and name in (e.get("add_contact"),
+                                                                                   e.get("remove_contact"))]
+    events.sort(key=lambda e: e.get("t", 0.0) if isinstance(e.get("t"), (int, float)) else 0.0)
+    return bool(events) and events[0].get("add_contact") == name
 
 
 def _event(spec, contacts: dict, where: str):

@@ -90,6 +90,9 @@ class SimulationResult:
                        {k: v for k, v in info.items() if k != "rms_errors"}, **extra)
 
 
+#: Largest ADMM residual (primal/dual feasibility, complementarity; m/s) accepted when the solver
+#: stops at its iteration cap without reaching its 1e-9 tolerance (nearly unloaded contacts).
+ADMM_ACCEPT = 1e-6
 #: Baumgarte gains (1/s², 1/s) of the plant's loop closures: drift is pulled back, critically damped.
 BAUMGARTE_KP, BAUMGARTE_KD = 400.0, 40.0
 
@@ -159,7 +162,7 @@ class _FrictionalPlant:
         self._settings = pin.ADMMSolverSettings()
         self._settings.absolute_feasibility_tol = 1e-9
         self._settings.absolute_complementarity_tol = 1e-9
-        self._settings.max_iterations = 5000
+        self._settings.max_iterations = 2000
         self._forces = np.zeros(3 * len(self.contacts))
 
     @property
@@ -204,10 +207,12 @@ class _FrictionalPlant:
         chol = pin.ConstraintCholeskyDecomposition(model, data, cms, cds)
         chol.compute(model, data, cms, cds, 1e-10)
         result = pin.ADMMSolverResult()
-        if not self._solver.solve(chol.getDelassusOperatorCholeskyExpression(), g, cms, cds,
-                                  self._settings, result) or not result.converged:
+        self._solver.solve(chol.getDelassusOperatorCholeskyExpression(), g, cms, cds, self._settings, result)
+        worst = max(result.primal_feasibility, result.dual_feasibility, result.complementarity)
+        if not (result.converged or worst <= ADMM_ACCEPT):
             raise NonFiniteError(f"plant {self.robot.name!r}: the contact solver (ADMM) did not converge "
-                                 f"({result.iterations} iterations)")
+                                 f"({result.iterations} iterations; primal {result.primal_feasibility:.2g}, dual "
+                                 f"{result.dual_feasibility:.2g}, complementarity {result.complementarity:.2g})")
         impulse = np.asarray(result.retrieveConstraintImpulses())
         M = np.triu(data.M) + np.triu(data.M, 1).T
         v_next = v_free + np.linalg.solve(M, J.T @ impulse)
@@ -385,7 +390,12 @@ def simulate(
             for push in pushes:
                 extra = push.torque(plant, push_data, q, t + sub * dt)
                 tau_k = tau_k if extra is None else tau_k + extra
-            q, v = step(dynamics, q, v, tau_k, dt)
+            try:
+                q, v = step(dynamics, q, v, tau_k, dt)
+            except GaussQPError as exc:
+                exc.t = t + sub * dt  # when, in simulated time, the plant gave up
+                exc.args = (f"at t = {exc.t:.4g} s: {exc.args[0]}",) + exc.args[1:]
+                raise
         if closed:
             log_f[k] = dynamics.forces()
             if touching:

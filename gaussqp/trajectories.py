@@ -125,3 +125,29 @@ def figure_eight(center, period: float, half_width: float = 0.1, half_height: fl
                  horizontal=(0.0, 1.0, 0.0), vertical=(0.0, 0.0, 1.0)) -> FigureEight:
     """Build a :class:`FigureEight` (a vertical y–z plane by default)."""
     return FigureEight(as_vector(center, 3, "figure-eight center"), period, half_width, half_height, horizontal, vertical)
+
+
+class Waypoints(Trajectory):
+    """Rest at ``points[0]``, then move to each next point by a minimum-jerk segment: segment
+    ``i`` runs from ``times[i]`` to ``times[i] + durations[i]`` and holds its goal afterwards
+    (position, velocity and acceleration continuous; zero velocity at every waypoint)."""
+
+    def __init__(self, points, times, durations) -> None:
+        pts = [as_vector(p, None, "waypoint") for p in points]
+        if len(pts) < 2 or any(p.size != pts[0].size for p in pts):
+            raise ShapeError("waypoints: need at least two points of one size")
+        times = [as_scalar(t, "waypoint start time [s]", lo=0.0) for t in times]
+        durations = [as_scalar(d, "waypoint duration [s]", lo=0.0, lo_open=True) for d in durations]
+        if len(times) != len(pts) - 1 or len(durations) != len(pts) - 1:
+            raise ShapeError(f"waypoints: {len(pts)} points need {len(pts) - 1} start times and durations")
+        if any(t1 < t0 + d0 for t0, d0, t1 in zip(times, durations, times[1:])):
+            raise ShapeError("waypoints: each segment must start after the previous one ends")
+        self.dim = pts[0].size
+        self._segments = [MinimumJerk(a, b, d, t0) for a, b, d, t0 in zip(pts, pts[1:], durations, times)]
+
+    def __call__(self, t: float) -> Sample:
+        segment = self._segments[0]
+        for candidate in self._segments:
+            if t >= candidate.t0:
+                segment = candidate
+        return segment(t)
