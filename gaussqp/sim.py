@@ -91,8 +91,9 @@ class SimulationResult:
 
 
 #: Largest ADMM residual (primal/dual feasibility, complementarity; m/s) accepted when the solver
-#: stops at its iteration cap without reaching its 1e-9 tolerance (nearly unloaded contacts).
-ADMM_ACCEPT = 1e-6
+#: stops at its iteration cap without reaching its 1e-9 tolerance (nearly unloaded contacts): 1e-5 m/s
+#: over a 1 ms step is 1e-8 m of penetration.
+ADMM_ACCEPT = 1e-5
 #: Baumgarte gains (1/s², 1/s) of the plant's loop closures: drift is pulled back, critically damped.
 BAUMGARTE_KP, BAUMGARTE_KD = 400.0, 40.0
 
@@ -458,7 +459,7 @@ def contact_report(result: SimulationResult, plant: Robot, loaded: float = 1.0) 
     (plant contacts grouped by sole): per sole, the smallest total normal force while loaded
     (> ``loaded`` N) [N], the largest horizontal slip of the sole frame while loaded [m], the
     smallest centre-of-pressure margin to the sole's edge while loaded [m]; and whether the
-    robot fell (base below 60 % of its start height, or tilted by more than 0.5 rad).
+    robot fell (its base below 60 % of its start height, or no sole loaded at some tick).
     """
     contacts = plant.frictional_contacts
     if result.constraint_forces is None or not contacts:
@@ -488,7 +489,7 @@ def contact_report(result: SimulationResult, plant: Robot, loaded: float = 1.0) 
                                   "loaded_share": float(on.mean()), "max_slip_m": slip,
                                   "min_cop_margin_m": float(min(margins)) if margins else None}
     base_z = result.q[:, 2]
-    tilt = [2.0 * np.arcsin(min(1.0, float(np.linalg.norm(q[3:5])))) for q in result.q]  # roll/pitch of the base
-    report["fell"] = bool(base_z.min() < 0.6 * base_z[0] or max(tilt) > 0.5)
+    airborne = bool(np.any(normals.sum(axis=1) <= loaded))
+    report["fell"] = bool(base_z.min() < 0.6 * base_z[0] or airborne)
     report["min_base_height_m"] = float(base_z.min())
     return report

@@ -15,7 +15,9 @@ class JointLimits(Constraint):
 
     With constant acceleration over ``h``: ``q + h q̇ + ½ h² q̈ ∈ [q_min, q_max]`` and
     ``q̇ + h q̈ ∈ [−v_max, v_max]``, i.e. ``q̈ ≤ min(2(q_max − q − h q̇)/h², (v_max − q̇)/h)``
-    and the mirror image below. Joints without finite limits are left free. Needs ``nq = nv``.
+    and the mirror image below. Joints without finite limits are left free. One row per
+    one-degree-of-freedom joint (revolute, prismatic); a free-flyer or spherical joint is left out
+    (a humanoid's base has no limits).
 
     Recovery: a joint already past a position limit gets, on that side, the bound of a joint at
     the limit, ``q̈ ≤ −q̇/h`` (its outward velocity brought to zero over the horizon; it may move
@@ -35,17 +37,24 @@ class JointLimits(Constraint):
         self.position, self.velocity = position, velocity
 
     def bind(self, robot: Robot) -> None:
-        if robot.nq != robot.nv:
-            raise ScenarioError(f"joint limits need nq = nv; robot {robot.name!r} has {robot.nq} ≠ {robot.nv}")
         m = robot.model
-        self._q_lo = np.where(m.lowerPositionLimit > -1e10, m.lowerPositionLimit, -np.inf)
-        self._q_hi = np.where(m.upperPositionLimit < 1e10, m.upperPositionLimit, np.inf)
-        self._v_max = np.where((m.velocityLimit > 0) & (m.velocityLimit < 1e10), m.velocityLimit, np.inf)
-        self._labels = [f"acceleration of {name!r} [rad/s²] (joint limits, {self.horizon:g} s horizon)"
-                        for name in robot.joint_names]
+        joints = [j for j in range(1, m.njoints) if m.nqs[j] == 1 and m.nvs[j] == 1]
+        if not joints:
+            raise ScenarioError(f"joint limits: robot {robot.name!r} has no one-degree-of-freedom joint")
+        self._iq = np.array([m.idx_qs[j] for j in joints])
+        self._iv = np.array([m.idx_vs[j] for j in joints])
+        self._all = len(joints) == m.nv and np.array_equal(self._iv, np.arange(m.nv))
+        lo, hi, vmax = m.lowerPositionLimit[self._iq], m.upperPositionLimit[self._iq], m.velocityLimit[self._iv]
+        self._q_lo = np.where(lo > -1e10, lo, -np.inf)
+        self._q_hi = np.where(hi < 1e10, hi, np.inf)
+        self._v_max = np.where((vmax > 0) & (vmax < 1e10), vmax, np.inf)
+        self._G = None if self._all else np.eye(m.nv)[self._iv]
+        self._labels = [f"acceleration of {m.names[j]!r} [rad/s²] (joint limits, {self.horizon:g} s horizon)"
+                        for j in joints]
 
     def rows(self, state: RobotState) -> Rows:
-        h, q, v = self.horizon, state.q, state.v
+        h = self.horizon
+        q, v = (state.q, state.v) if self._all else (state.q[self._iq], state.v[self._iv])
         hi = np.full(q.size, np.inf)
         lo = np.full(q.size, -np.inf)
         with np.errstate(invalid="ignore"):  # inf − inf where a joint has no limit: no bound there
@@ -56,4 +65,4 @@ class JointLimits(Constraint):
             if self.velocity:
                 hi = np.minimum(hi, (self._v_max - v) / h)
                 lo = np.maximum(lo, (-self._v_max - v) / h)
-        return Rows("identity", None, np.minimum(lo, hi), np.maximum(lo, hi), self._labels)
+        return Rows("identity" if self._all else self._G, None, np.minimum(lo, hi), np.maximum(lo, hi), self._labels)
