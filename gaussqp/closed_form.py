@@ -47,6 +47,18 @@ class Solution:
         return self.residual <= RESIDUAL_TOL * (1.0 + float(np.linalg.norm(b)))
 
 
+def _dl_norm2(D: np.ndarray | None, L: np.ndarray | None, n: int) -> float:
+    """``‖D L‖_F²`` (``None`` = identity), without forming ``D L`` when one factor is the identity."""
+    if D is None and L is None:
+        return float(n)
+    if D is None:
+        return float(np.sum(L * L))
+    if L is None:
+        return float(np.sum(D * D))
+    DL = D @ L
+    return float(np.sum(DL * DL))
+
+
 def solve(
     M_solver: SPDSolver,
     F: np.ndarray,
@@ -68,7 +80,9 @@ def solve(
     B = AMinv if D is None else AMinv @ D
     if L is not None:
         B = B @ L
-    z, rank = pinv_solve(B, r, rcond)
+    # the size B would have without cancellation (Frobenius norms bound the spectral ones)
+    scale = math.sqrt(float(np.sum(AMinv * AMinv)) * (_dl_norm2(D, L, F.size)))
+    z, rank = pinv_solve(B, r, rcond, scale)
     du = z if L is None else L @ z
     u = du if u1 is None else u1 + du
     qdd = M_solver.solve((u if D is None else D @ u) + F)

@@ -218,6 +218,7 @@ class Controller:
         """The equalities active at ``t`` (closure equations) and their force rows; records where
         each contact's force sits in the stacked ``f`` (``state.contact_slices``)."""
         active = self.contacts.update(t)
+        self._activity = [a for _, a in active]
         offset = 0
         for item, _ in active:
             state.contact_slices[id(item)] = offset
@@ -233,7 +234,7 @@ class Controller:
     def _u1(self, state: RobotState, closures) -> np.ndarray:
         """The joint law's ``τ1`` as actuator commands ``u1``. With ``D = I``, ``u1 = τ1``. Otherwise,
         without contacts, ``u1 = D⁺ τ1``; with contacts, the actuator part of the least-norm
-        ``(u, λ)`` with ``D u + J_cᵀ λ = τ1`` — the contact wrenches carry what the actuators cannot
+        ``(u, λ)`` with ``D u + J_cᵀ λ = τ1`` (each contact's rows scaled by its activity) — the contact wrenches carry what the actuators cannot
         (a floating base's weight), so that ``τ1 = C + G`` (gravity compensation) gives the static
         command that holds the robot still, ``q̈0 = 0`` at rest, rather than the actuated part of
         ``C + G`` alone (which lets the robot fall and makes every effort metric meaningless)."""
@@ -242,7 +243,9 @@ class Controller:
             return tau1
         if not closures:
             return self.robot.D_pinv @ tau1
-        Jc = closures[0].J if len(closures) == 1 else np.vstack([c.J for c in closures])
+        # each contact's rows weighted by its activity: a contact being removed hands its share
+        # of the load back to the actuators smoothly, and u1 does not jump when it goes
+        Jc = np.vstack([a * c.J for c, a in zip(closures, self._activity)])
         D = self._D
         K = SPDSolver(D @ D.T + Jc.T @ Jc, "contact-consistent actuation [D, J_cᵀ][D, J_cᵀ]ᵀ")
         return D.T @ K.solve(tau1)

@@ -54,6 +54,8 @@ class Level:
     C: np.ndarray
     e: np.ndarray
     tasks: list[str]
+    #: the size ``C`` would have without cancellation (ranks are decided relative to it; None: ‖C‖)
+    scale: float | None = None
 
 
 def closed_form(levels: list[Level], E: np.ndarray | None, e: np.ndarray | None, n: int,
@@ -65,12 +67,12 @@ def closed_form(levels: list[Level], E: np.ndarray | None, e: np.ndarray | None,
     z = np.zeros(n)
     Z = np.eye(n)
     ranks = []
-    blocks = ([(E, e)] if E is not None and E.shape[0] else []) + [(lv.C, lv.e) for lv in levels]
-    for C, r in blocks:
+    blocks = ([(E, e, None)] if E is not None and E.shape[0] else []) + [(lv.C, lv.e, lv.scale) for lv in levels]
+    for C, r, own in blocks:
         if Z.shape[1] == 0 or C.shape[0] == 0:
             ranks.append(0)
             continue
-        scale = np.linalg.norm(C, 2)
+        scale = max(np.linalg.norm(C, 2), 0.0 if own is None else own)
         CZ = C @ Z
         U, sv, Vt = np.linalg.svd(CZ, full_matrices=True)
         k = int(np.sum(sv > rcond * scale)) if scale > 0 else 0

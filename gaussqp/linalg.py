@@ -123,16 +123,17 @@ class SPDSolver:
         return self._llt.matrixL()
 
 
-def clearly_definite(a: np.ndarray, pivot_rcond: float = 1e-6) -> "SPDSolver | None":
+def clearly_definite(a: np.ndarray, pivot_rcond: float = 1e-6, floor: float = 0.0) -> "SPDSolver | None":
     """The Cholesky factor of a symmetric ``a`` when it is clearly positive definite — every
-    squared pivot of the factor at least ``pivot_rcond`` times the largest diagonal entry — else
+    squared pivot of the factor at least ``pivot_rcond`` times the largest diagonal entry, and
+    above ``floor`` (an absolute scale: noise is not definite) — else
     None (the caller then takes its rank-revealing path, an SVD). A cheap screen for the common,
     well-posed case (independent contact rows), never a rank decision on its own."""
     llt = eigenpy.LLT(a)
     if llt.info() != eigenpy.ComputationInfo.Success:
         return None
     pivots = np.diag(llt.matrixL())
-    if pivots.min() ** 2 < pivot_rcond * float(np.max(np.diag(a))):
+    if pivots.min() ** 2 < max(pivot_rcond * float(np.max(np.diag(a))), floor):
         return None
     solver = SPDSolver.__new__(SPDSolver)
     solver._llt = llt
@@ -142,20 +143,32 @@ def clearly_definite(a: np.ndarray, pivot_rcond: float = 1e-6) -> "SPDSolver | N
 _SVD_OPTIONS = int(eigenpy.DecompositionOptions.ComputeThinU) | int(eigenpy.DecompositionOptions.ComputeThinV)
 
 
-def pinv_solve(a: np.ndarray, rhs: np.ndarray, rcond: float = RCOND) -> tuple[np.ndarray, int]:
+def pinv_solve(a: np.ndarray, rhs: np.ndarray, rcond: float = RCOND, scale: float | None = None) -> tuple[np.ndarray, int]:
     """Minimum-norm least-squares solution ``a⁺ rhs`` and the numerical rank of ``a``.
 
     An SVD (Eigen's column-pivoting Jacobi SVD); singular values ``<= rcond · σ_max`` are
     discarded, so a task at a kinematic singularity gets the least-squares answer instead of
     an exploding one. An empty ``a`` (no rows or no columns) has rank 0 and the answer 0 — it
     never reaches Eigen, whose SVD of an empty matrix crashes the process.
+
+    ``scale`` (optional) is the size ``a`` would have without cancellation — e.g.
+    ``‖A M⁻¹‖ ‖D L‖`` for Theorem 3's ``A M⁻¹ D L`` — and the cut-off is then
+    ``rcond · max(σ_max, scale)``: a product that is zero in exact arithmetic (a floating base's
+    centre of mass, which no actuator can accelerate without contacts) and only rounding noise
+    in floating point has rank 0, not full rank relative to its own noise.
     """
     if a.ndim != 2 or rhs.shape[0] != a.shape[0]:
         raise ShapeError(f"pinv_solve: {a.shape} matrix against a right-hand side of shape {rhs.shape}")
     if a.size == 0:
         return np.zeros((a.shape[1], *rhs.shape[1:])), 0
     svd = eigenpy.ColPivHhJacobiSVD(a, _SVD_OPTIONS)
-    svd.setThreshold(rcond)
+    if scale is not None:
+        top = float(svd.singularValues()[0]) if min(a.shape) else 0.0
+        if top <= rcond * scale:
+            return np.zeros((a.shape[1], *rhs.shape[1:])), 0
+        svd.setThreshold(max(rcond, rcond * scale / top))
+    else:
+        svd.setThreshold(rcond)
     # eigenpy returns a one-column answer as a matrix: give back a vector for a vector rhs
     return svd.solve(rhs).reshape(a.shape[1], *rhs.shape[1:]), svd.rank()
 

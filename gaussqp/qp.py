@@ -136,13 +136,15 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
     H = np.eye(Y.shape[1])
     c = np.zeros(Y.shape[1])
     for w, eq in soft:
-        C, e = task_rows(eq, *maps)
+        C, e, _ = task_rows(eq, *maps)
         H += w * (C.T @ C)
         c -= w * (C.T @ e)
-    E = e = None
+    E = e = E_scale = None
     if hard:
         parts = [task_rows(eq, *maps) for eq in hard]
-        E, e = consistent_equalities(np.vstack([p[0] for p in parts]), np.concatenate([p[1] for p in parts]), rcond)
+        E_scale = float(np.sqrt(sum(p[2] ** 2 for p in parts)))
+        E, e = consistent_equalities(np.vstack([p[0] for p in parts]), np.concatenate([p[1] for p in parts]), rcond,
+                                     E_scale)
     hierarchy = None
     if levels is not None:
         from .hierarchy import Level
@@ -150,8 +152,9 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
         hierarchy = []
         for priority, members in levels:
             parts = [(np.sqrt(w), task_rows(eq, *maps)) for _, w, eq in members]
-            hierarchy.append(Level(priority, np.vstack([s * C for s, (C, _) in parts]),
-                                   np.concatenate([s * r for s, (_, r) in parts]), [name for name, _, _ in members]))
+            hierarchy.append(Level(priority, np.vstack([s * C for s, (C, _, _) in parts]),
+                                   np.concatenate([s * r for s, (_, r, _) in parts]), [name for name, _, _ in members],
+                                   float(np.sqrt(sum((s * k) ** 2 for s, (_, _, k) in parts)))))
     G = lo = hi = None
     if rows:
         blocks, los, his, offsets = [], [], [], []
@@ -181,21 +184,27 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
     return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows, lam0, Lam, basis, levels=hierarchy)
 
 
-def task_rows(eq: TaskEquation, Y, qdd0, basis, Lam, lam0) -> tuple[np.ndarray, np.ndarray]:
+def task_rows(eq: TaskEquation, Y, qdd0, basis, Lam, lam0) -> tuple[np.ndarray, np.ndarray, float]:
     """A task's rows on ``z``: ``C = A Y``, ``e = b − A q̈0`` on accelerations; on forces
-    (``f = basis (λ0 + Λ z)``) ``C = A basis Λ``, ``e = b − A basis λ0``."""
+    (``f = basis (λ0 + Λ z)``) ``C = A basis Λ``, ``e = b − A basis λ0``; and the size ``C``
+    would have without cancellation (``‖A‖_F ‖Y‖_F``), the scale of its rank decisions."""
     if not eq.on_forces:
-        return eq.A @ Y, eq.b - eq.A @ qdd0
+        return eq.A @ Y, eq.b - eq.A @ qdd0, _frobenius(eq.A) * _frobenius(Y)
     if basis is None:
         raise ScenarioError("a contact-force task needs a contact (or closure) on the controller")
     S = eq.A @ basis
-    return S @ Lam, eq.b - S @ lam0
+    return S @ Lam, eq.b - S @ lam0, _frobenius(S) * _frobenius(Lam)
 
 
-def consistent_equalities(E: np.ndarray, e: np.ndarray, rcond: float = RCOND) -> tuple[np.ndarray, np.ndarray]:
+def _frobenius(a: np.ndarray) -> float:
+    return math.sqrt(float(np.sum(a * a)))
+
+
+def consistent_equalities(E: np.ndarray, e: np.ndarray, rcond: float = RCOND,
+                          scale: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The hard rows ``E z = e`` as a full-row-rank, always consistent system with the same
     least-squares solutions: ``(Σ_r V_rᵀ) z = U_rᵀ e`` from the SVD ``E = U Σ Vᵀ`` truncated at
-    ``rcond · σ_max`` (rank ``r``).
+    ``rcond · max(σ_max, scale)`` (rank ``r``; ``scale`` as in :func:`~gaussqp.linalg.pinv_solve`).
 
     This is the one semantics of hard tasks that cannot all be met (more rows than reachable
     directions, a singular Jacobian, two tasks asking for different accelerations of one
@@ -206,10 +215,11 @@ def consistent_equalities(E: np.ndarray, e: np.ndarray, rcond: float = RCOND) ->
     """
     if E.shape[0] == 0:
         return E, e
-    if E.shape[0] <= E.shape[1] and clearly_definite(E @ E.T) is not None:
+    cut = rcond * (0.0 if scale is None else scale)
+    if E.shape[0] <= E.shape[1] and clearly_definite(E @ E.T, floor=cut**2) is not None:
         return E, e  # independent rows: already consistent
     U, sv, Vt = np.linalg.svd(E, full_matrices=False)
-    rank = int(np.sum(sv > rcond * sv[0])) if sv[0] > 0 else 0
+    rank = int(np.sum(sv > max(rcond * sv[0], cut))) if sv[0] > 0 else 0
     if rank == E.shape[0] and E.shape[0] <= E.shape[1]:
         return E, e
     return sv[:rank, None] * Vt[:rank], U[:, :rank].T @ e
@@ -269,7 +279,7 @@ def equality_optimum(qp: CondensedQP, rcond: float = RCOND) -> tuple[np.ndarray,
     if qp.E is None:
         return (SPDSolver(H, "QP Hessian").solve(g) if soft else g), 0
     if not soft:
-        return pinv_solve(qp.E, qp.e, rcond)
+        return pinv_solve(qp.E, qp.e, rcond)  # E already of full row rank (consistent_equalities)
     Hs = SPDSolver(H, "QP Hessian")
     Hg, HBt = Hs.solve(g), Hs.solve(qp.E.T)
     nu, rank = pinv_solve(qp.E @ HBt, qp.e - qp.E @ Hg, rcond)

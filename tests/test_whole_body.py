@@ -1,0 +1,275 @@
+"""Whole-body control on Talos: floating base, contact wrench cone, CoM / orientation / posture
+tasks, contacts made and broken, the floor plant, and the scenarios end to end."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.optimize import linprog
+
+import gaussqp
+from gaussqp.constraints import TorqueBounds
+from gaussqp.contacts import PointContact, SoleContact, wrench_cone
+from gaussqp.environment import Floor
+from gaussqp.sim import _FrictionalPlant, contact_report
+from gaussqp.tasks import CoMTask, OrientationTask, PostureTask
+
+
+@pytest.fixture(scope="module")
+def talos():
+    return gaussqp.load_robot("talos")
+
+
+def feet(**kw):
+    return [SoleContact("left_sole_link", name="left", **kw), SoleContact("right_sole_link", name="right", **kw)]
+
+
+def test_talos_is_a_floating_base_standing_flat_on_the_floor(talos):
+    assert (talos.nq, talos.nv, talos.nu) == (39, 38, 32) and talos.floating
+    np.testing.assert_array_equal(talos.D, np.eye(38)[:, 6:])
+    np.testing.assert_array_equal(talos.u_max, talos.model.effortLimit[6:])
+    pin.framesForwardKinematics(talos.model, talos.data, talos.q_rest)
+    for sole in ("left_sole_link", "right_sole_link"):
+        M = talos.data.oMf[talos.frame_id(sole)]
+        for corner in SoleContact(sole).corners():
+            assert abs(M.act(corner)[2]) < 1e-9  # all eight corners on z = 0
+    with pytest.raises(gaussqp.MetricError, match="'I', 'torque-limited' or an SPD array of size 32"):
+        gaussqp.Controller(talos, [CoMTask(np.zeros(3))], metric="M^-1")
+
+
+def test_urdf_gets_a_free_flyer_by_option():
+    from gaussqp.robot import shipped_robot_path
+
+    arm = gaussqp.load_robot(str(shipped_robot_path("prismatic2")), floating_base=True)
+    assert arm.floating and arm.nq == 2 + 7 and arm.nu == 2
+
+
+# -- the wrench cone (Caron, Pham & Nakamura 2015) -------------------------------------------------
+X, Y, MU = 0.10, 0.065, 0.3
+CORNERS = np.array([[sx * X, sy * Y, 0.0] for sx in (1, -1) for sy in (1, -1)])
+
+
+def corner_wrench(forces):
+    return np.concatenate([forces.sum(0), sum(np.cross(c, f) for c, f in zip(CORNERS, forces))])
+
+
+def test_corner_forces_in_their_pyramids_give_wrenches_in_the_cone(rng):
+    K = wrench_cone(X, Y, MU)
+    assert K.shape == (16, 6)
+    for _ in range(5000):
+        fn = rng.uniform(0, 1, 4)
+        ft = rng.uniform(-1, 1, (4, 2)) * MU * fn[:, None]
+        assert (K @ corner_wrench(np.column_stack([ft, fn]))).max() <= 1e-12
+
+
+def test_every_wrench_in_the_cone_comes_from_corner_forces(rng):
+    """The converse (the cone is not larger than the hull): an LP finds corner forces."""
+    K = wrench_cone(X, Y, MU)
+    A_eq = np.zeros((6, 12))
+    for i, c in enumerate(CORNERS):
+        for k in range(3):
+            e = np.eye(3)[k]
+            A_eq[:3, 3 * i + k], A_eq[3:, 3 * i + k] = e, np.cross(c, e)
+    pyramid = np.zeros((16, 12))
+    for i in range(4):
+        for j, row in enumerate(([1, 0, -MU], [-1, 0, -MU], [0, 1, -MU], [0, -1, -MU])):
+            pyramid[4 * i + j, 3 * i:3 * i + 3] = row
+    checked = 0
+    while checked < 300:
+        w = np.concatenate([rng.uniform(-MU, MU, 2), [1.0], rng.uniform(-Y, Y, 1), rng.uniform(-X, X, 1),
+                            rng.uniform(-0.1, 0.1, 1)])
+        if (K @ w).max() > 0:
+            continue
+        checked += 1
+        res = linprog(np.zeros(12), A_ub=pyramid, b_ub=np.zeros(16), A_eq=A_eq, b_eq=w, bounds=[(None, None)] * 12)
+        assert res.status == 0, w
+
+
+# -- tasks ---------------------------------------------------------------------------------------
+def finite_difference_check(task, robot, rng, fd=1e-6):
+    """A and J̇q̇ of a task against finite differences of its own kinematics: along q(t) with
+    q̇ = v, q̈ = a, the task's position x(t) has ẍ = A a + J̇ v; so b at K = 0 … rather: the
+    rows A (velocity map) and the drift (A·a + drift = ẍ)."""
+    q = pin.integrate(robot.model, robot.q_rest, rng.normal(0, 0.2, robot.nv))
+    v, a = rng.normal(0, 0.5, robot.nv), rng.normal(0, 0.5, robot.nv)
+
+    def position(qq):
+        eq = task.evaluate(robot.update(qq, np.zeros(robot.nv)), 0.0)
+        return eq.position
+
+    def q_at(t):
+        return pin.integrate(robot.model, q, v * t + 0.5 * a * t * t)
+
+    x0, xp, xm = position(q), position(q_at(fd)), position(q_at(-fd))
+    eq = task.evaluate(robot.update(q, v), 0.0)
+    xdot = (xp - xm) / (2 * fd)
+    xddot = (xp - 2 * x0 + xm) / fd**2
+    drift = eq.A @ np.zeros(robot.nv)  # noqa: F841 - the attractor's b holds −J̇q̇
+    return eq, xdot, xddot, v, a
+
+
+def test_com_task_rows_and_drift_match_finite_differences(talos, rng):
+    task = CoMTask(np.zeros(3), kp=0.0, kd=0.0)
+    task.bind(talos)
+    eq, xdot, xddot, v, a = finite_difference_check(task, talos, rng, fd=1e-4)
+    np.testing.assert_allclose(eq.A @ v, xdot, atol=1e-6)
+    # b = 0 − J̇q̇ with zero gains: ẍ = A a − b
+    np.testing.assert_allclose(eq.A @ a - eq.b, xddot, atol=2e-4)
+
+
+def test_orientation_task_rows_and_drift(talos, rng):
+    """Angular rows: A v is the world angular velocity; with zero gains b = −J̇_ω q̇ equals
+    −(angular acceleration at zero q̈) from finite differences of the frame's rotation."""
+    task = OrientationTask("torso_2_link", kp=0.0, kd=0.0)
+    task.bind(talos)
+    q = pin.integrate(talos.model, talos.q_rest, rng.normal(0, 0.2, talos.nv))
+    v = rng.normal(0, 0.5, talos.nv)
+    fid = talos.frame_id("torso_2_link")
+
+    def omega(qq, vv):
+        talos.update(qq, vv)
+        return talos.frame_jacobian(fid)[3:] @ vv
+
+    eq = task.evaluate(talos.update(q, v), 0.0)
+    dt = 1e-6
+    w_dot = (omega(pin.integrate(talos.model, q, v * dt), v) - omega(pin.integrate(talos.model, q, -v * dt), v)) / (2 * dt)
+    np.testing.assert_allclose(-eq.b, w_dot, atol=1e-5)
+    talos.update(q, v)
+    R0 = talos.frame_placement(fid).rotation.copy()
+    talos.update(pin.integrate(talos.model, q, v * dt), v)
+    R1 = talos.frame_placement(fid).rotation.copy()
+    np.testing.assert_allclose(eq.A @ v, pin.log3(R1 @ R0.T) / dt, atol=1e-5)
+
+
+def test_posture_task_leaves_the_free_flyer_alone(talos):
+    task = PostureTask(kp=10.0)
+    task.bind(talos)
+    eq = task.evaluate(talos.update(talos.q_rest, np.zeros(talos.nv)), 0.0)
+    assert eq.A.shape == (32, 38) and not eq.A[:, :6].any() and np.allclose(eq.b, 0.0)
+
+
+# -- the controller with contacts ----------------------------------------------------------------
+def test_standing_still_is_the_static_command_and_the_plant_agrees(talos):
+    """At rest with the CoM on target, the command holds the robot still: the controller's q̈ is
+    zero, and one step of the floor plant (corner contacts, ADMM) gives the same q̈ and the
+    weight split between the soles as the controller predicts."""
+    talos.update(talos.q_rest, np.zeros(talos.nv))
+    ctrl = gaussqp.Controller(talos, [CoMTask(talos.com().copy()), PostureTask(weight=1e-3)], metric="torque-limited",
+                              joint_law=gaussqp.GravityCompensation(), contacts=feet(), constraints=[TorqueBounds()])
+    cmd = ctrl.compute(talos.q_rest, np.zeros(talos.nv), 0.0)
+    assert np.abs(cmd.qdd).max() < 1e-8
+    plant = Floor(mu=0.3).attach(talos, {"left_sole_link": (0.2, 0.13), "right_sole_link": (0.2, 0.13)})
+    dyn = _FrictionalPlant(plant)
+    _, v1 = dyn.step(talos.q_rest, np.zeros(talos.nv), talos.D @ cmd.u, 1e-3)
+    assert np.abs(v1).max() < 1e-6
+    weight = pin.computeTotalMass(talos.model) * 9.81
+    fz = dyn.forces().reshape(8, 3)[:, 2]
+    assert fz.sum() == pytest.approx(weight, rel=1e-5)
+    predicted = cmd.constraint_forces[[2, 8]]  # each sole's normal force (contact axes)
+    np.testing.assert_allclose([fz[:4].sum(), fz[4:].sum()], predicted, rtol=1e-4)
+
+
+def test_removing_a_contact_ramps_its_force_to_zero_without_a_jump(talos):
+    """The CoM moves over the left sole, then the right contact is removed over 0.2 s: the torques
+    change per tick by no more than the ramp's force step implies (a 2 m lever on it), during the
+    ramp and when the contact goes."""
+    talos.update(talos.q_rest, np.zeros(talos.nv))
+    c0 = talos.com().copy()
+    left_xy = talos.frame_placement(talos.frame_id("left_sole_link")).translation[:2]
+    shift = gaussqp.MinimumJerk(c0[:2], left_xy, duration=1.0)
+    ctrl = gaussqp.Controller(talos, [CoMTask(shift, axes="xy"), PostureTask(weight=1e-3)],
+                              metric="torque-limited", joint_law=gaussqp.GravityCompensation(), contacts=feet(),
+                              constraints=[TorqueBounds()], on_infeasible="relax")
+    plant = Floor(mu=0.3).attach(talos, {"left_sole_link": (0.2, 0.13), "right_sole_link": (0.2, 0.13)})
+    events = [(1.1, lambda c, t: c.remove_contact("right", t, 0.2))]
+    res = gaussqp.simulate(ctrl, 1.6, plant=plant, events=events)
+    assert [c.name for c in ctrl.contacts.contacts] == ["left"]
+    right = res.constraint_forces.reshape(len(res.t), 8, 3)[:, 4:, 2].sum(axis=1)
+    force_step = right[np.searchsorted(res.t, 1.1)] / 200  # N per 1 ms tick over the 0.2 s ramp
+    du = np.abs(np.diff(res.u, axis=0)).max(axis=1)
+    window = res.t[1:] > 1.1
+    assert du[window].max() < 2.0 * force_step, (du[window].max(), force_step)
+    report = contact_report(res, plant)
+    assert not report["fell"]
+    assert report["soles"]["left_sole_link"]["max_slip_m"] < 1e-3
+
+
+def test_bad_contacts_are_errors(talos):
+    with pytest.raises(gaussqp.UnknownFrameError, match="left_sole_lnk"):
+        gaussqp.Controller(talos, [CoMTask(np.zeros(3))], metric="I", contacts=[SoleContact("left_sole_lnk")])
+    with pytest.raises(gaussqp.DefinitionError, match="f_min"):
+        SoleContact("left_sole_link", f_min=10.0, f_max=5.0)
+    with pytest.raises(gaussqp.DefinitionError, match="length and width"):
+        SoleContact("left_sole_link", size=(0.2, -0.1))
+    ctrl = gaussqp.Controller(talos, [CoMTask(np.zeros(3))], metric="I", contacts=feet())
+    with pytest.raises(gaussqp.DefinitionError, match="no contact 'middle'"):
+        ctrl.remove_contact("middle", 0.0)
+    with pytest.raises(gaussqp.DefinitionError, match="already in the contact set"):
+        ctrl.add_contact(SoleContact("left_sole_link", name="left"), 0.0)
+
+
+def test_no_contact_under_gravity_cannot_hold_the_com(talos):
+    """No contact: the CoM can only fall; a hard CoM task is then unreachable (least squares,
+    or an error with exact=True), never NaN."""
+    talos.update(talos.q_rest, np.zeros(talos.nv))
+    ctrl = gaussqp.Controller(talos, [CoMTask(talos.com().copy())], metric="I", joint_law=gaussqp.GravityCompensation(),
+                              exact=True)
+    with pytest.raises(gaussqp.InfeasibleTaskError, match="com"):
+        ctrl.compute(talos.q_rest, np.zeros(talos.nv), 0.0)
+
+
+def test_a_com_target_outside_the_support_polygon_is_explained(talos):
+    talos.update(talos.q_rest, np.zeros(talos.nv))
+    far = talos.com().copy() + [0.0, 0.5, 0.0]
+    ctrl = gaussqp.Controller(talos, [CoMTask(far)], metric="torque-limited", joint_law=gaussqp.GravityCompensation(),
+                              contacts=feet(), constraints=[TorqueBounds()])
+    with pytest.raises(gaussqp.InfeasibleProblemError, match="contact 'left'|contact 'right'") as info:
+        ctrl.compute(talos.q_rest, np.zeros(talos.nv), 0.0)
+    assert any("com" in str(v[4]) for v in info.value.violations)
+
+
+def test_point_contact_hand_on_a_table(panda):
+    """A 3-D point contact with a friction pyramid in the same framework (the arm's hand)."""
+    panda.update(panda.q_rest, np.zeros(7))
+    hand = gaussqp.FramePositionTask("panda_hand", panda.frame_placement(panda.frame_id("panda_hand")).translation.copy(),
+                                     axes="xyz", weight=1.0)
+    contact = PointContact("panda_hand", mu=0.5, f_min=2.0)
+    from gaussqp.tasks import ContactWrenchTask
+
+    press = ContactWrenchTask(contact, reference=[0.0, 0.0, 10.0], weight=None)
+    ctrl = gaussqp.Controller(panda, [hand, press], metric="M^-1", joint_law=gaussqp.GravityCompensation(),
+                              contacts=[contact], constraints=[TorqueBounds()])
+    cmd = ctrl.compute(panda.q_rest, np.zeros(7), 0.0)
+    np.testing.assert_allclose(cmd.constraint_forces, [0.0, 0.0, 10.0], atol=1e-6)
+
+
+# -- scenarios end to end ------------------------------------------------------------------------
+@pytest.mark.parametrize("name,duration", [("talos_com_sway", 2.0), ("talos_com_sway_priorities", 0.5),
+                                           ("talos_push", 1.0), ("talos_reach_priorities", 0.5),
+                                           ("talos_reach_weighted", 0.5)])
+def test_whole_body_scenarios_run_and_stand(name, duration):
+    from gaussqp.scenario import load_scenario
+
+    scenario = load_scenario(name)
+    result = scenario.run(duration=duration)
+    report = contact_report(result, scenario.plant)
+    assert not report["fell"]
+    if name == "talos_com_sway":  # the benchmark's numbers (measured 1.035 mm; TSID 1.19 mm)
+        assert result.rms_errors["com"] < 1.1e-3
+        assert all(s["min_normal_force_n"] >= 5.0 for s in report["soles"].values())
+
+
+def test_shift_and_step(tmp_path):
+    """CoM over the left sole, right foot lifted 5 cm and put down: no slip of the stance foot,
+    no loaded foot below f_min, the foot really in the air."""
+    from gaussqp.scenario import load_scenario
+
+    scenario = load_scenario("talos_shift_and_step")
+    result = scenario.run()
+    report = contact_report(result, scenario.plant)
+    stance, swing = report["soles"]["left_sole_link"], report["soles"]["right_sole_link"]
+    assert not report["fell"]
+    assert stance["max_slip_m"] < 1e-3 and stance["min_normal_force_n"] >= 5.0
+    assert 0.2 < 1.0 - swing["loaded_share"] < 0.4  # in the air for about 1.9 s of 6
+    foot = result.task_position["right foot"][:, 2]
+    assert foot.max() == pytest.approx(0.05, abs=2e-3)
+    assert result.rms_errors["com"] < 1e-3
