@@ -230,12 +230,16 @@ def build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", formatter_class=fmt, help="simulate a scene and watch it in Meshcat",
                           description="Simulate a scene, then serve it in Meshcat's live viewer (the URL is printed; "
                           "Ctrl-C stops it) or, with --html, write a standalone page with the motion animated.")
-    view.add_argument("name", choices=["figure-eight", "muscle-arm", "five-bar", "wall"],
+    view.add_argument("name", choices=["figure-eight", "muscle-arm", "five-bar", "wall", "talos-sway", "talos-step",
+                                       "talos-reach", "talos-push"],
                       help="figure-eight: the Panda's hand on the paper's path; muscle-arm: four muscles that only "
                       "pull, coloured by activation; five-bar: a closed chain tracing a circle; wall: the hand "
-                      "sliding along a wall while pressing on it")
+                      "sliding along a wall while pressing on it; talos-sway, talos-step, talos-reach, talos-push: "
+                      "the humanoid scenarios (tasks/talos_*.toml) with each sole's contact force and the CoM's "
+                      "ground projection over the support polygon")
     view.add_argument("--html", metavar="PATH", help="write a standalone animated page to PATH instead of serving")
-    view.add_argument("--duration", type=_positive, default=4.0, metavar="S", help="simulated seconds")
+    view.add_argument("--duration", type=_positive, default=None, metavar="S",
+                      help="simulated seconds (default: 4 for the arms, the scenario's own for Talos)")
     view.set_defaults(func=_view)
     ben = sub.add_parser("bench", formatter_class=fmt, help="benchmarks: tick cost, QP backends",
                          description="tick: µs per control tick per metric against the Pinocchio floor on the same "

@@ -299,6 +299,7 @@ class Controller:
         if res.found:
             self._bound_active = qpmod.any_active(problem, res.z)
             u, qdd = problem.answer(res.z)
+            u = qpmod.clip_boxes(rows, u)
             f = problem.forces(res.z)
             return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path, res.iterations, forces=f)
         return self._infeasible(state, eqs, L, u1, rows, closures, problem, notes, t, start)
@@ -343,6 +344,7 @@ class Controller:
             again, path, relaxed_notes = self._solve(relaxed)
             if again.found:
                 u, qdd = relaxed.answer(again.z)
+                u = qpmod.clip_boxes(rows, u)
                 f = relaxed.forces(again.z)
                 return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path,
                                      again.iterations, relaxed=True, forces=f)

@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Callable
 
 import numpy as np
+import pinocchio as pin
 
 from .constraints import SurfaceContact, TorqueBounds
 from .controller import Controller
@@ -96,12 +97,55 @@ def wall(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, Simulatio
     return scene, res
 
 
+def humanoid(scenario_name: str) -> Callable:
+    """A whole-body scenario (``tasks/<scenario_name>.toml``) drawn with each sole's contact force
+    (the sum over its corners, 1 mm per newton), the CoM's ground projection (green) and the
+    soles' outlines at the start (the support polygon)."""
+
+    def build(scene_vis=None, duration: float | None = None) -> tuple[MeshcatScene, SimulationResult]:
+        from .scenario import load_scenario
+        from .sim import contact_report
+
+        scenario = load_scenario(scenario_name)
+        res = scenario.run(duration=duration)
+        plant = scenario.plant
+        scene = MeshcatScene(plant, scene_vis)
+        contacts = plant.frictional_contacts
+        forces = res.constraint_forces.reshape(len(res.t), len(contacts), 3)
+        data = plant.model.createData()
+        pin.framesForwardKinematics(plant.model, data, res.q[0])
+        for sole in dict.fromkeys(c.group or c.frame for c in contacts):
+            idx = [i for i, c in enumerate(contacts) if (c.group or c.frame) == sole]
+            scene.arrow(sole, forces[:, idx].sum(axis=1), scale=0.001, name=f"force {sole}")
+            M = data.oMf[plant.frame_id(sole)]
+            corners = [M.act(contacts[i].offset) for i in (idx[0], idx[1], idx[3], idx[2], idx[0])]
+            scene.path(np.array(corners), name=f"sole {sole}")
+        com = res.task_position["com"] if "com" in res.task_position and res.task_position["com"].shape[1] == 3 \
+            else _com_track(plant, res)
+        scene.marker(np.column_stack([com[:, 0], com[:, 1], np.zeros(len(com))]), name="com on the ground")
+        scene.animate(res)
+        scene.camera([2.2, -2.2, 1.4])
+        contact_report(res, plant)  # the page shows what the report says: a run that stood
+        return scene, res
+
+    return build
+
+
+def _com_track(robot, res: SimulationResult) -> np.ndarray:
+    data = robot.model.createData()
+    return np.array([pin.centerOfMass(robot.model, data, q).copy() for q in res.q])
+
+
 DEMOS: dict[str, Callable] = {"figure-eight": figure_eight, "muscle-arm": muscle_arm, "five-bar": five_bar,
-                              "wall": wall}
+                              "wall": wall, "talos-sway": humanoid("talos_com_sway"),
+                              "talos-step": humanoid("talos_shift_and_step"),
+                              "talos-reach": humanoid("talos_reach_priorities"), "talos-push": humanoid("talos_push")}
 
 
-def build(name: str, vis=None, duration: float = 4.0) -> tuple[MeshcatScene, SimulationResult]:
-    """Simulate and draw the demo ``name``."""
+def build(name: str, vis=None, duration: float | None = None) -> tuple[MeshcatScene, SimulationResult]:
+    """Simulate and draw the demo ``name`` (``duration`` None: the scene's own, 4 s for the arms)."""
     if name not in DEMOS:
         raise ScenarioError(f"unknown view {name!r}; choose one of {sorted(DEMOS)}")
+    if duration is None and not name.startswith("talos"):
+        duration = 4.0
     return DEMOS[name](vis, duration)

@@ -307,6 +307,16 @@ def violations(rows: list[Rows], qdd: np.ndarray, u: np.ndarray,
     return out
 
 
+def clip_boxes(rows: list[Rows], u: np.ndarray) -> np.ndarray:
+    """``u`` projected onto its actuator boxes (rows ``lo ≤ u ≤ hi``): an accepted answer leaves
+    them by at most :data:`FEASIBILITY_TOL` of its terms — rounding in ``u = u1 + L z`` when
+    ``u1`` is large — and the command sent to the motors then honours its bounds exactly."""
+    for r in rows:
+        if isinstance(r.G_u, str) and r.G_q is None and r.G_f is None:
+            u = np.clip(u, r.lo, r.hi)
+    return u
+
+
 def any_active(qp: CondensedQP, z: np.ndarray) -> bool:
     """Whether some inequality holds with equality (within :data:`FEASIBILITY_TOL`) at ``z``."""
     if qp.G is None:

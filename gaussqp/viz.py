@@ -95,6 +95,13 @@ class MeshcatScene:
         self.vis[f"overlays/{name}"].set_object(g.Cylinder(1.0, 0.008), g.MeshLambertMaterial(color=0xd01010))
         self._overlays.append(("arrow", self.robot.frame_id(frame), np.asarray(vectors), scale, name))
 
+    def marker(self, points: np.ndarray, name: str = "marker", colour: int = 0x10a010, radius: float = 0.02) -> None:
+        """A sphere at logged world points (ticks × 3), e.g. the CoM's ground projection."""
+        import meshcat.geometry as g
+
+        self.vis[f"overlays/{name}"].set_object(g.Sphere(radius), g.MeshLambertMaterial(color=colour))
+        self._overlays.append(("marker", np.asarray(points, dtype=float), name))
+
     # -- poses and animation -------------------------------------------------------------------
     def _place_overlays(self, frame, data: pin.Data, k: int, live: bool = False) -> None:
         """Place the overlays for tick ``k`` in an animation ``frame`` (or, ``live``, in the scene)."""
@@ -115,6 +122,11 @@ class MeshcatScene:
                         node = frame[f"overlays/muscles/{name}/{lv}"]
                         node.set_transform(T)
                         visible(node, lv == level)
+            elif overlay[0] == "marker":
+                _, points, name = overlay
+                T = np.eye(4)
+                T[:3, 3] = points[k]
+                frame[f"overlays/{name}"].set_transform(T)
             else:
                 _, fid, vectors, scale, name = overlay
                 p = data.oMf[fid].translation

@@ -20,7 +20,9 @@ def test_scenario_runs(path):
     scenario = load_scenario(path)
     result = scenario.run(duration=0.2)
     assert np.all(np.isfinite(result.u))
-    assert all(rms < 1e-2 for rms in result.rms_errors.values())
+    # the tracked tasks (a posture or wrench regulariser is not tracked: it only fills the null space)
+    tracked = [t.name for t in scenario.controller.tasks if type(t).__name__ not in ("PostureTask", "ContactWrenchTask")]
+    assert all(result.rms_errors[name] < 1e-2 for name in tracked)
 
 
 def test_figure_eight_scenario_is_the_evaluation(panda):

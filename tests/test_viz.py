@@ -74,3 +74,29 @@ def test_browser_draws_the_robot(five_bar_page, tmp_path):
     subprocess.run(cmd[:-3] + [f"--screenshot={shot_blank}", "--window-size=1024,768", blank.as_uri()],
                    check=True, timeout=120, capture_output=True)
     assert orange_pixels(shot_blank) == 0
+
+
+def test_humanoid_view_has_contact_forces_and_the_com_and_a_browser_draws_it(tmp_path):
+    """A Talos scene (0.3 s of the CoM sway): the page holds each sole's force arrow, the soles'
+    outlines and the CoM's ground projection, and Chromium draws the robot (its orange grippers)."""
+    scene, result = demos.build("talos-sway", duration=0.3)
+    try:
+        names = {o[-1] for o in scene._overlays}
+        assert {"force left_sole_link", "force right_sole_link", "com on the ground"} <= names
+        page = tmp_path / "talos.html"
+        page.write_text(scene.html())
+    finally:
+        scene.close()
+    forces = [o[2] for o in scene._overlays if o[0] == "arrow"]
+    total = sum(f[:, 2] for f in forces)
+    assert np.all(total > 800.0)  # the arrows carry the weight (≈ 886 N)
+    browser = chromium()
+    if browser is None:
+        pytest.skip("no Chromium on this machine (.ci/run installs Debian's chromium; apt-get install chromium)")
+    shot = tmp_path / "talos.png"
+    subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                    f"--user-data-dir={tmp_path / 'profile'}", f"--screenshot={shot}", "--window-size=1024,768",
+                    "--virtual-time-budget=20000",  # a 20 MB page: let it load before the shot
+                    page.as_uri()], check=True, timeout=180, capture_output=True)
+    assert orange_pixels(shot) > 100  # a blank page has none
