@@ -20,7 +20,7 @@ from .errors import (
     UnknownFrameError,
     UnknownRobotError,
 )
-from .environment import Surface, Table
+from .environment import Floor, Surface, Table
 from .joint_laws import GravityCompensation, JointLaw, RestPosture, paper_joint_law
 from .metrics import Metric, as_metric, torque_limited
 from .robot import Robot, RobotState, load_robot
@@ -34,7 +34,7 @@ __version__ = "0.1.0"
 __all__ = [
     "closed_form", "Solution", "TaskResidualWarning",
     "Controller", "Command",
-    "TorqueBounds", "JointLimits", "LinearInequality", "LoopClosure", "SurfaceContact", "Surface", "Table",
+    "TorqueBounds", "JointLimits", "LinearInequality", "LoopClosure", "SurfaceContact", "Surface", "Table", "Floor",
     "InfeasibleProblemError", "load_scenario",
     "GaussQPError", "DefinitionError", "SolverError", "InfeasibleTaskError", "MetricError", "NonFiniteError", "ScenarioError", "ShapeError",
     "UnknownFrameError", "UnknownRobotError",

@@ -273,13 +273,16 @@ class Robot:
         return q
 
     # -- one tick ------------------------------------------------------------------------------
-    def update(self, q: np.ndarray, v: np.ndarray) -> RobotState:
-        """Compute ``M`` (symmetrised), ``h = C + G``, joint Jacobians and frame placements.
+    def update(self, q: np.ndarray, v: np.ndarray | None = None) -> RobotState:
+        """Compute ``M`` (symmetrised), ``h = C + G``, joint Jacobians and frame placements
+        (``v = None``: at rest).
 
         Uses one ``computeAllTerms`` pass; frame Jacobians and ``J̇q̇`` are then read from
         :meth:`frame_jacobian` and :meth:`frame_drift` at the cost of a lookup.
         """
         model, data = self.model, self.data
+        if v is None:
+            v = np.zeros(model.nv)
         pin.computeAllTerms(model, data, q, v)
         pin.updateFramePlacements(model, data)
         # Pinocchio 4.1 fills M whole and exactly symmetric; older releases only the upper

@@ -18,6 +18,16 @@ def test_readme_example_runs(capsys):
     assert capsys.readouterr().out.strip()
 
 
+def test_readme_humanoid_example_runs(capsys):
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    humanoid = next(b for b in blocks if "talos" in b)
+    assert len(humanoid.strip().splitlines()) <= 14
+    exec(compile(humanoid, "README.md (humanoid)", "exec"), {})
+    rms = float(capsys.readouterr().out.strip().splitlines()[-1])
+    assert 0.0 < rms < 2e-3  # metres: the CoM follows its 3 cm sway
+
+
 @pytest.mark.parametrize("script,args,expect", [
     ("closed_form_muscles.py", [], "N = I"),
     ("figure_eight.py", ["--period", "1"], "N = I"),
