@@ -14,6 +14,15 @@ torque limits   diag(1/τ_max)                         diag(√τ_max)
 an SPD array    N                                     R⁻ᵀ with N = R Rᵀ (triangular solve)
 a callable      N(state), an SPD array per tick       as for an array
 ==============  ===================================  =====================================
+
+When ``D ≠ I`` (muscles; a floating base, where ``D`` selects the 32 actuated joints of Talos
+out of 38 velocity coordinates) the command ``u`` lives on the actuators, not on the joints, and
+``M⁻²``, ``M⁻¹`` — weights on generalised forces, the operational-space metrics of eqs. (29) and
+(30) — are not defined on it: they are refused with a message naming the alternatives. Defined
+on actuators: ``"I"`` (the least sum of squared commands: physically the Joule heating of equal
+motors), ``"torque-limited"`` (``diag(1/τ_max)``: each actuator's command as a fraction of its
+capacity, so that weak wrist motors are spared first — the paper's practical choice), and any
+SPD array or callable of size ``nu``.
 """
 
 from __future__ import annotations
