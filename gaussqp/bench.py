@@ -34,6 +34,24 @@ def _percentile(xs: list[float], p: float) -> float:
     return float(np.percentile(np.asarray(xs), p))
 
 
+def _spread_states(run, n_states: int) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    """``n_states`` states ``(q, v, t)`` evenly spread over a closed-loop run."""
+    idx = np.linspace(0, len(run.t) - 1, n_states).astype(int)
+    return [(run.q[i].copy(), run.v[i].copy(), float(run.t[i])) for i in idx]
+
+
+def _floor(model, data, q, v, frames, zero) -> None:
+    """The Pinocchio floor of a tick: ``computeAllTerms``, frame placements, each frame's Jacobian
+    and classical acceleration (``forwardKinematics`` at zero acceleration)."""
+    pin.computeAllTerms(model, data, q, v)
+    pin.updateFramePlacements(model, data)
+    for fid in frames:
+        pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+    pin.forwardKinematics(model, data, q, v, zero)
+    for fid in frames:
+        pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+
+
 def bench_tick(n_states: int = 400, repeats: int = 5, period: float = 4.0) -> list[dict]:
     """Rows ``{metric, tick_us_median, tick_us_p90, floor_us_median, floor_us_p90, ratio, sim_realtime_factor}``."""
     robot = load_robot("panda", armature=ARMATURE)
@@ -44,8 +62,7 @@ def bench_tick(n_states: int = 400, repeats: int = 5, period: float = 4.0) -> li
     rows = []
     for metric in METRICS:
         run = run_figure_eight(robot, robot, metric, period, cycles=1.0)
-        idx = np.linspace(0, len(run.t) - 1, n_states).astype(int)
-        states = [(run.q[i].copy(), run.v[i].copy(), float(run.t[i])) for i in idx]
+        states = _spread_states(run, n_states)
         ctrl = figure_eight_controller(robot, metric, path)
         tick, floor = [], []
         clock = time.perf_counter_ns
@@ -54,11 +71,7 @@ def bench_tick(n_states: int = 400, repeats: int = 5, period: float = 4.0) -> li
                 t0 = clock()
                 ctrl.compute(q, v, t)
                 t1 = clock()
-                pin.computeAllTerms(model, data, q, v)
-                pin.updateFramePlacements(model, data)
-                pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-                pin.forwardKinematics(model, data, q, v, zero)
-                pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+                _floor(model, data, q, v, (fid,), zero)
                 t2 = clock()
                 tick.append((t1 - t0) / 1e3)
                 floor.append((t2 - t1) / 1e3)
@@ -246,8 +259,7 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
         err = np.sum(com**2, axis=1)
         half = len(err) // 2
         report = contact_report(run, scenario.plant)
-        idx = np.linspace(0, len(run.t) - 1, n_states).astype(int)
-        states = [(run.q[i].copy(), run.v[i].copy(), float(run.t[i])) for i in idx]
+        states = _spread_states(run, n_states)
         model, data = robot.model, robot.model.createData()
         feet = [model.getFrameId(c.frame) for c in ctrl.contacts.contacts]
         zero = np.zeros(model.nv)
@@ -258,13 +270,7 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
                 t0 = clock()
                 ctrl.compute(q, v, t)
                 t1 = clock()
-                pin.computeAllTerms(model, data, q, v)
-                pin.updateFramePlacements(model, data)
-                for fid in feet:
-                    pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-                pin.forwardKinematics(model, data, q, v, zero)
-                for fid in feet:
-                    pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+                _floor(model, data, q, v, feet, zero)
                 t2 = clock()
                 robot.update(q, v)
                 t3 = clock()
