@@ -276,3 +276,40 @@ def test_relax_that_cannot_help_says_why(panda):
     assert "even with every hard task relaxed" in str(info.value)
     assert "Pass on_infeasible='relax'" not in str(info.value)
     assert info.value.problem is not None
+
+
+# -- the whole-body controller under hostile states -----------------------------------------------
+@pytest.fixture(scope="module")
+def talos_controllers():
+    from gaussqp.contacts import SoleContact
+    from gaussqp.tasks import CoMTask, PostureTask
+
+    talos = gaussqp.load_robot("talos")
+    talos.update(talos.q_rest)
+    c0 = talos.com().copy()
+    out = []
+    for levels in (False, True):
+        feet = [SoleContact("left_sole_link", name="left"), SoleContact("right_sole_link", name="right")]
+        tasks = ([CoMTask(c0, priority=0), PostureTask(priority=1)] if levels
+                 else [CoMTask(c0), PostureTask(weight=1e-3)])
+        out.append(gaussqp.Controller(talos, tasks, metric="torque-limited", joint_law=gaussqp.GravityCompensation(),
+                                      contacts=feet, constraints=[TorqueBounds()], on_infeasible="relax"))
+    return talos, out
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), log_speed=st.floats(-2.0, 6.0), spread=st.floats(0.0, 1.0),
+       which=st.integers(0, 1))
+def test_whole_body_answers_are_finite_and_bounded_or_errors(talos_controllers, seed, log_speed, spread, which):
+    import pinocchio as pin
+
+    talos, controllers = talos_controllers
+    rng = np.random.default_rng(seed)
+    q = pin.integrate(talos.model, talos.q_rest, rng.normal(0, spread, talos.nv))
+    v = rng.normal(0, 1, talos.nv) * 10.0**log_speed
+    try:
+        cmd = controllers[which].compute(q, v, 0.0)
+    except gaussqp.GaussQPError:
+        return
+    assert finite_command(cmd)
+    assert np.all(np.abs(cmd.u) <= talos.u_max * (1 + 1e-7))
