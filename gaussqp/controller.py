@@ -138,7 +138,11 @@ class Controller:
             target = getattr(task, "contact", None)
             if target is not None and not any(c is target for c in self.contacts.contacts):
                 raise ScenarioError(f"task {task.name!r}: its contact {target.name!r} is not in contacts=")
-        self._levels = sorted({t.priority for t in self.tasks if t.priority is not None})
+        #: constraints placed at a priority level (their violation minimised there), apart from the hard ones
+        self._level_constraints = [c for c in self.constraints if c.priority is not None]
+        self.constraints = [c for c in self.constraints if c.priority is None]
+        self._levels = sorted({t.priority for t in self.tasks if t.priority is not None}
+                              | {c.priority for c in self._level_constraints})
         if self._levels:
             loose = [t.name for t in self.tasks if t.weight is not None and t.priority is None]
             if loose:
@@ -280,12 +284,15 @@ class Controller:
                 hard, soft = [], soft + [(qpmod.RELAX_WEIGHT, e) for e in hard]
             else:
                 hard, levels = [], [(-1, [(n, 1.0, e) for n, e in zip(names, hard)])] + levels
-        return qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows, closures, self.rcond, levels)
+        level_rows = [(c.priority, c.rows(state)) for c in self._level_constraints]
+        return qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows, closures, self.rcond, levels,
+                           level_rows)
 
     def _solve_qp(self, state: RobotState, eqs, L, u1, rows: list[Rows], closures, t: float, start: float,
                   closed_form_tried: bool = False) -> Command:
         problem = self._build(state, eqs, L, u1, rows, closures)
-        if self._closed_form_first and not self._bound_active and not closed_form_tried:
+        if (self._closed_form_first and not self._bound_active and not closed_form_tried
+                and not self._level_constraints):
             # the equality-constrained optimum in closed form (soft tasks, priorities, closures,
             # contacts): the answer whenever it meets every inequality
             z, rank = qpmod.equality_optimum(problem, self.rcond)
@@ -324,8 +331,10 @@ class Controller:
 
     def _infeasible(self, state, eqs, L, u1, rows, closures, problem, notes, t, start) -> Command:
         """No backend answered: relax the hard tasks, or explain (InfeasibleProblemError / SolverError)."""
-        z, _ = qpmod.equality_optimum(problem, self.rcond)
-        found = qpmod.violations(rows, *reversed(problem.answer(z)), problem.forces(z))
+        found = []
+        if not self._level_constraints:  # (with inequalities in the levels there is no closed form)
+            z, _ = qpmod.equality_optimum(problem, self.rcond)
+            found = qpmod.violations(rows, *reversed(problem.answer(z)), problem.forces(z))
         culprits: dict[str, list[str]] = {}
         hard_eqs = [e for e, h in zip(eqs, self._hard) if h]
         for task, eq, is_hard in zip(self.tasks, eqs, self._hard):

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import DefinitionError
 from .linalg import RCOND
 from .solvers import ACCURACY, SETTINGS, Backend, BackendResult, run
 
@@ -56,6 +57,10 @@ class Level:
     tasks: list[str]
     #: the size ``C`` would have without cancellation (ranks are decided relative to it; None: ‖C‖)
     scale: float | None = None
+    #: inequality rows ``lo ≤ G z ≤ hi`` whose violation this level minimises (None: none)
+    G: np.ndarray | None = None
+    lo: np.ndarray | None = None
+    hi: np.ndarray | None = None
 
 
 def closed_form(levels: list[Level], E: np.ndarray | None, e: np.ndarray | None, n: int,
@@ -64,6 +69,9 @@ def closed_form(levels: list[Level], E: np.ndarray | None, e: np.ndarray | None,
 
     Returns ``z`` and the rank each level (hard rows first, if any) added.
     """
+    if any(lv.G is not None for lv in levels):
+        raise DefinitionError("the lexicographic closed form has no inequality below the top level; "
+                              "the controller solves such a stack with DAQP's hierarchy")
     z = np.zeros(n)
     Z = np.eye(n)
     ranks = []
@@ -99,7 +107,8 @@ def daqp_hierarchical(P: np.ndarray, E, e, G, lo, hi, levels: list[Level], rcond
     from .qp import consistent_equalities
 
     n = P.shape[0]
-    reduced = [consistent_equalities(lv.C, lv.e, rcond) for lv in levels if lv.C.shape[0]]
+    levels = [lv for lv in levels if lv.C.shape[0] or lv.G is not None]
+    reduced = [consistent_equalities(lv.C, lv.e, rcond) if lv.C.shape[0] else (lv.C, lv.e) for lv in levels]
     sizes = [C.shape[0] for C, _ in reduced]
     ns = int(sum(sizes))
     width = n + ns
@@ -130,7 +139,7 @@ def daqp_hierarchical(P: np.ndarray, E, e, G, lo, hi, levels: list[Level], rcond
         offset += k
     breaks = [sum(a.shape[0] for a in blocks_A)]
     offset = n
-    for k in sizes:  # level k: s_k = 0
+    for lv, k in zip(levels, sizes):  # level k: s_k = 0, and its inequalities (their slack minimised)
         row = np.zeros((k, width))
         row[:, offset:offset + k] = np.eye(k)
         blocks_A.append(row)
@@ -138,7 +147,14 @@ def daqp_hierarchical(P: np.ndarray, E, e, G, lo, hi, levels: list[Level], rcond
         low.append(np.zeros(k))
         sense.append(np.full(k, 5, dtype=ctypes.c_int))
         offset += k
-        breaks.append(breaks[-1] + k)
+        extra = 0
+        if lv.G is not None:
+            blocks_A.append(np.hstack([lv.G, np.zeros((lv.G.shape[0], ns))]))
+            up.append(np.minimum(lv.hi, 1e30))
+            low.append(np.maximum(lv.lo, -1e30))
+            sense.append(np.zeros(lv.G.shape[0], dtype=ctypes.c_int))
+            extra = lv.G.shape[0]
+        breaks.append(breaks[-1] + k + extra)
     H = np.zeros((width, width))
     H[:n, :n] = P
     H[n:, n:] = np.eye(ns)
@@ -162,6 +178,9 @@ def cascade(backend: Backend, P: np.ndarray, E, e, G, lo, hi, levels: list[Level
     bound is, to a backend's tolerance, often infeasible — even quadprog's, at a degenerate vertex).
     """
     n = P.shape[0]
+    if any(lv.G is not None for lv in levels):
+        return BackendResult(None, False, "the cascade has no inequality below the top level (DAQP's hierarchy has)",
+                             None)
     keep = max(CASCADE_KEEP, ACCURACY.get(backend.name, 1e-6))
     n_bounds = 0 if G is None else G.shape[0]
     kept_G = [] if G is None else [G]

@@ -110,7 +110,8 @@ def project_closures(M_solver: SPDSolver, closures: list[ClosureEquation], qdd0:
 def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: list[tuple[float, TaskEquation]],
           L: np.ndarray | None, u1: np.ndarray | None, D: np.ndarray | None, rows: list[Rows],
           closures: list[ClosureEquation] | None = None, rcond: float = RCOND,
-          levels: list[tuple[int, list[tuple[str, float, TaskEquation]]]] | None = None) -> CondensedQP:
+          levels: list[tuple[int, list[tuple[str, float, TaskEquation]]]] | None = None,
+          level_rows: list[tuple[int, Rows]] | None = None) -> CondensedQP:
     """Assemble the condensed QP for one tick (see the module docstring).
 
     ``M_solver`` factors ``M``; ``F = −(C + G)``; ``L``, ``u1``, ``D`` as in
@@ -121,7 +122,8 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
     ``hard`` rows reach the backends as :func:`consistent_equalities` (full row rank, the
     least-squares-consistent right-hand side); ``soft`` ``(w, eq)`` pairs add ``w ‖C z − e‖²`` to
     the objective; ``levels`` (``(priority, [(task name, weight, eq), …])``, in order) make the
-    problem a strict hierarchy (:mod:`gaussqp.hierarchy`) whose last level is the effort ``‖z‖²``.
+    problem a strict hierarchy (:mod:`gaussqp.hierarchy`) whose last level is the effort ``‖z‖²``;
+    ``level_rows`` (``(priority, rows)``) are inequalities placed at those levels.
     """
     n = F.size
     m = n if D is None else D.shape[1]
@@ -150,38 +152,50 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
         from .hierarchy import Level
 
         hierarchy = []
+        n_z = Y.shape[1]
         for priority, members in levels:
             parts = [(np.sqrt(w), task_rows(eq, *maps)) for _, w, eq in members]
-            hierarchy.append(Level(priority, np.vstack([s * C for s, (C, _, _) in parts]),
-                                   np.concatenate([s * r for s, (_, r, _) in parts]), [name for name, _, _ in members],
-                                   float(np.sqrt(sum((s * k) ** 2 for s, (_, _, k) in parts)))))
-    G = lo = hi = None
+            level = Level(priority, np.vstack([s * C for s, (C, _, _) in parts]) if parts else np.zeros((0, n_z)),
+                          np.concatenate([s * r for s, (_, r, _) in parts]) if parts else np.zeros(0),
+                          [name for name, _, _ in members],
+                          float(np.sqrt(sum((s * k) ** 2 for s, (_, _, k) in parts))) if parts else None)
+            mine = [r for k, r in (level_rows or []) if k == priority]
+            if mine:
+                level.G, level.lo, level.hi, _ = rows_in_z(mine, Y, qdd0, L, m, u1, basis, Lam, lam0)
+                level.tasks = level.tasks + [r.labels[0] for r in mine]
+            hierarchy.append(level)
     if rows:
-        blocks, los, his, offsets = [], [], [], []
-        for r in rows:
-            Gz = np.zeros((r.lo.size, Y.shape[1]))
-            offset = np.zeros(r.lo.size)
-            if r.G_q is not None:
-                Gz += Y if isinstance(r.G_q, str) else r.G_q @ Y
-                offset += qdd0 if isinstance(r.G_q, str) else r.G_q @ qdd0
-            if r.G_u is not None:
-                Lm = np.eye(m) if L is None else L
-                Gz += Lm if isinstance(r.G_u, str) else r.G_u @ Lm
-                offset += u1 if isinstance(r.G_u, str) else r.G_u @ u1
-            if r.G_f is not None:
-                if basis is None:
-                    raise ScenarioError(f"rows {r.labels[0]!r} act on contact forces, but there is no contact")
-                Gz += r.G_f @ basis @ Lam
-                offset += r.G_f @ basis @ lam0
-            blocks.append(Gz)
-            offsets.append(offset)
-            los.append(r.lo - offset)
-            his.append(r.hi - offset)
-        G, lo, hi = np.vstack(blocks), np.concatenate(los), np.concatenate(his)
+        G, lo, hi, offset = rows_in_z(rows, Y, qdd0, L, m, u1, basis, Lam, lam0)
         return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows, lam0, Lam, basis,
-                           np.concatenate(offsets), np.concatenate([r.lo for r in rows]),
-                           np.concatenate([r.hi for r in rows]), hierarchy)
-    return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows, lam0, Lam, basis, levels=hierarchy)
+                           offset, np.concatenate([r.lo for r in rows]), np.concatenate([r.hi for r in rows]), hierarchy)
+    return CondensedQP(2.0 * H, 2.0 * c, E, e, None, None, None, L, u1, qdd0, Y, rows, lam0, Lam, basis,
+                       levels=hierarchy)
+
+
+def rows_in_z(rows: list[Rows], Y, qdd0, L, m: int, u1, basis, Lam, lam0):
+    """Rows ``lo ≤ G_q q̈ + G_u u + G_f f ≤ hi`` on ``z``: ``(G, lo − o, hi − o, o)`` with the offset
+    ``o`` their value at ``z = 0``."""
+    blocks, offsets = [], []
+    for r in rows:
+        Gz = np.zeros((r.lo.size, Y.shape[1]))
+        offset = np.zeros(r.lo.size)
+        if r.G_q is not None:
+            Gz += Y if isinstance(r.G_q, str) else r.G_q @ Y
+            offset += qdd0 if isinstance(r.G_q, str) else r.G_q @ qdd0
+        if r.G_u is not None:
+            Lm = np.eye(m) if L is None else L
+            Gz += Lm if isinstance(r.G_u, str) else r.G_u @ Lm
+            offset += u1 if isinstance(r.G_u, str) else r.G_u @ u1
+        if r.G_f is not None:
+            if basis is None:
+                raise ScenarioError(f"rows {r.labels[0]!r} act on contact forces, but there is no contact")
+            Gz += r.G_f @ basis @ Lam
+            offset += r.G_f @ basis @ lam0
+        blocks.append(Gz)
+        offsets.append(offset)
+    offset = np.concatenate(offsets)
+    return (np.vstack(blocks), np.concatenate([r.lo for r in rows]) - offset,
+            np.concatenate([r.hi for r in rows]) - offset, offset)
 
 
 def task_rows(eq: TaskEquation, Y, qdd0, basis, Lam, lam0) -> tuple[np.ndarray, np.ndarray, float]:

@@ -283,8 +283,9 @@ def _constraint(spec: dict, robot: Robot, where: str) -> Constraint:
     else:
         con = JointLimits(s.number("horizon", 0.05, lo=0.0, lo_open=True), s.boolean("position", True),
                           s.boolean("velocity", True))
+    priority = s.number("priority", lo=0, integer=True)
     s.done()
-    return con
+    return con if priority is None else con.at_level(int(priority))
 
 
 def _joint_law(spec: dict, robot: Robot, where: str) -> JointLaw | None:

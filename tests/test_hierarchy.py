@@ -213,3 +213,34 @@ def test_weighted_hand_spoils_balance_where_priorities_do_not(talos):
     weighted = talos_controller(talos, False).compute(q, v, 0.0)
     assert strict.residuals["com"] < 1e-8
     assert weighted.residuals["com"] > 1e-3
+
+
+def test_inequalities_can_sit_at_a_level(panda):
+    """Torque bounds above a hand task that needs more: the bounds hold and the hand does what it
+    can; the same bounds below the hand: the hand is met and the bounds' violation minimised."""
+    from gaussqp.constraints import TorqueBounds
+
+    def controller(hand_level, bounds_level):
+        hand = gaussqp.FramePositionTask("panda_hand", [0.6, 0.3, 0.2], kp=200.0, priority=hand_level)
+        return gaussqp.Controller(panda, [hand], metric="M^-1", joint_law=gaussqp.GravityCompensation(),
+                                  constraints=[TorqueBounds().at_level(bounds_level)])
+
+    q, v = panda.q_rest, np.zeros(7)
+    above = controller(1, 0).compute(q, v, 0.0)
+    assert np.all(np.abs(above.u) <= panda.u_max * (1 + 1e-7)) and above.residuals["panda_hand"] > 1.0
+    below = controller(0, 1).compute(q, v, 0.0)
+    assert below.residuals["panda_hand"] < 1e-8 and np.max(np.abs(below.u) / panda.u_max) > 1.0
+    # the violation is the least any exact answer leaves: no z meeting the hand has a smaller one
+    problem = controller(0, 1).problem(q, v, 0.0)
+    hand_rows = problem.levels[0]
+    z = np.linalg.solve(problem.L, below.u - problem.u1)
+    bounds = problem.levels[1]
+    excess = np.maximum(bounds.G @ z - bounds.hi, bounds.lo - bounds.G @ z).clip(min=0)
+    res = solvers.run(solvers.backend("clarabel"), 2 * np.eye(7) * 1e-9, np.zeros(7), hand_rows.C, hand_rows.e,
+                      bounds.G, bounds.lo - excess - 1e-9, bounds.hi + excess + 1e-9)
+    assert res.found  # the minimised excess is feasible with the hand met …
+    shrunk = 0.9 * excess
+    tighter = solvers.run(solvers.backend("clarabel"), 2 * np.eye(7) * 1e-9, np.zeros(7), hand_rows.C, hand_rows.e,
+                          bounds.G, bounds.lo - shrunk, bounds.hi + shrunk)
+    assert not tighter.found or np.linalg.norm(tighter.z) > 0 and np.any(
+        np.maximum(bounds.G @ tighter.z - bounds.hi, bounds.lo - bounds.G @ tighter.z) > shrunk + 1e-6)

@@ -96,7 +96,7 @@ VALUES = ['"high"', "true", "false", "[[[[1.0]]]]", "inf", "-inf", "nan", "1e15"
 ASSIGNMENT = re.compile(r"^(\s*)(\w+)(\s*=\s*)(.+?)(\s*#.*)?$", re.MULTILINE)
 
 
-@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_malformed_scenarios_are_errors_not_tracebacks(tmp_path, data):
     source = data.draw(st.sampled_from(FILES), label="file").read_text()

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import DefinitionError
 from ..robot import Robot, RobotState
 
 
@@ -33,9 +34,24 @@ class Rows:
 
 
 class Constraint:
-    """Base class: ``bind(robot)`` once, then ``rows(state)`` every tick."""
+    """Base class: ``bind(robot)`` once, then ``rows(state)`` every tick.
+
+    ``priority`` — ``None`` (the default): the rows are hard, above every level. An integer ``k``
+    puts them at level ``k`` of a strict hierarchy (:mod:`gaussqp.hierarchy`): their violation is
+    minimised there, after the levels above and before those below (DAQP's hierarchical solve;
+    the lexicographic closed form and the cascade have no inequality below the top). Set it with
+    :meth:`at_level`.
+    """
 
     name = "constraint"
+    priority: int | None = None
+
+    def at_level(self, priority: int) -> "Constraint":
+        """These rows at priority level ``priority`` (an integer ≥ 0) instead of hard; returns self."""
+        if isinstance(priority, bool) or not isinstance(priority, int) or priority < 0:
+            raise DefinitionError(f"{self.name}: priority must be an integer level >= 0, got {priority!r}")
+        self.priority = priority
+        return self
 
     def bind(self, robot: Robot) -> None:
         """Check sizes and names against ``robot``."""
