@@ -90,8 +90,8 @@ def _run(args: argparse.Namespace) -> int:
     print(f"{scenario.name}: {scenario.plant.name}, metric {ctrl.metric.name}, solver {ctrl.solver}, "
           f"{result.t[-1] + result.meta['control_dt']:g} s simulated at {result.realtime_factor:.1f}× real time")
     for task in ctrl.tasks:
-        print(f"  task {task.name!r}: RMS error {result.rms_errors[task.name]:.4g} {task_unit(task)}")
-    unit = "N·m" if scenario.plant.fully_actuated or scenario.plant.floating else "N (actuator units)"
+        print(f"  task {task.name!r}: RMS error {result.rms_errors[task.name]:.4g} {task.unit}")
+    unit = scenario.controller.robot.actuator_unit
     print(f"  |u| max {np.abs(result.u).max():.4g} {unit}, u in [{result.u.min():.4g}, {result.u.max():.4g}] {unit}")
     report = None
     if scenario.legged:
@@ -119,8 +119,9 @@ def _view(args: argparse.Namespace) -> int:
     from . import demos
 
     scene, result = demos.build(args.name, duration=args.duration)
+    units = result.meta.get("task_units", {})
     print(f"{args.name}: {result.t[-1] + result.meta['control_dt']:g} s simulated; RMS "
-          + ", ".join(f"{k} {v:.3g}" for k, v in result.rms_errors.items()))
+          + ", ".join(f"{k} {v:.3g} {units.get(k, '')}".rstrip() for k, v in result.rms_errors.items()))
     try:
         if args.html:
             Path(args.html).parent.mkdir(parents=True, exist_ok=True)
@@ -147,32 +148,6 @@ def _description(path: Path) -> str:
         return str(tomllib.loads(path.read_text()).get("description", ""))
     except (OSError, ValueError):
         return ""
-
-
-def task_unit(task) -> str:
-    """The unit of a task's logged error, for printed numbers."""
-    from .tasks import (
-        CoMTask,
-        ContactWrenchTask,
-        FramePoseTask,
-        FramePositionTask,
-        ImpedanceTask,
-        JointTrajectoryTask,
-        OrientationTask,
-        PostureTask,
-    )
-
-    if isinstance(task, (FramePositionTask, ImpedanceTask, CoMTask)):
-        return "m"
-    if isinstance(task, (PostureTask, OrientationTask)):
-        return "rad"
-    if isinstance(task, ContactWrenchTask):
-        return "(N, N·m)"
-    if isinstance(task, FramePoseTask):
-        return "(m and rad, 6-D)"
-    if isinstance(task, JointTrajectoryTask):
-        return "rad (or m for prismatic joints)"
-    return "(task units)"
 
 
 def _positive(text: str) -> float:

@@ -241,6 +241,16 @@ class Robot:
         return q if fixed is None else fixed
 
     @property
+    def actuator_unit(self) -> str:
+        """The unit of ``u``: N·m on revolute joints, N on prismatic ones or muscles."""
+        if not (self.fully_actuated or (self.floating and self.nu == self.nv - 6)):
+            return "N"
+        kinds = {self.model.joints[j].shortname() for j in range(1, self.model.njoints)}
+        prismatic = any("JointModelP" in k for k in kinds)
+        revolute = any("JointModelR" in k for k in kinds)
+        return "N·m" if revolute and not prismatic else "N" if prismatic and not revolute else "N·m or N"
+
+    @property
     def floating(self) -> bool:
         """Whether the root joint is a free-flyer (a floating base: ``D`` selects the actuated joints)."""
         return self.model.njoints > 1 and self.model.joints[1].shortname() == "JointModelFreeFlyer"

@@ -414,7 +414,8 @@ def simulate(
         pos, tgt = _task_logs(controller, body, log_t, log_q[:, :nq_c], log_v[:, :nv_c])
     meta = {"robot": plant.name, "controller_model": controller.robot.name, "metric": controller.metric.name,
             "duration": duration, "dt": dt, "control_dt": control_dt, "integrator": integrator,
-            "sensor_noise": list(sensor_noise), "seed": seed}
+            "sensor_noise": list(sensor_noise), "seed": seed,
+            "task_units": {task.name: task.unit for task in controller.tasks}}
     return SimulationResult(log_t, log_q, log_v, log_u, pos, tgt, wall, meta, log_f, log_gap)
 
 

@@ -71,6 +71,7 @@ class Task:
     """
 
     dim: int
+    unit = "task units"  #: of the logged position and error (for printed numbers)
 
     def __init__(self, name: str, dim: int, kp, kd=None, weight: float | None = None,
                  priority: int | None = None) -> None:

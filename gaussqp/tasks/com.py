@@ -11,6 +11,8 @@ class CoMTask(Task):
     """Track the centre of mass ``c_d(t)`` (world, m) on ``axes`` (``"xyz"``, ``"xy"``, ``"y"`` …):
     ``A = J_com``, ``b = c̈_d + K_D (ċ_d − J_com q̇) + K_P (c_d − c) − J̇_com q̇``."""
 
+    unit = "m"  #: of its logged position and error
+
     def __init__(self, target, kp=100.0, kd=None, name: str = "com", axes: str = "xyz",
                  weight: float | None = None, priority: int | None = None) -> None:
         if not isinstance(axes, str) or not axes or any(a not in "xyz" for a in axes) or len(set(axes)) != len(axes):

@@ -19,6 +19,8 @@ from .base import Task, TaskEquation, as_trajectory
 class ContactForceTask(Task):
     """Press with normal force ``force(t)`` [N] at ``contact`` (a :class:`SurfaceContact`)."""
 
+    unit = "N"  #: of its logged position and error
+
 
     def __init__(self, contact: SurfaceContact, force, name: str | None = None, weight: float | None = None,
                  priority: int | None = None) -> None:

@@ -19,6 +19,8 @@ class FramePoseTask(Task):
     ``A = J_ω``, ``b = ω̇* − J̇_ω q̇`` (the angular part of eq. 25).
     """
 
+    unit = "m and rad"  #: of its logged position and error
+
     def __init__(self, frame: str, position, rotation, kp=100.0, kd=None, name: str | None = None,
                  weight: float | None = None, priority: int | None = None) -> None:
         super().__init__(name or frame, 6, kp, kd, weight, priority)

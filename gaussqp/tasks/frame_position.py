@@ -15,6 +15,8 @@ class FramePositionTask(Task):
     ``axes`` picks world axes (``"xyz"``, ``"xz"``, ``"x"`` …); the target has one entry per axis.
     """
 
+    unit = "m"  #: of its logged position and error
+
     def __init__(self, frame: str, target, kp=100.0, kd=None, name: str | None = None, axes: str = "xyz",
                  weight: float | None = None, priority: int | None = None) -> None:
         if not axes or any(a not in "xyz" for a in axes) or len(set(axes)) != len(axes):

@@ -20,6 +20,8 @@ from .base import Task, TaskEquation, as_trajectory, gain_matrix
 class ImpedanceTask(Task):
     """3-D translational impedance of a frame's origin about ``target(t)`` (eqs. 33–34)."""
 
+    unit = "m"  #: of its logged position and error
+
     def __init__(self, frame: str, target, mass=1.0, damping=40.0, stiffness=400.0,
                  name: str | None = None) -> None:
         super().__init__(name or f"{frame} impedance", 3, stiffness, damping)

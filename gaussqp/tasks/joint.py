@@ -18,6 +18,8 @@ class JointTrajectoryTask(Task):
     ``pinocchio.difference``.
     """
 
+    unit = "rad or m"  #: of its logged position and error
+
     def __init__(self, target, kp=100.0, kd=None, name: str = "joints", weight: float | None = None,
                  priority: int | None = None) -> None:
         trajectory = as_trajectory(target, np.size(target) if not hasattr(target, "dim") else target.dim, name)

@@ -33,6 +33,8 @@ class OrientationTask(Task):
     Logged position and target are rotation vectors ``log₃(R)`` and ``log₃(R_d)`` (rad).
     """
 
+    unit = "rad"  #: of its logged position and error
+
     def __init__(self, frame: str, rotation=None, kp=100.0, kd=None, name: str | None = None,
                  weight: float | None = None, priority: int | None = None) -> None:
         super().__init__(name or f"{frame} orientation", 3, kp, kd, weight, priority)

@@ -15,6 +15,8 @@ class PostureTask(Task):
     on a floating base), ``b = K_D (0 − S q̇) + K_P S (q_d ⊖ q)`` with ``⊖`` Pinocchio's
     ``difference`` (the free-flyer is never asked to move by this task)."""
 
+    unit = "rad"  #: of its logged position and error
+
     def __init__(self, target=None, kp=10.0, kd=None, name: str = "posture", weight: float | None = None,
                  priority: int | None = None) -> None:
         super().__init__(name, 1, 0.0, 0.0, weight, priority)  # gains sized at bind time

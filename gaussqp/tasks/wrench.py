@@ -17,6 +17,8 @@ class ContactWrenchTask(Task):
     forces between contacts (TSID's force regularisation); hard or at a level it asks for a force.
     ``reference`` defaults to zero (no preferred wrench: the least one)."""
 
+    unit = "N and N·m"  #: of its logged position and error
+
     def __init__(self, contact: Contact, reference=None, name: str | None = None, weight: float | None = 1e-3,
                  priority: int | None = None) -> None:
         if not isinstance(contact, Contact):
