@@ -76,10 +76,12 @@ def test_browser_draws_the_robot(five_bar_page, tmp_path):
     assert orange_pixels(shot_blank) == 0
 
 
-def test_humanoid_view_has_contact_forces_and_the_com_and_a_browser_draws_it(tmp_path):
-    """A Talos scene (0.3 s of the CoM sway): the page holds each sole's force arrow, the soles'
-    outlines and the CoM's ground projection, and Chromium draws the robot (its orange grippers)."""
-    scene, result = demos.build("talos-sway", duration=0.3)
+@pytest.mark.parametrize("name", ["talos-sway", "talos-step", "talos-reach", "talos-push"])
+def test_humanoid_view_has_contact_forces_and_the_com_and_a_browser_draws_it(tmp_path, name):
+    """Each Talos scene (its first 0.3 s): the page holds each sole's force arrow, the soles'
+    outlines and the CoM's ground projection; Chromium draws the CoM-sway page's robot (its
+    orange grippers) — one page in the browser keeps the suite's time in bounds."""
+    scene, result = demos.build(name, duration=0.3)
     try:
         names = {o[-1] for o in scene._overlays}
         assert {"force left_sole_link", "force right_sole_link", "com on the ground"} <= names
@@ -91,6 +93,8 @@ def test_humanoid_view_has_contact_forces_and_the_com_and_a_browser_draws_it(tmp
     total = sum(f[:, 2] for f in forces)
     assert np.all(total > 800.0)  # the arrows carry the weight (≈ 886 N)
     browser = chromium()
+    if name != "talos-sway":
+        return
     if browser is None:
         pytest.skip("no Chromium on this machine (.ci/run installs Debian's chromium; apt-get install chromium)")
     shot = tmp_path / "talos.png"
