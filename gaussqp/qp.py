@@ -1,6 +1,6 @@
 """The problem every controller solves, as a QP, and what to say when it has no answer.
 
-At each tick, with ``x = (q̈, u)`` (architecture.md, "The problem every controller solves")::
+At each tick, with ``x = (q̈, u)`` (docs/design.md, "The QP is condensed")::
 
     minimise    (u − u1)ᵀ N (u − u1) + Σ_soft w_i ‖A_i q̈ − b_i‖²
     subject to  M q̈ = D u + F,   A_hard q̈ = b_hard,   lo ≤ G_q q̈ + G_u u ≤ hi
