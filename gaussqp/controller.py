@@ -16,10 +16,10 @@ from .constraints import Constraint, Rows, SurfaceContact
 from .contacts import Contact
 from .errors import DefinitionError, InfeasibleProblemError, InfeasibleTaskError, NonFiniteError, ScenarioError, SolverError
 from .joint_laws import JointLaw
-from .linalg import RCOND, SPDSolver, all_finite, as_rcond, as_scalar, as_vector
+from .linalg import RCOND, all_finite, as_rcond, as_scalar, as_vector
 from .metrics import MetricLike, as_metric
 from .robot import Robot, RobotState
-from .stack import ContactSet
+from .stack import ContactSet, to_actuators
 from .tasks import Task, TaskEquation
 from .tasks.base import describe_nonfinite
 
@@ -172,7 +172,7 @@ class Controller:
         q = robot.configuration(q)
         v = as_vector(v, robot.nv, "v")
         state = robot.update(q, v)
-        closures, force_rows = self._contacts(state, t)
+        closures, force_rows, activities = self.contacts.equations(state, t)
         if external_force is not None:  # the sensor: logged by force tasks, used in eq. (32) with force_frame
             state.external_force = as_vector(external_force, 3, "external_force")
             if self._force_fid is not None:
@@ -181,7 +181,7 @@ class Controller:
         for task, e in zip(self.tasks, eqs):
             if not all_finite(e.b):
                 raise NonFiniteError(describe_nonfinite(task, t))
-        u1 = None if self.joint_law is None else self._u1(state, closures)
+        u1 = None if self.joint_law is None else self._u1(state, closures, activities)
         L = self.metric.factor(state)
         rows = [con.rows(state) for con in self.constraints] + force_rows
         # "auto" tries the closed form first, except right after a tick whose QP answer had an
@@ -204,9 +204,9 @@ class Controller:
         q = self.robot.configuration(q)
         state = self.robot.update(q, as_vector(v, self.robot.nv, "v"))
         t = as_scalar(t, "t")
-        closures, force_rows = self._contacts(state, t)
+        closures, force_rows, activities = self.contacts.equations(state, t)
         eqs = [task.evaluate(state, t) for task in self.tasks]
-        u1 = None if self.joint_law is None else self._u1(state, closures)
+        u1 = None if self.joint_law is None else self._u1(state, closures, activities)
         rows = [con.rows(state) for con in self.constraints] + force_rows
         return self._build(state, eqs, self.metric.factor(state), u1, rows, closures)
 
@@ -218,48 +218,16 @@ class Controller:
         """Make ``contact`` from time ``t`` [s], its force bounds ramped up over ``duration`` [s]."""
         self.contacts.add(contact, t, duration)
 
-    def _contacts(self, state: RobotState, t: float):
-        """The equalities active at ``t`` (closure equations) and their force rows; records where
-        each contact's force sits in the stacked ``f`` (``state.contact_slices``)."""
-        active = self.contacts.update(t)
-        self._activity = [a for _, a in active]
-        offset = 0
-        for item, _ in active:
-            state.contact_slices[id(item)] = offset
-            offset += item.size
-        state.n_forces = offset
-        for key in state.contact_slices:
-            state.contact_slices[key] = (state.contact_slices[key], offset)
-        closures = [item.equation(state) for item, _ in active]
-        force_rows = [item.force_rows(state.contact_slices[id(item)][0], offset, activity)
-                      for item, activity in active if hasattr(item, "force_rows")]
-        return closures, force_rows
-
-    def _u1(self, state: RobotState, closures) -> np.ndarray:
-        """The joint law's ``τ1`` as actuator commands ``u1``. With ``D = I``, ``u1 = τ1``. Otherwise,
-        without contacts, ``u1 = D⁺ τ1``; with contacts, the actuator part of the least-norm
-        ``(u, λ)`` with ``D u + J_cᵀ λ = τ1`` (each contact's rows scaled by its activity) — the contact wrenches carry what the actuators cannot
-        (a floating base's weight), so that ``τ1 = C + G`` (gravity compensation) gives the static
-        command that holds the robot still, ``q̈0 = 0`` at rest, rather than the actuated part of
-        ``C + G`` alone (which lets the robot fall and makes every effort metric meaningless)."""
-        tau1 = self.joint_law.torque(state)
-        if self._D is None:
-            return tau1
-        if not closures:
-            return self.robot.D_pinv @ tau1
-        # each contact's rows weighted by its activity: a contact being removed hands its share
-        # of the load back to the actuators smoothly, and u1 does not jump when it goes
-        Jc = np.vstack([a * c.J for c, a in zip(closures, self._activity)])
-        D = self._D
-        K = SPDSolver(D @ D.T + Jc.T @ Jc, "contact-consistent actuation [D, J_cᵀ][D, J_cᵀ]ᵀ")
-        return D.T @ K.solve(tau1)
+    def _u1(self, state: RobotState, closures, activities) -> np.ndarray:
+        """The joint law's ``τ1`` on the actuators (:func:`gaussqp.stack.to_actuators`)."""
+        return to_actuators(self.joint_law.torque(state), self.robot, closures, activities)
 
     def matching_velocity(self, q, t: float = 0.0) -> np.ndarray:
         """The least-squares joint velocity that moves every hard task with its target and keeps
         the loop closures closed — a start "on the path" for a simulation."""
         q = self.robot.configuration(q)
         state = self.robot.update(q, np.zeros(self.robot.nv))
-        closures, _ = self._contacts(state, t)
+        closures, _, _ = self.contacts.equations(state, t)
         eqs = [e for e, h in zip((task.evaluate(state, t) for task in self.tasks), self._hard) if h and not e.on_forces]
         A = np.vstack([e.A for e in eqs] + [c.J for c in closures])
         rhs = np.concatenate([e.velocity_target for e in eqs] + [np.zeros(c.J.shape[0]) for c in closures])

@@ -15,8 +15,10 @@ from dataclasses import dataclass
 
 from .constraints import LoopClosure, SurfaceContact
 from .contacts import Contact
+import numpy as np
+
 from .errors import DefinitionError
-from .linalg import as_scalar
+from .linalg import SPDSolver, as_scalar
 from .robot import Robot
 
 
@@ -94,7 +96,41 @@ class ContactSet:
             out.append((contact, 1.0 if ramp is None else ramp.activity(t)))
         return out
 
+    def equations(self, state, t: float):
+        """The equalities active at ``t``: their closure equations (``J_c q̈ = γ``), their force rows
+        (cones and bounds scaled by each contact's activity) and the activities; records in
+        ``state`` where each one's force sits in the stacked ``f`` (``state.contact_slices``)."""
+        active = self.update(t)
+        n_forces = sum(item.size for item, _ in active)
+        offset = 0
+        for item, _ in active:
+            state.contact_slices[id(item)] = (offset, n_forces)
+            offset += item.size
+        state.n_forces = n_forces
+        closures = [item.equation(state) for item, _ in active]
+        rows = [item.force_rows(state.contact_slices[id(item)][0], n_forces, activity)
+                for item, activity in active if hasattr(item, "force_rows")]
+        return closures, rows, [activity for _, activity in active]
+
     @property
     def version(self) -> int:
         """Changes whenever the set of equalities changes (offsets into ``f`` move then)."""
         return self._version
+
+
+def to_actuators(tau: np.ndarray, robot: Robot, closures: list, activities: list[float]) -> np.ndarray:
+    """Generalised forces ``τ`` as actuator commands. With ``D = I``, ``τ``; without contacts,
+    ``D⁺ τ``; with contacts, the actuator part of the least-norm ``(u, λ)`` with
+    ``D u + J_cᵀ λ = τ``, each contact's rows scaled by its activity:
+    ``u = Dᵀ (D Dᵀ + Σ a_i² J_iᵀ J_i)⁻¹ τ``. The contact wrenches carry what the actuators cannot
+    (a floating base's weight), so gravity compensation maps to the static command that holds
+    the robot still (``q̈0 = 0`` at rest) — not to the actuated part of ``C + G`` alone, which lets
+    the robot fall; and a contact being removed hands its share back smoothly."""
+    if robot.fully_actuated:
+        return tau
+    if not closures:
+        return robot.D_pinv @ tau
+    Jc = np.vstack([a * c.J for c, a in zip(closures, activities)])
+    D = robot.D
+    K = SPDSolver(D @ D.T + Jc.T @ Jc, "contact-consistent actuation [D, J_cᵀ][D, J_cᵀ]ᵀ")
+    return D.T @ K.solve(tau)
