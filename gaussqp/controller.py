@@ -64,23 +64,33 @@ class Controller:
 
     Parameters
     ----------
-    robot: the controller's model of the robot (may be :meth:`Robot.perturbed`).
-    tasks: hard tasks (``weight=None``) are met exactly; soft ones add ``w ‖A q̈ − b‖²``.
+    robot: the controller's model of the robot (may be :meth:`Robot.perturbed`; a floating base).
+    tasks: hard tasks (no weight, no priority) are met exactly; soft ones add ``w ‖A q̈ − b‖²``;
+        tasks with ``priority=k`` form a strict hierarchy (:mod:`gaussqp.hierarchy`): level ``k``
+        is optimised among the optima of the levels above, the effort ``(u − u1)ᵀN(u − u1)`` last.
     metric: ``"M^-2"``, ``"M^-1"``, ``"I"``, ``"torque-limited"``, an SPD array or a callable.
     joint_law: ``u1`` as a :class:`JointLaw` (e.g. ``RestPosture() + GravityCompensation()``);
         ``None`` means ``u1 = 0`` (bare Theorem 1).
-    constraints: inequalities (:mod:`gaussqp.constraints`), e.g. ``[TorqueBounds()]``.
+    constraints: inequalities (:mod:`gaussqp.constraints`), e.g. ``[TorqueBounds()]``; hard,
+        or at a priority level (``TorqueBounds().at_level(k)``).
     solver: ``"auto"`` (closed form first; if it violates an inequality, the QP with
         ``qp_backend``, warm-started), ``"closed-form"`` (refuses inequalities), or a backend
         name (``"daqp"``, ``"quadprog"``, ``"proxqp"``, ``"osqp"``, ``"clarabel"`` through
         qpsolvers; ``"proxsuite"`` native and warm-started; ``"daqp-native"``), which always
-        solves the QP. ``qp_backend`` is the one ``"auto"`` falls back to.
+        solves the QP. ``qp_backend`` is the one ``"auto"`` falls back to. A prioritised stack
+        goes to DAQP's hierarchical solve for DAQP, to the per-level cascade for the others.
+        Every answer is checked (:func:`gaussqp.qp.rejection`); a failed one goes to a fallback
+        backend (quadprog; DAQP for quadprog).
     on_infeasible: ``"raise"`` an :class:`~gaussqp.InfeasibleProblemError` naming the
         conflicting tasks and bounds, or ``"relax"`` the hard tasks into soft ones of weight
-        :data:`~gaussqp.qp.RELAX_WEIGHT` and return the best bounded answer with its residuals.
-    contacts: surface contacts whose forces are unknowns of the problem
-        (:class:`~gaussqp.constraints.SurfaceContact`); with :class:`~gaussqp.tasks.ContactForceTask`
-        they give hybrid force/position control.
+        :data:`~gaussqp.qp.RELAX_WEIGHT` (into a first level of a prioritised stack) and return
+        the best bounded answer with its residuals.
+    contacts: contacts whose forces are unknowns of the problem: a foot flat on the ground
+        (:class:`~gaussqp.contacts.SoleContact`, in its wrench cone), a point in a friction
+        pyramid (:class:`~gaussqp.contacts.PointContact`), a hand on a wall
+        (:class:`~gaussqp.constraints.SurfaceContact`; with :class:`~gaussqp.tasks.ContactForceTask`,
+        hybrid force/position control). Made and broken at run time by :meth:`add_contact` and
+        :meth:`remove_contact`.
     force_frame: the frame whose measured contact force ``F_C`` (the force the robot exerts, world
         axes) is passed to :meth:`compute`: the dynamics become eq. (32),
         ``M q̈ = D u − h − Jᵀ F_C``, and impedance tasks read it.
@@ -92,7 +102,7 @@ class Controller:
     def __init__(self, robot: Robot, tasks: list[Task] | Task, metric: MetricLike = "M^-1",
                  joint_law: JointLaw | None = None, *, constraints: list[Constraint] | None = None,
                  solver: str = "auto", qp_backend: str = "daqp-native", on_infeasible: str = "raise",
-                 contacts: list[SurfaceContact] | None = None, force_frame: str | None = None,
+                 contacts: list[Contact | SurfaceContact] | None = None, force_frame: str | None = None,
                  exact: bool = False, rcond: float = RCOND) -> None:
         if not isinstance(robot, Robot):
             raise DefinitionError(f"robot must be a gaussqp.Robot (load_robot(...)), got {type(robot).__name__}")
