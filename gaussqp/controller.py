@@ -349,7 +349,7 @@ class Controller:
         """The tick's :class:`Command`, every field finite (else :class:`NonFiniteError` naming it)."""
         forces = _NO_FORCES if forces is None else forces
         for name, x in (("torques u", u), ("accelerations qdd", qdd), ("constraint forces", forces)):
-            if not all_finite(x):
+            if x.size and not all_finite(x):
                 raise NonFiniteError(f"controller produced non-finite {name} (path {path!r}) from finite inputs: "
                                      "the problem is numerically out of range (see docs/design.md, 'Envelope')")
         if not math.isfinite(sum(residuals.values())):

@@ -22,6 +22,9 @@ from .linalg import SPDSolver, as_scalar
 from .robot import Robot
 
 
+_NONE: tuple = ([], [], [])  # (never mutated by the callers)
+
+
 @dataclass
 class _Ramp:
     start: float  #: simulated time the ramp starts [s]
@@ -100,6 +103,8 @@ class ContactSet:
         """The equalities active at ``t``: their closure equations (``J_c q̈ = γ``), their force rows
         (cones and bounds scaled by each contact's activity) and the activities; records in
         ``state`` where each one's force sits in the stacked ``f`` (``state.contact_slices``)."""
+        if not self.closures and not self.contacts:  # an arm in free space: nothing to do per tick
+            return _NONE
         active = self.update(t)
         n_forces = sum(item.size for item, _ in active)
         offset = 0
