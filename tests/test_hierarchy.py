@@ -244,3 +244,23 @@ def test_inequalities_can_sit_at_a_level(panda):
                           bounds.G, bounds.lo - shrunk, bounds.hi + shrunk)
     assert not tighter.found or np.linalg.norm(tighter.z) > 0 and np.any(
         np.maximum(bounds.G @ tighter.z - bounds.hi, bounds.lo - bounds.G @ tighter.z) > shrunk + 1e-6)
+
+
+@settings(max_examples=40, deadline=None)
+@given(problem=random_hierarchy())
+def test_lower_levels_never_worsen_higher_ones_with_bounds(problem):
+    """Each level's residual is the same whether or not the levels below it are in the stack
+    (DAQP's hierarchy, with binding box bounds)."""
+    n, levels = problem
+    z_free, _ = hierarchy.closed_form(levels, None, None, n)
+    width = 0.5 * np.abs(z_free).max() + 0.05
+    G, lo, hi = np.eye(n), np.full(n, -width), np.full(n, width)
+    P = 2.0 * np.eye(n)
+    full = hierarchy.solve(solvers.backend("daqp-native"), P, None, None, G, lo, hi, levels)
+    assert full.found, full.status
+    for j in range(len(levels)):
+        head = hierarchy.solve(solvers.backend("daqp-native"), P, None, None, G, lo, hi, levels[:j + 1])
+        assert head.found, head.status
+        lv = levels[j]
+        r_full, r_head = np.linalg.norm(lv.C @ full.z - lv.e), np.linalg.norm(lv.C @ head.z - lv.e)
+        assert abs(r_full - r_head) <= 1e-6 * (1 + r_head), j
