@@ -40,6 +40,20 @@ def _spread_states(run, n_states: int) -> list[tuple[np.ndarray, np.ndarray, flo
     return [(run.q[i].copy(), run.v[i].copy(), float(run.t[i])) for i in idx]
 
 
+def _interleaved(states, repeats: int, stages) -> list[list[float]]:
+    """µs of each stage (callables of ``(q, v, t)``), run one after the other on every state,
+    ``repeats`` passes: machine noise hits every stage alike."""
+    clock = time.perf_counter_ns
+    times: list[list[float]] = [[] for _ in stages]
+    for _ in range(repeats):
+        for q, v, t in states:
+            for stage, out in zip(stages, times):
+                t0 = clock()
+                stage(q, v, t)
+                out.append((clock() - t0) / 1e3)
+    return times
+
+
 def _floor(model, data, q, v, frames, zero) -> None:
     """The Pinocchio floor of a tick: ``computeAllTerms``, frame placements, each frame's Jacobian
     and classical acceleration (``forwardKinematics`` at zero acceleration)."""
@@ -64,17 +78,8 @@ def bench_tick(n_states: int = 400, repeats: int = 5, period: float = 4.0) -> li
         run = run_figure_eight(robot, robot, metric, period, cycles=1.0)
         states = _spread_states(run, n_states)
         ctrl = figure_eight_controller(robot, metric, path)
-        tick, floor = [], []
-        clock = time.perf_counter_ns
-        for _ in range(repeats):
-            for q, v, t in states:
-                t0 = clock()
-                ctrl.compute(q, v, t)
-                t1 = clock()
-                _floor(model, data, q, v, (fid,), zero)
-                t2 = clock()
-                tick.append((t1 - t0) / 1e3)
-                floor.append((t2 - t1) / 1e3)
+        tick, floor = _interleaved(states, repeats, [ctrl.compute,
+                                                     lambda q, v, t: _floor(model, data, q, v, (fid,), zero)])
         sim = run_figure_eight(robot, robot, metric, 8.0, cycles=1.0)
         tick_med, floor_med = statistics.median(tick), statistics.median(floor)
         rows.append({"metric": metric, "tick_us_median": tick_med, "tick_us_p90": _percentile(tick, 90),
@@ -248,12 +253,7 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
     rows = []
     for variant, name in WHOLE_BODY.items():
         scenario = load_scenario(name)
-        failures = 0
-        try:
-            run = scenario.run()
-        except GaussQPError:
-            failures += 1
-            raise
+        run = scenario.run()  # a tick no backend answers raises and stops the benchmark: failures are 0 here
         ctrl, robot = scenario.controller, scenario.controller.robot
         com = run.task_position["com"] - run.task_target["com"]
         err = np.sum(com**2, axis=1)
@@ -263,23 +263,10 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
         model, data = robot.model, robot.model.createData()
         feet = [model.getFrameId(c.frame) for c in ctrl.contacts.contacts]
         zero = np.zeros(model.nv)
-        tick, floor, update, build = [], [], [], []
-        clock = time.perf_counter_ns
-        for _ in range(repeats):
-            for q, v, t in states:
-                t0 = clock()
-                ctrl.compute(q, v, t)
-                t1 = clock()
-                _floor(model, data, q, v, feet, zero)
-                t2 = clock()
-                robot.update(q, v)
-                t3 = clock()
-                problem = ctrl.problem(q, v, t)
-                t4 = clock()
-                tick.append((t1 - t0) / 1e3)
-                floor.append((t2 - t1) / 1e3)
-                update.append((t3 - t2) / 1e3)
-                build.append((t4 - t3) / 1e3)
+        tick, floor, update, build = _interleaved(states, repeats, [
+            ctrl.compute, lambda q, v, t: _floor(model, data, q, v, feet, zero),
+            lambda q, v, t: robot.update(q, v), ctrl.problem])
+        problem = ctrl.problem(*states[-1])
         n_eq = (0 if problem.E is None else problem.E.shape[0]) + sum(lv.C.shape[0] for lv in problem.levels or [])
         tick_med, floor_med = statistics.median(tick), statistics.median(floor)
         rows.append({
@@ -290,7 +277,7 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
             "com_rms_m": float(np.sqrt(err.mean())), "com_rms_second_half_m": float(np.sqrt(err[half:].mean())),
             "min_normal_force_n": min(s["min_normal_force_n"] for s in report["soles"].values()),
             "max_slip_m": max(s["max_slip_m"] for s in report["soles"].values()),
-            "fell": report["fell"], "qp_failures": failures,
+            "fell": report["fell"], "qp_failures": 0,
             "n_variables": int(problem.P.shape[0]), "n_equalities": int(n_eq),
             "n_inequalities": 0 if problem.G is None else int(problem.G.shape[0]),
             "levels": None if problem.levels is None else len(problem.levels) + 1,

@@ -85,6 +85,13 @@ def well_conditioned(levels) -> bool:
     return True
 
 
+def binding_box(n, levels):
+    """The effort Hessian and a box ``|z_i| ≤ w`` that cuts the unbounded optimum (w: half its largest entry)."""
+    z_free, _ = hierarchy.closed_form(levels, None, None, n)
+    width = 0.5 * np.abs(z_free).max() + 0.05
+    return 2.0 * np.eye(n), np.eye(n), np.full(n, -width), np.full(n, width)
+
+
 @settings(max_examples=40, deadline=None)
 @given(problem=random_hierarchy())
 def test_with_bounds_daqp_and_cascade_agree(problem):
@@ -93,10 +100,7 @@ def test_with_bounds_daqp_and_cascade_agree(problem):
     accuracy on such problems (BOUNDED_TOL: its kept slabs let a lower level gain ~1e-4 at a
     degenerate vertex of the box)."""
     n, levels = problem
-    z_free, _ = hierarchy.closed_form(levels, None, None, n)
-    width = 0.5 * np.abs(z_free).max() + 0.05
-    G, lo, hi = np.eye(n), np.full(n, -width), np.full(n, width)
-    P = 2.0 * np.eye(n)
+    P, G, lo, hi = binding_box(n, levels)
     res = hierarchy.solve(solvers.backend("daqp-native"), P, None, None, G, lo, hi, levels)
     casc = hierarchy.cascade(solvers.backend("quadprog"), P, None, None, G, lo, hi, levels)
     assert res.found, res.status
@@ -252,10 +256,7 @@ def test_lower_levels_never_worsen_higher_ones_with_bounds(problem):
     """Each level's residual is the same whether or not the levels below it are in the stack
     (DAQP's hierarchy, with binding box bounds)."""
     n, levels = problem
-    z_free, _ = hierarchy.closed_form(levels, None, None, n)
-    width = 0.5 * np.abs(z_free).max() + 0.05
-    G, lo, hi = np.eye(n), np.full(n, -width), np.full(n, width)
-    P = 2.0 * np.eye(n)
+    P, G, lo, hi = binding_box(n, levels)
     full = hierarchy.solve(solvers.backend("daqp-native"), P, None, None, G, lo, hi, levels)
     assert full.found, full.status
     for j in range(len(levels)):

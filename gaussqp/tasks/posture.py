@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..robot import Robot, RobotState
-from .base import Task, TaskEquation
+from .base import Task, TaskEquation, gain_matrix
 
 
 class PostureTask(Task):
@@ -20,13 +20,18 @@ class PostureTask(Task):
     def __init__(self, target=None, kp=10.0, kd=None, name: str = "posture", weight: float | None = None,
                  priority: int | None = None) -> None:
         super().__init__(name, 1, 0.0, 0.0, weight, priority)  # gains sized at bind time
+        for gain, what in ((kp, "kp"), (kd, "kd")):
+            if gain is not None and np.ndim(gain) == 0:
+                gain_matrix(gain, 1, f"task {name!r} {what}")  # refuse a bad scalar now, not at bind
         self._target, self._kp, self._kd = target, kp, kd
 
     def bind(self, robot: Robot) -> None:
         """Size the task on the robot's joints and check its target configuration."""
         first = 6 if robot.floating else 0
         self.dim = robot.nv - first
-        Task.__init__(self, self.name, self.dim, self._kp, self._kd, self.weight, self.priority)
+        self.Kp = gain_matrix(self._kp, self.dim, f"task {self.name!r} kp")
+        self.Kd = gain_matrix(2.0 * np.sqrt(np.diag(self.Kp)) if self._kd is None else self._kd, self.dim,
+                              f"task {self.name!r} kd")
         self.q_target = robot.q_rest.copy() if self._target is None else robot.configuration(
             self._target, f"task {self.name!r} target")
         self._first = first
