@@ -9,20 +9,20 @@ Solution (Theorem 3, eq. 12, written with a factor ``L Lᵀ = N⁻¹`` instead o
     u = u1 + L (A M⁻¹ D L)⁺ (b − A M⁻¹ (F + D u1))
 
 ``M⁻¹`` is applied through a Cholesky solve, the pseudo-inverse is an SVD with tolerance
-``rcond``; an inconsistent task (more rows than reachable directions, or a singular Jacobian)
+``rcond`` (both compiled, :mod:`gaussqp.kernels`); an inconsistent task (more rows than reachable directions, or a singular Jacobian)
 yields the least-squares task acceleration and its residual ``‖A q̈ − b‖``.
 """
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InfeasibleTaskError, ShapeError
-from .linalg import RCOND, SPDSolver, as_matrix, as_rcond, as_vector, pinv_solve, symmetrize
+from . import kernels
+from .errors import InfeasibleTaskError, NonFiniteError, ShapeError
+from .linalg import RCOND, SPDSolver, as_matrix, as_rcond, as_vector, symmetrize
 from .metrics import factor_of
 
 #: Residual ``‖A q̈ − b‖`` (relative to ``1 + ‖b‖``) above which a task counts as not met.
@@ -47,16 +47,7 @@ class Solution:
         return self.residual <= RESIDUAL_TOL * (1.0 + float(np.linalg.norm(b)))
 
 
-def _dl_norm2(D: np.ndarray | None, L: np.ndarray | None, n: int) -> float:
-    """``‖D L‖_F²`` (``None`` = identity), without forming ``D L`` when one factor is the identity."""
-    if D is None and L is None:
-        return float(n)
-    if D is None:
-        return float(np.sum(L * L))
-    if L is None:
-        return float(np.sum(D * D))
-    DL = D @ L
-    return float(np.sum(DL * DL))
+_IDENTITY = np.zeros((0, 0))  # the kernel's "None": an identity L or D
 
 
 def solve(
@@ -72,22 +63,17 @@ def solve(
     """Theorem 3 on pre-validated arrays: ``u = u1 + L (A M⁻¹ D L)⁺ (b − A M⁻¹ (F + D u1))``.
 
     ``L = None`` stands for ``L = I`` (``N = I``), ``D = None`` for ``D = I``, ``u1 = None``
-    for ``u1 = 0``. This is the kernel used on every control tick.
+    for ``u1 = 0``. This is the kernel used on every control tick: one compiled call
+    (:func:`gaussqp.kernels.theorem3`), its answer checked finite there; a non-finite one raises
+    :class:`~gaussqp.NonFiniteError`.
     """
-    AMinv = M_solver.solve(A.T).T  # A M⁻¹ via a Cholesky solve (M symmetric)
-    f = F if u1 is None else F + (u1 if D is None else D @ u1)
-    r = b - AMinv @ f
-    B = AMinv if D is None else AMinv @ D
-    if L is not None:
-        B = B @ L
-    # the size B would have without cancellation (Frobenius norms bound the spectral ones)
-    scale = math.sqrt(float(np.sum(AMinv * AMinv)) * (_dl_norm2(D, L, F.size)))
-    z, rank = pinv_solve(B, r, rcond, scale)
-    du = z if L is None else L @ z
-    u = du if u1 is None else u1 + du
-    qdd = M_solver.solve((u if D is None else D @ u) + F)
-    task_error = B @ z - r  # = A M⁻¹ (D u + F) − b
-    residual = math.sqrt(float(task_error @ task_error))
+    m = F.size if D is None else D.shape[1]
+    u, qdd, task_error, residual, rank, status = kernels.theorem3(
+        M_solver.lower(), F, A, b,
+        _IDENTITY if L is None else L, np.zeros(m) if u1 is None else u1, _IDENTITY if D is None else D, rcond)
+    if status != kernels.OK:
+        raise NonFiniteError("Theorem 3 produced a non-finite command from finite inputs: the problem is "
+                             "numerically out of range (see docs/design.md, 'Envelope')")
     return Solution(u=u, qdd=qdd, residual=residual, rank=rank, task_error=task_error)
 
 

@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import math
 
-import eigenpy
 import numpy as np
 from scipy.linalg import solve_triangular
 
-from .errors import DefinitionError, MetricError, NonFiniteError, ShapeError
+from . import kernels
+from .errors import DefinitionError, MetricError, NonFiniteError, ShapeError, SolverError
 
 #: Relative singular-value cut-off of :func:`pinv_solve`: singular values below
 #: ``RCOND * σ_max`` are treated as zero.
@@ -102,25 +102,32 @@ def spd_lower_factor(a: np.ndarray, name: str, tol: float = 1e-9) -> np.ndarray:
 
 
 class SPDSolver:
-    """Cholesky factorisation ``a = R Rᵀ`` of an SPD matrix (Eigen's LLT): the replacement of ``inv``."""
+    """Cholesky factorisation ``a = R Rᵀ`` of an SPD matrix (:func:`gaussqp.kernels.cholesky`):
+    the replacement of ``inv``. Only the lower triangle of ``a`` is read."""
 
-    __slots__ = ("_llt",)
+    __slots__ = ("_r",)
 
     def __init__(self, a: np.ndarray, name: str = "M") -> None:
         if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] == 0:
             raise ShapeError(f"{name} must be a non-empty square matrix, got shape {a.shape}")
-        self._llt = eigenpy.LLT(a)
-        if self._llt.info() != eigenpy.ComputationInfo.Success:
+        r, status = kernels.cholesky(_float(a))
+        if status != kernels.OK:
             raise MetricError(f"{name} is not positive definite")
+        self._r = r
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """``a⁻¹ rhs`` for a vector or matrix right-hand side (same shape as ``rhs``)."""
-        # eigenpy returns an n × 1 matrix solve as a 1-D array: restore the caller's shape
-        return self._llt.solve(rhs).reshape(rhs.shape)
+        if rhs.ndim == 1:
+            return kernels.cho_solve_vector(self._r, _float(rhs))
+        return kernels.cho_solve(self._r, _float(rhs))
 
     def lower(self) -> np.ndarray:
         """The lower factor ``R`` (``a = R Rᵀ``)."""
-        return self._llt.matrixL()
+        return self._r
+
+
+def _float(a: np.ndarray) -> np.ndarray:
+    return a if a.dtype == np.float64 else a.astype(np.float64)
 
 
 def clearly_definite(a: np.ndarray, pivot_rcond: float = 1e-6, floor: float = 0.0) -> "SPDSolver | None":
@@ -129,48 +136,45 @@ def clearly_definite(a: np.ndarray, pivot_rcond: float = 1e-6, floor: float = 0.
     above ``floor`` (an absolute scale: noise is not definite) — else
     None (the caller then takes its rank-revealing path, an SVD). A cheap screen for the common,
     well-posed case (independent contact rows), never a rank decision on its own."""
-    llt = eigenpy.LLT(a)
-    if llt.info() != eigenpy.ComputationInfo.Success:
+    r, status = kernels.cholesky(_float(a))
+    if status != kernels.OK:
         return None
-    pivots = np.diag(llt.matrixL())
+    pivots = np.diag(r)
     if pivots.min() ** 2 < max(pivot_rcond * float(np.max(np.diag(a))), floor):
         return None
     solver = SPDSolver.__new__(SPDSolver)
-    solver._llt = llt
+    solver._r = r
     return solver
-
-
-_SVD_OPTIONS = int(eigenpy.DecompositionOptions.ComputeThinU) | int(eigenpy.DecompositionOptions.ComputeThinV)
 
 
 def pinv_solve(a: np.ndarray, rhs: np.ndarray, rcond: float = RCOND, scale: float | None = None) -> tuple[np.ndarray, int]:
     """Minimum-norm least-squares solution ``a⁺ rhs`` and the numerical rank of ``a``.
 
-    An SVD (Eigen's column-pivoting Jacobi SVD); singular values ``<= rcond · σ_max`` are
-    discarded, so a task at a kinematic singularity gets the least-squares answer instead of
-    an exploding one. An empty ``a`` (no rows or no columns) has rank 0 and the answer 0 — it
-    never reaches Eigen, whose SVD of an empty matrix crashes the process.
+    An SVD (one-sided Jacobi, :func:`gaussqp.kernels.pinv_solve`); singular values
+    ``<= rcond · σ_max`` are discarded, so a task at a kinematic singularity gets the
+    least-squares answer instead of an exploding one. An empty ``a`` (no rows or no columns)
+    has rank 0 and the answer 0.
 
     ``scale`` (optional) is the size ``a`` would have without cancellation — e.g.
     ``‖A M⁻¹‖ ‖D L‖`` for Theorem 3's ``A M⁻¹ D L`` — and the cut-off is then
     ``rcond · max(σ_max, scale)``: a product that is zero in exact arithmetic (a floating base's
     centre of mass, which no actuator can accelerate without contacts) and only rounding noise
     in floating point has rank 0, not full rank relative to its own noise.
+
+    Raises :class:`NonFiniteError` for a non-finite ``a`` and :class:`SolverError` if the SVD
+    does not converge.
     """
-    if a.ndim != 2 or rhs.shape[0] != a.shape[0]:
+    if a.ndim != 2 or rhs.shape[0] != a.shape[0] or rhs.ndim not in (1, 2):
         raise ShapeError(f"pinv_solve: {a.shape} matrix against a right-hand side of shape {rhs.shape}")
-    if a.size == 0:
-        return np.zeros((a.shape[1], *rhs.shape[1:])), 0
-    svd = eigenpy.ColPivHhJacobiSVD(a, _SVD_OPTIONS)
-    if scale is not None:
-        top = float(svd.singularValues()[0]) if min(a.shape) else 0.0
-        if top <= rcond * scale:
-            return np.zeros((a.shape[1], *rhs.shape[1:])), 0
-        svd.setThreshold(max(rcond, rcond * scale / top))
-    else:
-        svd.setThreshold(rcond)
-    # eigenpy returns a one-column answer as a matrix: give back a vector for a vector rhs
-    return svd.solve(rhs).reshape(a.shape[1], *rhs.shape[1:]), svd.rank()
+    vector = rhs.ndim == 1
+    out, rank, status = kernels.pinv_solve(_float(a), _float(rhs.reshape(-1, 1) if vector else rhs), rcond,
+                                           -1.0 if scale is None else float(scale))
+    if status == kernels.NOT_FINITE:
+        raise NonFiniteError(f"pinv_solve: the {a.shape[0]} × {a.shape[1]} matrix has non-finite entries")
+    if status != kernels.OK:
+        raise SolverError(f"pinv_solve: the SVD of a {a.shape[0]} × {a.shape[1]} matrix did not converge "
+                          f"in {kernels.MAX_SWEEPS} Jacobi sweeps")
+    return (out[:, 0] if vector else out), rank
 
 
 def lower_inverse_transpose_apply(r: np.ndarray, x: np.ndarray) -> np.ndarray:

@@ -1,0 +1,288 @@
+"""The compiled arithmetic of a control tick (numba, cached): Cholesky, its solves, a one-sided
+Jacobi SVD for the rank-revealing pseudo-inverse, Theorem 3, and the task attractor.
+
+These are *the* implementations — :class:`gaussqp.linalg.SPDSolver`, :func:`gaussqp.linalg.pinv_solve`,
+:func:`gaussqp.closed_form.solve` and :meth:`gaussqp.tasks.Task.attractor` call them — not a fast
+copy beside a reference one. Each kernel works on validated, C-contiguous float64 arrays (the
+callers check shapes and types in Python first) and reports failure through a status code, never
+by raising inside compiled code; the callers turn a status into a :class:`~gaussqp.GaussQPError`.
+
+Compilation is eager (explicit signatures) and cached on disk (``cache=True``): the first import
+after an install compiles (measured in ``docs/performance.md``), every later one loads the cache.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+_EPS = 2.220446049250313e-16
+#: Sweeps of the one-sided Jacobi SVD before it gives up (it converges quadratically; 6–10 is usual).
+MAX_SWEEPS = 60
+
+#: Status codes returned by the kernels.
+OK, NOT_PD, NOT_FINITE, NO_CONVERGENCE = 0, 1, 2, 3
+
+_opts = dict(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+
+
+@nb.njit("Tuple((f8[:, ::1], i8))(f8[:, :])", **_opts)
+def cholesky(a):  # pragma: no cover - compiled
+    """Lower factor ``R`` of ``a = R Rᵀ`` (``a`` symmetric; only its lower triangle is read).
+
+    Status ``NOT_PD`` at the first non-positive (or non-finite) pivot."""
+    n = a.shape[0]
+    r = np.zeros((n, n))
+    for j in range(n):
+        s = a[j, j]
+        for k in range(j):
+            s -= r[j, k] * r[j, k]
+        if not s > 0.0 or not math.isfinite(s):
+            return r, NOT_PD
+        d = math.sqrt(s)
+        r[j, j] = d
+        for i in range(j + 1, n):
+            s = a[i, j]
+            for k in range(j):
+                s -= r[i, k] * r[j, k]
+            r[i, j] = s / d
+    return r, OK
+
+
+@nb.njit("f8[:, ::1](f8[:, ::1], f8[:, :])", **_opts)
+def cho_solve(r, rhs):  # pragma: no cover - compiled
+    """``(R Rᵀ)⁻¹ rhs`` by a forward then a backward substitution (``rhs``: ``n × p``), row by row
+    so that the inner loop runs along a row of the answer."""
+    n, p = rhs.shape
+    x = np.empty((n, p))
+    for i in range(n):
+        for c in range(p):
+            x[i, c] = rhs[i, c]
+        for k in range(i):
+            rik = r[i, k]
+            for c in range(p):
+                x[i, c] -= rik * x[k, c]
+        d = 1.0 / r[i, i]
+        for c in range(p):
+            x[i, c] *= d
+    for i in range(n - 1, -1, -1):
+        for k in range(i + 1, n):
+            rki = r[k, i]
+            for c in range(p):
+                x[i, c] -= rki * x[k, c]
+        d = 1.0 / r[i, i]
+        for c in range(p):
+            x[i, c] *= d
+    return x
+
+
+@nb.njit("f8[::1](f8[:, ::1], f8[:])", **_opts)
+def cho_solve_vector(r, rhs):  # pragma: no cover - compiled
+    """``(R Rᵀ)⁻¹ rhs`` for a vector."""
+    n = rhs.shape[0]
+    x = np.empty(n)
+    for i in range(n):
+        s = rhs[i]
+        for k in range(i):
+            s -= r[i, k] * x[k]
+        x[i] = s / r[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= r[k, i] * x[k]
+        x[i] = s / r[i, i]
+    return x
+
+
+@nb.njit(**_opts)
+def _jacobi(x, v):  # pragma: no cover - compiled
+    """One-sided (Hestenes) Jacobi: rotate the columns of ``x`` (``p × s``) until they are
+    mutually orthogonal, accumulating the rotations in ``v`` (``s × s``, starts as ``I``).
+    Afterwards ``x_in V = W`` with orthogonal columns, ``σ_i = ‖W[:, i]‖``. The most accurate
+    SVD there is for small dense matrices (Demmel & Veselić 1992): relative accuracy in every σ_i.
+    Returns whether it converged within :data:`MAX_SWEEPS`."""
+    p, s = x.shape
+    for _ in range(MAX_SWEEPS):
+        rotated = False
+        for i in range(s - 1):
+            for j in range(i + 1, s):
+                alpha = 0.0
+                beta = 0.0
+                gamma = 0.0
+                for k in range(p):
+                    alpha += x[k, i] * x[k, i]
+                    beta += x[k, j] * x[k, j]
+                    gamma += x[k, i] * x[k, j]
+                if gamma == 0.0 or abs(gamma) <= _EPS * math.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = (1.0 if zeta >= 0.0 else -1.0) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                c = 1.0 / math.sqrt(1.0 + t * t)
+                sn = c * t
+                for k in range(p):
+                    xi = x[k, i]
+                    xj = x[k, j]
+                    x[k, i] = c * xi - sn * xj
+                    x[k, j] = sn * xi + c * xj
+                for k in range(s):
+                    vi = v[k, i]
+                    vj = v[k, j]
+                    v[k, i] = c * vi - sn * vj
+                    v[k, j] = sn * vi + c * vj
+        if not rotated:
+            return True
+    return False
+
+
+@nb.njit("Tuple((f8[:, ::1], i8, i8))(f8[:, :], f8[:, :], f8, f8)", **_opts)
+def pinv_solve(a, rhs, rcond, scale):  # pragma: no cover - compiled
+    """``a⁺ rhs`` (minimum-norm least squares, ``rhs``: ``k × p``), the numerical rank, a status.
+
+    Singular values ``σ_i <= max(rcond · σ_max, rcond · scale)`` count as zero (``scale < 0``:
+    no scale, the cut-off is ``rcond · σ_max``); ``σ_max <= rcond · scale`` means rank 0.
+    The SVD is a one-sided Jacobi on the smaller dimension's columns."""
+    k, m = a.shape
+    p = rhs.shape[1]
+    out = np.zeros((m, p))
+    if k == 0 or m == 0:
+        return out, 0, OK
+    wide = k <= m
+    x = np.ascontiguousarray(a.T) if wide else a.copy()  # orthogonalise min(k, m) columns
+    s = x.shape[1]
+    v = np.eye(s)
+    if not _jacobi(x, v):
+        return out, 0, NO_CONVERGENCE
+    sig2 = np.empty(s)
+    top2 = 0.0
+    for i in range(s):
+        acc = 0.0
+        for j in range(x.shape[0]):
+            acc += x[j, i] * x[j, i]
+        sig2[i] = acc
+        if acc > top2:
+            top2 = acc
+    if not math.isfinite(top2):
+        return out, 0, NOT_FINITE
+    top = math.sqrt(top2)
+    cut = rcond * top
+    if scale >= 0.0:
+        if top <= rcond * scale:
+            return out, 0, OK
+        cut = max(cut, rcond * scale)
+    rank = 0
+    for i in range(s):
+        sig = math.sqrt(sig2[i])
+        if not sig > cut:
+            continue
+        rank += 1
+        inv = 1.0 / sig2[i]
+        # wide: a = V Wᵀ, a⁺ = W Σ⁻² Vᵀ;  tall: a = W Vᵀ, a⁺ = V Σ⁻² Wᵀ
+        for c in range(p):
+            if wide:
+                proj = 0.0
+                for j in range(k):
+                    proj += v[j, i] * rhs[j, c]
+                proj *= inv
+                for j in range(m):
+                    out[j, c] += x[j, i] * proj
+            else:
+                proj = 0.0
+                for j in range(k):
+                    proj += x[j, i] * rhs[j, c]
+                proj *= inv
+                for j in range(m):
+                    out[j, c] += v[j, i] * proj
+    return out, rank, OK
+
+
+@nb.njit(**_opts)
+def _matmul(a, b):  # pragma: no cover - compiled
+    """``a b`` by loops: for the tick's small matrices cheaper than a BLAS call."""
+    n, k = a.shape
+    p = b.shape[1]
+    out = np.zeros((n, p))
+    for i in range(n):
+        for j in range(k):
+            aij = a[i, j]
+            if aij != 0.0:
+                for c in range(p):
+                    out[i, c] += aij * b[j, c]
+    return out
+
+
+@nb.njit(**_opts)
+def _matvec(a, x):  # pragma: no cover - compiled
+    n, k = a.shape
+    out = np.zeros(n)
+    for i in range(n):
+        acc = 0.0
+        for j in range(k):
+            acc += a[i, j] * x[j]
+        out[i] = acc
+    return out
+
+
+@nb.njit(**_opts)
+def _norm2(a):  # pragma: no cover - compiled
+    acc = 0.0
+    for x in a.flat:
+        acc += x * x
+    return acc
+
+
+@nb.njit("Tuple((f8[::1], f8[::1], f8[::1], f8, i8, i8))"
+         "(f8[:, ::1], f8[:], f8[:, :], f8[:], f8[:, :], f8[:], f8[:, :], f8)", **_opts)
+def theorem3(r, F, A, b, L, u1, D, rcond):  # pragma: no cover - compiled
+    """Theorem 3 (eq. 12, with eq. 19's ``D`` and a factor ``L Lᵀ = N⁻¹``)::
+
+        u = u1 + L (A M⁻¹ D L)⁺ (b − A M⁻¹ (F + D u1))
+
+    ``r``: the lower Cholesky factor of ``M``; an empty (0 × 0) ``L`` or ``D`` stands for the
+    identity. Returns ``u``, ``q̈ = M⁻¹ (D u + F)``, the task error ``A q̈ − b``, its norm, the
+    rank of ``A M⁻¹ D L`` and a status (``NOT_FINITE`` if any output is not finite).
+    The pseudo-inverse's cut-off is relative to ``max(σ_max, ‖A M⁻¹‖_F ‖D L‖_F)`` — the size the
+    product would have without cancellation (:func:`pinv_solve`)."""
+    n = F.shape[0]
+    k = A.shape[0]
+    has_d = D.shape[0] > 0
+    has_l = L.shape[0] > 0
+    amt = cho_solve(r, A.T)  # (A M⁻¹)ᵀ = M⁻¹ Aᵀ, n × k (M symmetric)
+    f = F + (_matvec(D, u1) if has_d else u1)
+    res = np.empty((k, 1))  # b − A M⁻¹ f
+    for i in range(k):
+        acc = b[i]
+        for j in range(n):
+            acc -= amt[j, i] * f[j]
+        res[i, 0] = acc
+    B = amt.T.copy()
+    if has_d:
+        B = _matmul(B, D)
+    if has_l:
+        B = _matmul(B, L)
+    if has_d and has_l:
+        dl2 = _norm2(_matmul(D, L))
+    elif has_d:
+        dl2 = _norm2(D)
+    elif has_l:
+        dl2 = _norm2(L)
+    else:
+        dl2 = float(n)
+    z2, rank, status = pinv_solve(B, res, rcond, math.sqrt(_norm2(amt) * dl2))
+    z = z2[:, 0].copy()
+    u = u1 + (_matvec(L, z) if has_l else z)
+    qdd = cho_solve_vector(r, (_matvec(D, u) if has_d else u) + F)
+    err = _matvec(B, z) - res[:, 0]
+    residual = math.sqrt(_norm2(err))
+    if status == OK and not (math.isfinite(residual) and math.isfinite(np.sum(u)) and math.isfinite(np.sum(qdd))):
+        status = NOT_FINITE
+    return u, qdd, err, residual, rank, status
+
+
+@nb.njit("Tuple((f8[::1], f8[::1]))(f8[::1], f8[::1], f8[::1], f8[:, ::1], f8[:, ::1], f8[::1], f8[::1])", **_opts)
+def attractor(acc, vel, error, Kp, Kd, velocity, drift):  # pragma: no cover - compiled
+    """Eq. (9) minus the drift: ``b = ẍ_d + K_D (ẋ_d − ẋ) + K_P e − J̇ q̇`` and ``ẋ_d − ẋ``."""
+    dv = vel - velocity
+    return acc + Kd @ dv + Kp @ error - drift, dv
