@@ -3,8 +3,9 @@
 ``tick``: for each metric, the figure-eight controller of the evaluation is timed on states
 visited by a real closed-loop run; in the same loop, interleaved state by state, the Pinocchio
 floor on the same states — ``computeAllTerms`` + ``updateFramePlacements`` + the hand's frame
-Jacobian + ``J̇q̇`` (``forwardKinematics`` at zero acceleration and the classical acceleration)
-— so that machine noise hits both alike. Reported: median and p90 µs, and their ratio; plus
+Jacobian + its ``J̇q̇`` (the classical acceleration ``computeAllTerms`` leaves at ``q̈ = 0``) —
+so that machine noise hits both alike. The floor is the fewest Pinocchio calls that yield the
+tick's quantities (``M``, ``C + G``, ``J``, ``J̇q̇``); it has no second kinematics pass. Reported: median and p90 µs, and their ratio; plus
 the whole figure-eight simulation's real-time factor.
 """
 
@@ -54,14 +55,13 @@ def _interleaved(states, repeats: int, stages) -> list[list[float]]:
     return times
 
 
-def _floor(model, data, q, v, frames, zero) -> None:
+def _floor(model, data, q, v, frames) -> None:
     """The Pinocchio floor of a tick: ``computeAllTerms``, frame placements, each frame's Jacobian
-    and classical acceleration (``forwardKinematics`` at zero acceleration)."""
+    and classical acceleration at ``q̈ = 0`` (left in ``data`` by ``computeAllTerms``)."""
     pin.computeAllTerms(model, data, q, v)
     pin.updateFramePlacements(model, data)
     for fid in frames:
         pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
-    pin.forwardKinematics(model, data, q, v, zero)
     for fid in frames:
         pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
 
@@ -71,7 +71,6 @@ def bench_tick(n_states: int = 400, repeats: int = 5, period: float = 4.0) -> li
     robot = load_robot("panda", armature=ARMATURE)
     model, data = robot.model, robot.model.createData()
     fid = model.getFrameId(HAND)
-    zero = np.zeros(model.nv)
     path = hand_path(robot, period)
     rows = []
     for metric in METRICS:
@@ -79,7 +78,7 @@ def bench_tick(n_states: int = 400, repeats: int = 5, period: float = 4.0) -> li
         states = _spread_states(run, n_states)
         ctrl = figure_eight_controller(robot, metric, path)
         tick, floor = _interleaved(states, repeats, [ctrl.compute,
-                                                     lambda q, v, t: _floor(model, data, q, v, (fid,), zero)])
+                                                     lambda q, v, t: _floor(model, data, q, v, (fid,))])
         sim = run_figure_eight(robot, robot, metric, 8.0, cycles=1.0)
         tick_med, floor_med = statistics.median(tick), statistics.median(floor)
         rows.append({"metric": metric, "tick_us_median": tick_med, "tick_us_p90": _percentile(tick, 90),
@@ -246,7 +245,7 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
     tick timed on ``n_states`` states of that run, interleaved state by state with its parts
     (model update, problem build, solve = tick − build) and with the Pinocchio floor on the same
     state — ``computeAllTerms`` plus, for each sole, its frame Jacobian and classical
-    acceleration (``forwardKinematics`` at zero acceleration)."""
+    acceleration at ``q̈ = 0``."""
     from .scenario import load_scenario
     from .sim import contact_report
 
@@ -262,9 +261,8 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
         states = _spread_states(run, n_states)
         model, data = robot.model, robot.model.createData()
         feet = [model.getFrameId(c.frame) for c in ctrl.contacts.contacts]
-        zero = np.zeros(model.nv)
         tick, floor, update, build = _interleaved(states, repeats, [
-            ctrl.compute, lambda q, v, t: _floor(model, data, q, v, feet, zero),
+            ctrl.compute, lambda q, v, t: _floor(model, data, q, v, feet),
             lambda q, v, t: robot.update(q, v), ctrl.problem])
         problem = ctrl.problem(*states[-1])
         n_eq = (0 if problem.E is None else problem.E.shape[0]) + sum(lv.C.shape[0] for lv in problem.levels or [])

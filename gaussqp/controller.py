@@ -188,9 +188,6 @@ class Controller:
             if self._force_fid is not None:
                 state.tau_ext = robot.frame_jacobian(self._force_fid)[:3].T @ state.external_force
         eqs = [task.evaluate(state, t) for task in self.tasks]
-        for task, e in zip(self.tasks, eqs):
-            if not all_finite(e.b):
-                raise NonFiniteError(describe_nonfinite(task, t))
         u1 = None if self.joint_law is None else self._u1(state, closures, activities)
         L = self.metric.factor(state)
         rows = [con.rows(state) for con in self.constraints] + force_rows
@@ -199,12 +196,18 @@ class Controller:
         if self._theorem3 and not self._bound_active:
             A = eqs[0].A if len(eqs) == 1 else np.vstack([e.A for e in eqs])
             b = eqs[0].b if len(eqs) == 1 else np.concatenate([e.b for e in eqs])
-            sol = theorem3(state.M_solver, state.F, A, b, L, u1, self._D, self.rcond)
+            try:  # the kernel checks its answer finite: a NaN anywhere upstream surfaces here
+                sol = theorem3(state.M_solver, state.F, A, b, L, u1, self._D, self.rcond)
+            except NonFiniteError:
+                self._check_inputs(eqs, u1, t)
+                raise
             if not rows or qpmod.satisfies(rows, sol.qdd, sol.u):
-                residuals = self._split_residual(sol.task_error, eqs)
+                residuals = ({self.tasks[0].name: sol.residual} if len(eqs) == 1
+                             else self._split_residual(sol.task_error, eqs))
                 self._check_exact(eqs, residuals, sol.rank, t)
-                return self._command(sol.u, sol.qdd, residuals, eqs, sol.rank, start, "closed-form")
+                return Command(sol.u, sol.qdd, residuals, eqs, sol.rank, time.perf_counter() - start)
             return self._solve_qp(state, eqs, L, u1, rows, closures, t, start, closed_form_tried=True)
+        self._check_inputs(eqs, u1, t)
         return self._solve_qp(state, eqs, L, u1, rows, closures, t, start)
 
     def problem(self, q, v, t: float) -> qpmod.CondensedQP:
@@ -344,6 +347,14 @@ class Controller:
         raise InfeasibleProblemError(f"at t = {t:g}: {message}", violations, "; ".join(notes), problem)
 
     # -- helpers -------------------------------------------------------------------------------
+    def _check_inputs(self, eqs: list[TaskEquation], u1: np.ndarray | None, t: float) -> None:
+        """:class:`NonFiniteError` naming the task whose ``b``, or the joint law whose ``u1``, is not finite."""
+        for task, e in zip(self.tasks, eqs):
+            if not all_finite(e.b):
+                raise NonFiniteError(describe_nonfinite(task, t))
+        if u1 is not None and not all_finite(u1):
+            raise NonFiniteError(f"joint law {self.joint_law!r} produced a non-finite u1 at t = {t:g}")
+
     def _command(self, u, qdd, residuals, eqs, rank, start, path, iterations=None, relaxed=False,
                  forces=None) -> Command:
         """The tick's :class:`Command`, every field finite (else :class:`NonFiniteError` naming it)."""

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from . import kernels
 from .linalg import as_scalar, as_vector
 from .robot import Robot, RobotState
 
@@ -52,7 +53,7 @@ class GravityCompensation(JointLaw):
     With a measured contact force it also compensates ``Jᵀ F_C`` (the corrected eqs. 35–38)."""
 
     def torque(self, state: RobotState) -> np.ndarray:
-        return -state.F
+        return state.h if state.tau_ext is None else state.h + state.tau_ext
 
     def __repr__(self) -> str:
         return "GravityCompensation()"
@@ -75,8 +76,7 @@ class RestPosture(JointLaw):
         self._model = robot.model
 
     def torque(self, state: RobotState) -> np.ndarray:
-        err = pin.difference(self._model, state.q, self.q_rest)
-        return state.M @ (self.kp * err - self.kd * state.v)
+        return kernels.inertia_pd(state.M, pin.difference(self._model, state.q, self.q_rest), state.v, self.kp, self.kd)
 
     def __repr__(self) -> str:
         return f"RestPosture(kp={self.kp}, kd={self.kd})"

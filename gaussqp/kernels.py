@@ -281,8 +281,65 @@ def theorem3(r, F, A, b, L, u1, D, rcond):  # pragma: no cover - compiled
     return u, qdd, err, residual, rank, status
 
 
-@nb.njit("Tuple((f8[::1], f8[::1]))(f8[::1], f8[::1], f8[::1], f8[:, ::1], f8[:, ::1], f8[::1], f8[::1])", **_opts)
+@nb.njit("f8[::1](f8[:], f8[:], f8[:], f8[:, :], f8[:, :], f8[:], f8[:])", **_opts)
 def attractor(acc, vel, error, Kp, Kd, velocity, drift):  # pragma: no cover - compiled
-    """Eq. (9) minus the drift: ``b = ẍ_d + K_D (ẋ_d − ẋ) + K_P e − J̇ q̇`` and ``ẋ_d − ẋ``."""
-    dv = vel - velocity
-    return acc + Kd @ dv + Kp @ error - drift, dv
+    """Eq. (9) minus the drift: ``b = ẍ_d + K_D (ẋ_d − ẋ) + K_P e − J̇ q̇``."""
+    k = acc.shape[0]
+    b = np.empty(k)
+    for i in range(k):
+        acc_i = acc[i] - drift[i]
+        for j in range(k):
+            acc_i += Kd[i, j] * (vel[j] - velocity[j]) + Kp[i, j] * error[j]
+        b[i] = acc_i
+    return b
+
+
+@nb.njit("f8[:, ::1](f8, f8, f8[:], f8[:, :])", **_opts)
+def figure_eight(t, w, center, basis):  # pragma: no cover - compiled
+    """Rows: position, velocity, acceleration of ``c + sin(2ωt) h + sin(ωt) v`` (``basis`` rows
+    ``h`` and ``v``: the half-width and half-height axes)."""
+    s1, c1, s2, c2 = math.sin(w * t), math.cos(w * t), math.sin(2 * w * t), math.cos(2 * w * t)
+    coef = ((s2, s1), (2 * w * c2, w * c1), (-4 * w * w * s2, -w * w * s1))
+    out = np.empty((3, center.shape[0]))
+    for r in range(3):
+        a, b = coef[r]
+        for i in range(center.shape[0]):
+            out[r, i] = a * basis[0, i] + b * basis[1, i] + (center[i] if r == 0 else 0.0)
+    return out
+
+
+@nb.njit("f8[::1](f8[:, :], f8[:], f8[:], f8, f8)", **_opts)
+def inertia_pd(M, error, v, kp, kd):  # pragma: no cover - compiled
+    """``M (k_P e − k_D q̇)``: a joint-space PD shaped by the inertia (the evaluation's ``u0``)."""
+    n = v.shape[0]
+    out = np.zeros(n)
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += M[i, j] * (kp * error[j] - kd * v[j])
+        out[i] = acc
+    return out
+
+
+@nb.njit("Tuple((f8[::1], f8[::1]))(f8, f8[:], f8[:], f8[:], f8[:], f8[:], f8[:], f8[:], f8[:])", **_opts)
+def rk4_combine(h, v1, v2, v3, v4, a1, a2, a3, a4):  # pragma: no cover - compiled
+    """The classical Runge–Kutta step's weighted sums: ``Δq = h/6 (v1 + 2v2 + 2v3 + v4)`` (a
+    tangent vector, integrated on the configuration manifold by the caller) and
+    ``v⁺ = v1 + h/6 (a1 + 2a2 + 2a3 + a4)``."""
+    n = v1.shape[0]
+    dq = np.empty(n)
+    v_next = np.empty(n)
+    w = h / 6.0
+    for i in range(n):
+        dq[i] = w * (v1[i] + 2.0 * (v2[i] + v3[i]) + v4[i])
+        v_next[i] = v1[i] + w * (a1[i] + 2.0 * (a2[i] + a3[i]) + a4[i])
+    return dq, v_next
+
+
+@nb.njit("b1(f8[:])", **_opts)
+def finite(x):  # pragma: no cover - compiled
+    """Whether every entry is finite (no overflow, no warning, stops at the first NaN or inf)."""
+    for value in x:
+        if not math.isfinite(value):
+            return False
+    return True

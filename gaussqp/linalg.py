@@ -68,8 +68,10 @@ def as_matrix(x, shape: tuple[int | None, int | None], name: str) -> np.ndarray:
 
 
 def all_finite(x: np.ndarray) -> bool:
-    """Whether every entry is finite: one dot product on the hot path, the full check only on doubt."""
-    return math.isfinite(float(x.ravel() @ x.ravel())) or bool(np.isfinite(x).all())
+    """Whether every entry is finite: one compiled pass for float arrays (no overflow warning)."""
+    if x.dtype == np.float64:
+        return kernels.finite(x if x.ndim == 1 else x.ravel())
+    return bool(np.isfinite(x).all())
 
 
 def as_vector(x, size: int | None, name: str) -> np.ndarray:

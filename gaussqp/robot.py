@@ -288,7 +288,9 @@ class Robot:
         (``v = None``: at rest).
 
         Uses one ``computeAllTerms`` pass; frame Jacobians and ``J̇q̇`` are then read from
-        :meth:`frame_jacobian` and :meth:`frame_drift` at the cost of a lookup.
+        :meth:`frame_jacobian` and :meth:`frame_drift` at the cost of a lookup (its recursive
+        Newton–Euler pass leaves every body's spatial acceleration at ``q̈ = 0`` in ``data.a``:
+        no second kinematics pass is needed for the drifts).
         """
         model, data = self.model, self.data
         if v is None:
@@ -298,8 +300,7 @@ class Robot:
         # Pinocchio 4.1 fills M whole and exactly symmetric; older releases only the upper
         # triangle, which is then mirrored (decided once per model, see _crba_fills_lower_triangle).
         M = np.triu(data.M) + np.triu(data.M, 1).T if self._mirror_M else data.M.copy()
-        self._drift_ready = False
-        self._q, self._v = q, v
+        self._com_drift = None
         return RobotState(q=q, v=v, M=M, h=data.nle.copy(), M_solver=SPDSolver(M, f"M of {self.name}"), robot=self)
 
     def frame_placement(self, fid: int) -> pin.SE3:
@@ -312,14 +313,7 @@ class Robot:
 
     def frame_drift(self, fid: int) -> np.ndarray:
         """``J̇ q̇`` of frame ``fid`` (6, world-aligned): its classical acceleration at ``q̈ = 0``."""
-        self._zero_acceleration_kinematics()
         return pin.getFrameClassicalAcceleration(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED).vector
-
-    def _zero_acceleration_kinematics(self) -> None:
-        if not self._drift_ready:
-            pin.forwardKinematics(self.model, self.data, self._q, self._v, np.zeros(self.nv))
-            self._com_drift = None
-            self._drift_ready = True
 
     def com(self) -> np.ndarray:
         """Centre of mass (world, m) at the last :meth:`update`."""
@@ -331,7 +325,6 @@ class Robot:
 
     def com_drift(self) -> np.ndarray:
         """``J̇_com q̇``: the centre of mass's acceleration at ``q̈ = 0``."""
-        self._zero_acceleration_kinematics()
         if self._com_drift is None:
             pin.centerOfMass(self.model, self.data, pin.KinematicLevel.ACCELERATION, False)
             self._com_drift = self.data.acom[0].copy()

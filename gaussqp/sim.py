@@ -24,9 +24,10 @@ from typing import Callable
 import numpy as np
 import pinocchio as pin
 
+from . import kernels
 from .controller import Controller
 from .errors import DefinitionError, GaussQPError, NonFiniteError, ScenarioError, ShapeError
-from .linalg import as_scalar, as_vector
+from .linalg import all_finite, as_scalar, as_vector
 from .robot import Robot
 
 INTEGRATORS = ("euler", "rk4")
@@ -266,16 +267,18 @@ def _step_euler(plant: _Plant, q, v, tau, h):
 
 
 def _step_rk4(plant: _Plant, q, v, tau, h):
-    model = plant.model
+    """The classical Runge–Kutta step on ``(q, v)``, each stage's configuration reached by
+    ``pinocchio.integrate`` (the manifold's exponential) from ``q``."""
+    model, half = plant.model, 0.5 * h
     a1 = plant.acceleration(q, v, tau)
-    v2 = v + 0.5 * h * a1
-    a2 = plant.acceleration(pin.integrate(model, q, 0.5 * h * v), v2, tau)
-    v3 = v + 0.5 * h * a2
-    a3 = plant.acceleration(pin.integrate(model, q, 0.5 * h * v2), v3, tau)
+    v2 = v + half * a1
+    a2 = plant.acceleration(pin.integrate(model, q, half * v), v2, tau)
+    v3 = v + half * a2
+    a3 = plant.acceleration(pin.integrate(model, q, half * v2), v3, tau)
     v4 = v + h * a3
     a4 = plant.acceleration(pin.integrate(model, q, h * v3), v4, tau)
-    dq = h / 6.0 * (v + 2 * v2 + 2 * v3 + v4)
-    return pin.integrate(model, q, dq), v + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+    dq, v_next = kernels.rk4_combine(h, v, v2, v3, v4, a1, a2, a3, a4)
+    return pin.integrate(model, q, dq), v_next
 
 
 def simulate(
@@ -401,7 +404,7 @@ def simulate(
             log_f[k] = dynamics.forces()
             if touching:
                 sensed = -log_f[k, -3:]  # the surface pushes the hand with f; the hand pushes with −f
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+        if not (all_finite(q) and all_finite(v)):
             exc = NonFiniteError(f"plant state became non-finite at t = {t + control_dt:g} s "
                                  f"({controller!r}); the closed loop is unstable")
             exc.t = t + control_dt

@@ -5,12 +5,12 @@ They feed the attractor of eq. (9): ``ẍ = ẍ_d + K_D (ẋ_d − ẋ) + K_P (x
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
+from . import kernels
 from .errors import ShapeError
 from .linalg import as_scalar, as_vector
 
@@ -114,11 +114,8 @@ class FigureEight(Trajectory):
         self.omega = 2.0 * np.pi / self.period
 
     def __call__(self, t: float) -> Sample:
-        w = self.omega
-        s1, c1, s2, c2 = math.sin(w * t), math.cos(w * t), math.sin(2 * w * t), math.cos(2 * w * t)
-        coef = np.array([[s2, s1], [2 * w * c2, w * c1], [-4 * w * w * s2, -w * w * s1]])
-        pos, vel, acc = coef @ self._basis  # one product for position, velocity, acceleration
-        return Sample(self.center + pos, vel, acc)
+        pos, vel, acc = kernels.figure_eight(t, self.omega, self.center, self._basis)
+        return Sample(pos, vel, acc)
 
 
 def figure_eight(center, period: float, half_width: float = 0.1, half_height: float = 0.15,

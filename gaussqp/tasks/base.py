@@ -7,7 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import DefinitionError, NonFiniteError, ShapeError
-from ..linalg import as_real, as_scalar
+from .. import kernels
+from ..linalg import as_real, as_scalar, as_vector
 from ..robot import Robot, RobotState
 from ..trajectories import Constant, Sample, Trajectory
 
@@ -87,10 +88,20 @@ class Task:
         self.priority = None if priority is None else int(priority)
         self.Kp = gain_matrix(kp, dim, f"task {name!r} kp")
         self.Kd = gain_matrix(2.0 * np.sqrt(np.diag(self.Kp)) if kd is None else kd, dim, f"task {name!r} kd")
+        self._no_drift = np.zeros(dim)
 
-    def attractor(self, sample: Sample, error: np.ndarray, velocity: np.ndarray) -> np.ndarray:
-        """``ẍ_d + K_D (ẋ_d − ẋ) + K_P e`` (eq. 9 with e = x_d − x)."""
-        return sample.acc + self.Kd @ (sample.vel - velocity) + self.Kp @ error
+    def attractor(self, sample: Sample, error: np.ndarray, velocity: np.ndarray,
+                  drift: np.ndarray | None = None) -> np.ndarray:
+        """The task's ``b``: ``ẍ_d + K_D (ẋ_d − ẋ) + K_P e − J̇ q̇`` (eq. 9 with ``e = x_d − x``, and
+        eq. 28's drift; ``drift=None``: none) — one compiled call (:func:`gaussqp.kernels.attractor`)."""
+        drift = self._no_drift if drift is None else drift
+        try:
+            return kernels.attractor(sample.acc, sample.vel, error, self.Kp, self.Kd, velocity, drift)
+        except TypeError:  # not float64 vectors (a user trajectory's lists or integers): convert, once
+            vectors = [as_vector(x, self.dim, f"task {self.name!r}: {what}") for what, x in
+                       (("target acceleration", sample.acc), ("target velocity", sample.vel), ("error", error),
+                        ("velocity", velocity), ("drift", drift))]
+            return kernels.attractor(*vectors[:3], self.Kp, self.Kd, *vectors[3:])
 
     @property
     def hard(self) -> bool:

@@ -31,5 +31,5 @@ class CoMTask(Task):
         J = robot.com_jacobian()[rows]
         c = robot.com()[rows]
         error = s.pos - c
-        b = self.attractor(s, error, J @ state.v) - robot.com_drift()[rows]
+        b = self.attractor(s, error, J @ state.v, robot.com_drift()[rows])
         return TaskEquation(J, b, c.copy(), s.pos, error, s.vel)

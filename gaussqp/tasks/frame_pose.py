@@ -41,7 +41,7 @@ class FramePoseTask(Task):
         R_d = self.rotation
         error = np.concatenate([s.pos - placement.translation, rotation_error(R_d, placement.rotation)])
         sample6 = Sample(np.zeros(6), np.concatenate([s.vel, np.zeros(3)]), np.concatenate([s.acc, np.zeros(3)]))
-        b = self.attractor(sample6, error, J @ state.v) - robot.frame_drift(fid)
+        b = self.attractor(sample6, error, J @ state.v, robot.frame_drift(fid))
         pose = np.concatenate([placement.translation, pin.log3(placement.rotation)])
         target = np.concatenate([s.pos, pin.log3(R_d)])
         return TaskEquation(J, b, pose, target, error, sample6.vel)

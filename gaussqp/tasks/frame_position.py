@@ -37,5 +37,5 @@ class FramePositionTask(Task):
         J = robot.frame_jacobian(fid)[rows]
         x = robot.frame_placement(fid).translation[rows]
         error = sample.pos - x
-        b = self.attractor(sample, error, J @ state.v) - robot.frame_drift(fid)[rows]
+        b = self.attractor(sample, error, J @ state.v, robot.frame_drift(fid)[rows])
         return TaskEquation(J, b, x.copy(), sample.pos, error, sample.vel)

@@ -1,0 +1,113 @@
+"""The compiled kernels against independent references (LAPACK through numpy, finite differences)."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gaussqp import Controller, GravityCompensation, NonFiniteError, kernels, load_robot
+from gaussqp.joint_laws import JointLaw
+from gaussqp.linalg import SPDSolver, pinv_solve
+from gaussqp.tasks import FramePositionTask
+
+
+def _lapack_pinv_solve(a, rhs, rcond):
+    u, s, vt = np.linalg.svd(a, full_matrices=False)
+    keep = s > rcond * s[0]
+    return (vt[keep].T / s[keep]) @ (u[:, keep].T @ rhs), int(keep.sum())
+
+
+@settings(max_examples=60, deadline=None)
+@given(k=st.integers(1, 9), m=st.integers(1, 9), deficient=st.integers(0, 3), seed=st.integers(0, 2**31))
+def test_jacobi_pseudo_inverse_matches_lapack_on_wide_tall_and_rank_deficient_matrices(k, m, deficient, seed):
+    rng = np.random.default_rng(seed)
+    r = max(1, min(k, m) - deficient)
+    a = rng.standard_normal((k, r)) @ rng.standard_normal((r, m)) * 10.0 ** rng.uniform(-3, 3)
+    rhs = rng.standard_normal((k, 2))
+    z, rank = pinv_solve(a, rhs, 1e-10)
+    ref, ref_rank = _lapack_pinv_solve(a, rhs, 1e-10)
+    assert rank == ref_rank == r
+    # the minimum-norm least-squares answer: the same to rounding relative to its size
+    assert np.allclose(z, ref, rtol=0, atol=1e-9 * (1 + np.abs(ref).max()))
+
+
+def test_pseudo_inverse_cut_off_is_relative_and_scale_makes_noise_rank_zero():
+    a = np.diag([1.0, 1e-9, 1e-11])
+    assert pinv_solve(a, np.ones(3), 1e-10)[1] == 2  # 1e-11 is below 1e-10 · σ_max, 1e-9 is not
+    noise = np.full((2, 3), 1e-17)
+    assert pinv_solve(noise, np.ones(2), 1e-10)[1] == 1  # full rank relative to its own size…
+    z, rank = pinv_solve(noise, np.ones(2), 1e-10, scale=1.0)  # …but noise relative to the product's size
+    assert rank == 0 and not z.any()
+    assert pinv_solve(np.zeros((0, 3)), np.zeros(0), 1e-10)[1] == 0
+
+
+def test_pseudo_inverse_of_a_non_finite_matrix_is_an_error_not_nan():
+    with pytest.raises(NonFiniteError):
+        pinv_solve(np.array([[1.0, np.inf]]), np.ones(1), 1e-10)
+
+
+def test_cholesky_matches_lapack_and_refuses_indefinite():
+    rng = np.random.default_rng(3)
+    x = rng.standard_normal((38, 38))
+    a = x @ x.T + 1e-3 * np.eye(38)
+    r, status = kernels.cholesky(a)
+    assert status == kernels.OK
+    assert np.allclose(r, np.linalg.cholesky(a), rtol=0, atol=1e-12 * np.abs(a).max())
+    rhs = rng.standard_normal((38, 5))
+    assert np.allclose(SPDSolver(a).solve(rhs), np.linalg.solve(a, rhs), rtol=1e-8, atol=1e-10)
+    assert np.allclose(SPDSolver(a).solve(rhs[:, 0]), np.linalg.solve(a, rhs[:, 0]), rtol=1e-8, atol=1e-10)
+    assert kernels.cholesky(np.diag([1.0, -1e-12]))[1] == kernels.NOT_PD
+    assert kernels.cholesky(np.diag([1.0, np.nan]))[1] == kernels.NOT_PD
+
+
+def test_rk4_sums_are_the_classical_weights():
+    rng = np.random.default_rng(0)
+    v = [rng.standard_normal(4) for _ in range(4)]
+    a = [rng.standard_normal(4) for _ in range(4)]
+    dq, vn = kernels.rk4_combine(0.01, *v, *a)
+    assert np.allclose(dq, 0.01 / 6 * (v[0] + 2 * v[1] + 2 * v[2] + v[3]), rtol=1e-15, atol=1e-18)
+    assert np.allclose(vn, v[0] + 0.01 / 6 * (a[0] + 2 * a[1] + 2 * a[2] + a[3]), rtol=1e-15, atol=1e-18)
+
+
+@pytest.mark.parametrize("name", ["panda", "talos"])
+def test_drift_after_update_is_the_zero_acceleration_pass(name):
+    """``Robot.update``'s single ``computeAllTerms`` leaves ``J̇ q̇`` at ``q̈ = 0`` for every frame:
+    the same numbers as an explicit ``forwardKinematics(q, v, 0)``, and the finite difference of
+    ``J(q(t)) q̇``, linear and angular rows."""
+    robot = load_robot(name)
+    rng = np.random.default_rng(5)
+    q = robot.q_rest.copy()
+    v = rng.standard_normal(robot.nv)
+    robot.update(q, v)
+    frames = [f for f in range(robot.model.nframes) if robot.model.frames[f].parentJoint > 1][::7]
+    ours = [robot.frame_drift(f).copy() for f in frames]
+    model, data = robot.model, robot.model.createData()
+    pin.forwardKinematics(model, data, q, v, np.zeros(robot.nv))
+    for f, d in zip(frames, ours):
+        assert np.array_equal(d, pin.getFrameClassicalAcceleration(model, data, f, pin.LOCAL_WORLD_ALIGNED).vector)
+    eps = 1e-6
+    for f, d in zip(frames, ours):
+        def jv(s):
+            qs = pin.integrate(model, q, s * v)
+            pin.computeJointJacobians(model, data, qs)
+            pin.updateFramePlacements(model, data)
+            return pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED) @ v
+        # classical acceleration of the origin: d/dt (J q̇) at q̈ = 0 (linear rows include ω × v terms
+        # of the world-aligned frame exactly as the finite difference does)
+        fd = (jv(eps) - jv(-eps)) / (2 * eps)
+        assert np.allclose(d, fd, rtol=0, atol=1e-6 * (1 + np.abs(fd).max()))
+
+
+class _BrokenLaw(JointLaw):
+    def torque(self, state):
+        return np.full(state.v.size, np.nan)
+
+
+def test_nan_from_a_joint_law_is_named_on_the_closed_form_path():
+    robot = load_robot("panda")
+    ctrl = Controller(robot, [FramePositionTask("panda_hand", [0.4, 0.0, 0.5])], "M^-1", _BrokenLaw())
+    with pytest.raises(NonFiniteError, match="joint law"):
+        ctrl.compute(robot.q_rest, np.zeros(robot.nv), 0.0)
+    ok = Controller(robot, [FramePositionTask("panda_hand", [0.4, 0.0, 0.5])], "M^-1", GravityCompensation())
+    assert np.all(np.isfinite(ok.compute(robot.q_rest, np.zeros(robot.nv), 0.0).u))
