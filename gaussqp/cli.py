@@ -1,5 +1,6 @@
-"""The ``gaussqp`` command line: ``reproduce`` (the paper's evaluation, Example 1), ``run`` (a scenario
-file), ``view`` (Meshcat scenes) and ``bench`` (tick cost, QP backends)."""
+"""The ``gaussqp`` command line: ``reproduce`` (the paper's evaluation, Example 1, Table 1 over seeds),
+``run`` (a scenario file), ``sweep`` (a scenario over varied keys and seeds, on Dask), ``view``
+(Meshcat scenes) and ``bench`` (tick cost, QP backends, whole-body, the sweep's overhead)."""
 
 from __future__ import annotations
 
@@ -23,6 +24,8 @@ def _write_json(path: str | None, payload) -> None:
 def _reproduce(args: argparse.Namespace) -> int:
     from . import evaluation
 
+    if args.seeds is not None:
+        return _study(args)
     if args.case == "example1":
         rows = evaluation.example1(duration=3.0 if args.quick else 10.0)
         print("Example 1: two prismatic links, task x = q1 + q2; internal coordinate s = (q1 - q2)/2")
@@ -56,12 +59,58 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _study(args: argparse.Namespace) -> int:
+    """``reproduce --seeds N``: Table 1 as distributions over model-error seeds (on the sweep)."""
+    import time
+
+    from . import sweep
+
+    if args.case != "table1":
+        raise ScenarioError("--seeds applies to table1 (the model error's seed), not to example1")
+    specs = sweep.study_plan(args.seeds)
+    start = time.perf_counter()
+    results = sweep.run_specs(specs, args.store, args.workers, args.scheduler, progress=not args.no_progress)
+    wall = time.perf_counter() - start
+    table = sweep.study_table(specs, results)
+    print(sweep.format_study(table))
+    print(f"{len(specs)} runs in {args.store} ({wall:.0f} s wall for the runs not stored before)")
+    if args.plot:
+        print(f"wrote {sweep.plot(specs, results, args.plot, title='Table 1 over model-error seeds: hand RMS')}")
+    _write_json(args.json, {"table": table, "runs": len(specs), "wall_s": wall, "store": str(args.store)})
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    import time
+
+    from . import sweep
+
+    sets = [sweep.parse_set(s) for s in args.set or []]
+    specs = sweep.plan(args.scenario, sets, args.seeds)
+    print(f"sweep {specs[0].scenario}: {len(specs)} runs "
+          f"({' × '.join(f'{len(v)} {k}' for k, v in sets) or 'one configuration'}"
+          f"{f' × {args.seeds} seeds' if args.seeds else ''}), store {args.store}: "
+          f"{sweep.stored(specs, args.store)} stored already", flush=True)
+    start = time.perf_counter()
+    results = sweep.run_specs(specs, args.store, args.workers, args.scheduler, progress=not args.no_progress)
+    summary = sweep.summarise(specs, results)
+    print(sweep.format_summary(summary))
+    print(f"{time.perf_counter() - start:.1f} s wall")
+    if args.plot:
+        print(f"wrote {sweep.plot(specs, results, args.plot, args.plot_metric)}")
+    _write_json(args.json, summary)
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from . import bench
 
     if args.what == "tick":
         rows = bench.bench_tick(n_states=args.states, repeats=args.repeats)
         print(bench.format_tick(rows))
+    elif args.what == "sweep":
+        rows = bench.bench_sweep(repeats=args.repeats)
+        print(bench.format_sweep(rows))
     elif args.what == "whole-body":
         rows = bench.bench_whole_body(n_states=min(args.states, 200), repeats=args.repeats)
         print(bench.format_whole_body(rows))
@@ -170,6 +219,14 @@ def _count(text: str) -> int:
     return value
 
 
+def _cluster_options(parser: argparse.ArgumentParser, store: str) -> None:
+    parser.add_argument("--store", default=store, metavar="PATH", help="SQLite file of the runs (resumes from it)")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_count, metavar="K", help="worker processes of a local Dask cluster "
+                       "(default: one per core)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -190,7 +247,32 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     rep.add_argument("--no-progress", action="store_true",
                      help="no progress bars (they are off anyway when stderr is not a terminal)")
+    rep.add_argument("--seeds", type=_count, metavar="N",
+                     help="table1 over N model-error seeds (3 metrics x 2 cycles x N runs on Dask, "
+                     "tasks/table1.toml): distributions, the paper's ordering's frequency, paired tests")
+    _cluster_options(rep, "reproduce.sqlite")
+    rep.add_argument("--plot", metavar="PNG", help="with --seeds: box plot of the RMS per metric and cycle")
     rep.set_defaults(func=_reproduce)
+    swp = sub.add_parser("sweep", formatter_class=fmt, help="run a scenario over varied keys and seeds, on Dask",
+                         description="The Cartesian product of every --set KEY=V1,V2,... (any scenario key: "
+                         "controller.metric, tasks.NAME.kp, tasks.NAME.target.period, robot.perturbed.mass, "
+                         "simulation.duration, controller.solver, ...) and of --seeds N model-perturbation seeds "
+                         "(robot.perturbed.seed = 0..N-1). Every value is checked by the scenario loader before "
+                         "anything runs. Runs go to a Dask LocalCluster (--workers) or an existing scheduler; each "
+                         "result is written to the SQLite store as it finishes, so the same command resumes an "
+                         "interrupted sweep. Prints mean, std, median and 95%% intervals per combination and "
+                         "paired comparisons (Wilcoxon signed-rank) on the same seeds.")
+    swp.add_argument("scenario", help="a .toml file, or the name of a shipped scenario (gaussqp run --list)")
+    swp.add_argument("--set", action="append", metavar="KEY=V1,V2", help="a key and its values (repeatable)")
+    swp.add_argument("--seeds", type=_count, metavar="N", help="vary the model-error seed over 0..N-1")
+    _cluster_options(swp, "sweep.sqlite")
+    swp.add_argument("--json", metavar="PATH", help="write the summary as JSON")
+    swp.add_argument("--no-progress", action="store_true",
+                     help="no progress (a bar on a terminal, else a line per 10 %% of the runs)")
+    swp.add_argument("--plot", metavar="PNG", help="box plot of --plot-metric per combination")
+    swp.add_argument("--plot-metric", default="rms_m", choices=["rms_m", "max_error_m", "max_torque_ratio",
+                                                                "qp_share", "wall_s"], help="metric of the box plot")
+    swp.set_defaults(func=_sweep)
     run = sub.add_parser("run", formatter_class=fmt, help="simulate a scenario file (tasks/*.toml)",
                          description="Simulate a declarative scenario: a .toml path, or a shipped scenario by name "
                          "(gaussqp run --list). Prints each task's RMS error and the torque range.")
@@ -221,10 +303,12 @@ def build_parser() -> argparse.ArgumentParser:
                          "states, and the simulation's real-time factor. solvers: every QP backend, auto and the "
                          "closed form on three problems (µs per tick, QP share, iterations, accuracy, failures). "
                          "whole-body: the Talos CoM-sway scenario, weighted and with strict priorities: µs per "
-                         "tick and its parts against the Pinocchio floor, QP size, CoM RMS, min normal force.")
-    ben.add_argument("what", choices=["tick", "solvers", "whole-body"],
+                         "tick and its parts against the Pinocchio floor, QP size, CoM RMS, min normal force. sweep: "
+                         "12 simulations in a plain loop and on Dask with 1 and 2 workers.")
+    ben.add_argument("what", choices=["tick", "solvers", "whole-body", "sweep"],
                      help="tick = control-tick cost; solvers = QP backends; whole-body = Talos CoM sway, "
-                     "weighted and strict priorities")
+                     "weighted and strict priorities; sweep = the sweep's per-run overhead against a plain "
+                     "loop, and its speed-up from 1 to 2 workers")
     ben.add_argument("--plot", metavar="PNG", help="solvers: also write a bar chart")
     ben.add_argument("--json", metavar="PATH", help="write the rows as JSON")
     ben.add_argument("--states", type=_count, default=400, help="states sampled from a closed-loop run")

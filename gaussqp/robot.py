@@ -363,6 +363,7 @@ class Robot:
         other.model = pin.Model(self.model)
         other.data = other.model.createData()
         other._frame_ids = dict(self._frame_ids)
+        other.q_rest = self.q_rest.copy()
         other.loop_closures = list(self.loop_closures)
         other.frictional_contacts = list(self.frictional_contacts)
         return other
@@ -395,7 +396,18 @@ def _crba_fills_lower_triangle(model: pin.Model) -> bool:
     return bool(np.array_equal(M, M.T))
 
 
+#: example-robot-data robots already parsed in this process (parsing a URDF with its meshes takes
+#: ~1 s): :func:`load_robot` hands out independent copies.
+_ERD_LOADED: dict[str, Robot] = {}
+
+
 def _load_erd(name: str) -> Robot:
+    if name not in _ERD_LOADED:
+        _ERD_LOADED[name] = _parse_erd(name)
+    return _ERD_LOADED[name].copy()
+
+
+def _parse_erd(name: str) -> Robot:
     import example_robot_data
 
     frame, locked = _ERD_ROBOTS.get(name, (None, ()))

@@ -325,14 +325,12 @@ def resolve(name: str | Path) -> Path:
                         + f" (shipped: {sorted(shipped)})")
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read a scenario file (or a shipped one by name, :func:`resolve`) into a :class:`Scenario`.
-
-    Every value is checked for its type, size and range; errors name the file, section and key.
-    """
+def read_scenario(path: str | Path) -> tuple[Path, dict]:
+    """The scenario file (or a shipped one by name, :func:`resolve`) and its TOML tables, unchecked
+    beyond TOML itself (:func:`scenario_from_data` checks them)."""
     path = resolve(path)
     try:
-        data = tomllib.loads(path.read_bytes().decode("utf-8"))
+        return path, tomllib.loads(path.read_bytes().decode("utf-8"))
     except UnicodeDecodeError as exc:
         raise ScenarioError(f"{path}: not UTF-8 text ({exc})") from None
     except tomllib.TOMLDecodeError as exc:
@@ -341,6 +339,19 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ScenarioError(f"{path}: nested too deeply to be a scenario") from None
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot be read ({exc})") from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a scenario file (or a shipped one by name, :func:`resolve`) into a :class:`Scenario`.
+
+    Every value is checked for its type, size and range; errors name the file, section and key.
+    """
+    return scenario_from_data(*read_scenario(path))
+
+
+def scenario_from_data(path: Path, data: dict) -> Scenario:
+    """A :class:`Scenario` from the tables of a file (``path`` names it in messages) — e.g. a file's
+    tables with some values replaced (:mod:`gaussqp.sweep`). Checked as :func:`load_scenario` does."""
     unknown = sorted(set(data) - SECTIONS)
     if unknown:
         raise ScenarioError(f"{path}: unknown section(s) {unknown}; expected {sorted(SECTIONS)}")

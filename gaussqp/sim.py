@@ -366,6 +366,7 @@ def simulate(
     from_commands = sq == 0 and sv == 0 and same_kinematics(controller.robot, body)
     sensed = None  # contact force F_C the robot exerts (last closure = the environment), one tick old
     logged: list = []
+    qp_ticks = 0  # ticks whose command came from a QP backend, not the closed form
     start = time.perf_counter()
     pending = sorted(events or [], key=lambda ev: ev[0])
     for k in ticks:
@@ -383,6 +384,7 @@ def simulate(
             exc.t = t  # when, in simulated time, the controller gave up
             raise
         u = cmd.u
+        qp_ticks += cmd.path != "closed-form"
         log_t[k], log_q[k], log_v[k], log_u[k] = t, q, v, u
         if from_commands:
             logged.append(cmd.equations)
@@ -417,7 +419,7 @@ def simulate(
         pos, tgt = _task_logs(controller, body, log_t, log_q[:, :nq_c], log_v[:, :nv_c])
     meta = {"robot": plant.name, "controller_model": controller.robot.name, "metric": controller.metric.name,
             "duration": duration, "dt": dt, "control_dt": control_dt, "integrator": integrator,
-            "sensor_noise": list(sensor_noise), "seed": seed,
+            "sensor_noise": list(sensor_noise), "seed": seed, "qp_share": qp_ticks / n_ticks,
             "task_units": {task.name: task.unit for task in controller.tasks}}
     return SimulationResult(log_t, log_q, log_v, log_u, pos, tgt, wall, meta, log_f, log_gap)
 
