@@ -7,6 +7,7 @@ robotic systems* (2005): ``u = u1 + L (A M⁻¹ D L)⁺ (b − A M⁻¹ (F + D u
 from .closed_form import Solution, TaskResidualWarning, closed_form
 from .constraints import JointLimits, LinearInequality, LoopClosure, SurfaceContact, TorqueBounds
 from .controller import Command, Controller
+from .environment import Floor, Surface, Table
 from .errors import (
     DefinitionError,
     GaussQPError,
@@ -20,7 +21,6 @@ from .errors import (
     UnknownFrameError,
     UnknownRobotError,
 )
-from .environment import Floor, Surface, Table
 from .joint_laws import GravityCompensation, JointLaw, RestPosture, paper_joint_law
 from .metrics import Metric, as_metric, torque_limited
 from .robot import Robot, RobotState, load_robot
@@ -36,7 +36,8 @@ __all__ = [
     "Controller", "Command",
     "TorqueBounds", "JointLimits", "LinearInequality", "LoopClosure", "SurfaceContact", "Surface", "Table", "Floor",
     "InfeasibleProblemError", "load_scenario",
-    "GaussQPError", "DefinitionError", "SolverError", "InfeasibleTaskError", "MetricError", "NonFiniteError", "ScenarioError", "ShapeError",
+    "GaussQPError", "DefinitionError", "SolverError", "InfeasibleTaskError", "MetricError", "NonFiniteError",
+    "ScenarioError", "ShapeError",
     "UnknownFrameError", "UnknownRobotError",
     "JointLaw", "GravityCompensation", "RestPosture", "paper_joint_law",
     "Metric", "as_metric", "torque_limited",

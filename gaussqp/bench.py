@@ -5,7 +5,8 @@ visited by a real closed-loop run; in the same loop, interleaved state by state,
 floor on the same states — ``computeAllTerms`` + ``updateFramePlacements`` + the hand's frame
 Jacobian + its ``J̇q̇`` (the classical acceleration ``computeAllTerms`` leaves at ``q̈ = 0``) —
 so that machine noise hits both alike. The floor is the fewest Pinocchio calls that yield the
-tick's quantities (``M``, ``C + G``, ``J``, ``J̇q̇``); it has no second kinematics pass. Reported: median and p90 µs, and their ratio; plus
+tick's quantities (``M``, ``C + G``, ``J``, ``J̇q̇``); it has no second kinematics pass.
+Reported: median and p90 µs, and their ratio; plus
 the whole figure-eight simulation's real-time factor.
 """
 
@@ -13,8 +14,8 @@ from __future__ import annotations
 
 import statistics
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -22,8 +23,7 @@ import pinocchio as pin
 from .constraints import TorqueBounds
 from .controller import Controller
 from .errors import GaussQPError
-from .evaluation import (ARMATURE, HAND, METRICS, figure_eight_controller, hand_path, run_figure_eight,
-                         start_on_path)
+from .evaluation import ARMATURE, HAND, METRICS, figure_eight_controller, hand_path, run_figure_eight, start_on_path
 from .joint_laws import GravityCompensation
 from .robot import Robot, load_robot
 from .sim import simulate
@@ -262,8 +262,8 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
         model, data = robot.model, robot.model.createData()
         feet = [model.getFrameId(c.frame) for c in ctrl.contacts.contacts]
         tick, floor, update, build = _interleaved(states, repeats, [
-            ctrl.compute, lambda q, v, t: _floor(model, data, q, v, feet),
-            lambda q, v, t: robot.update(q, v), ctrl.problem])
+            ctrl.compute, lambda q, v, t, model=model, data=data, feet=feet: _floor(model, data, q, v, feet),
+            lambda q, v, t, robot=robot: robot.update(q, v), ctrl.problem])
         problem = ctrl.problem(*states[-1])
         n_eq = (0 if problem.E is None else problem.E.shape[0]) + sum(lv.C.shape[0] for lv in problem.levels or [])
         tick_med, floor_med = statistics.median(tick), statistics.median(floor)

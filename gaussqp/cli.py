@@ -29,10 +29,12 @@ def _reproduce(args: argparse.Namespace) -> int:
     if args.case == "example1":
         rows = evaluation.example1(duration=3.0 if args.quick else 10.0)
         print("Example 1: two prismatic links, task x = q1 + q2; internal coordinate s = (q1 - q2)/2")
-        print(f"{'target':<13} {'start':<22} {'N':<5} {'law':<20} {'s final [m]':>12} {'max |s|':>9} {'ṡ final':>9} {'task RMS [m]':>13}")
+        print(f"{'target':<13} {'start':<22} {'N':<5} {'law':<20} {'s final [m]':>12} {'max |s|':>9} {'ṡ final':>9} "
+              f"{'task RMS [m]':>13}")
         for r in rows:
             print(f"{r['target']:<13} {r['start']:<22} {r['metric']:<5} {r['law']:<20} "
-                  f"{r['internal_final_m']:>12.4g} {r['internal_max_abs_m']:>9.3g} {r['internal_velocity_final']:>9.3g} {r['task_rms_m']:>13.3g}")
+                  f"{r['internal_final_m']:>12.4g} {r['internal_max_abs_m']:>9.3g} {r['internal_velocity_final']:>9.3g} "
+                  f"{r['task_rms_m']:>13.3g}")
         _write_json(args.json, rows)
         return 0
     runs = evaluation.reproduce(quick=args.quick, progress=not args.no_progress)

@@ -9,7 +9,8 @@ Solution (Theorem 3, eq. 12, written with a factor ``L Lᵀ = N⁻¹`` instead o
     u = u1 + L (A M⁻¹ D L)⁺ (b − A M⁻¹ (F + D u1))
 
 ``M⁻¹`` is applied through a Cholesky solve, the pseudo-inverse is an SVD with tolerance
-``rcond`` (both compiled, :mod:`gaussqp.kernels`); an inconsistent task (more rows than reachable directions, or a singular Jacobian)
+``rcond`` (both compiled, :mod:`gaussqp.kernels`); an inconsistent task (more rows than reachable
+directions, or a singular Jacobian)
 yields the least-squares task acceleration and its residual ``‖A q̈ − b‖``.
 """
 

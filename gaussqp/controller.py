@@ -14,7 +14,14 @@ from .closed_form import RESIDUAL_TOL
 from .closed_form import solve as theorem3
 from .constraints import Constraint, Rows, SurfaceContact
 from .contacts import Contact
-from .errors import DefinitionError, InfeasibleProblemError, InfeasibleTaskError, NonFiniteError, ScenarioError, SolverError
+from .errors import (
+    DefinitionError,
+    InfeasibleProblemError,
+    InfeasibleTaskError,
+    NonFiniteError,
+    ScenarioError,
+    SolverError,
+)
 from .joint_laws import JointLaw
 from .linalg import RCOND, all_finite, as_rcond, as_scalar, as_vector
 from .metrics import MetricLike, as_metric

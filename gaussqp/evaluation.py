@@ -165,7 +165,8 @@ def example1(duration: float = 10.0) -> list[dict]:
     """The paper's Example 1: two parallel prismatic links, task ``x = q1 + q2`` (``A = [1, 1]``).
 
     Bare Theorem 1 (``u1 = 0``) against Theorem 3 with a joint-space PD ``u1 = M(K_P0(q_rest − q)
-    − K_D0 q̇)`` to ``q_rest = (0.25, 0.25)`` (on the task, internal coordinate 0), for ``N = I`` and ``N = M⁻¹``, from three starts: the paper's (on the task, at
+    − K_D0 q̇)`` to ``q_rest = (0.25, 0.25)`` (on the task, internal coordinate 0), for ``N = I`` and
+    ``N = M⁻¹``, from three starts: the paper's (on the task, at
     rest), with an internal velocity along ``(1, −1)``, and tracking a moving target. Reports the
     internal coordinate ``s = (q1 − q2)/2`` (its final value and largest excursion) and the task RMS.
     """

@@ -6,24 +6,29 @@ with ``u1 = D⁺ τ1`` (identity for a fully actuated arm). Laws add up with ``+
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
+
 import numpy as np
 import pinocchio as pin
 
 from . import kernels
-from .linalg import as_scalar, as_vector
+from .linalg import as_scalar
 from .robot import Robot, RobotState
 
 
-class JointLaw:
+class JointLaw(ABC):
     """Base class: ``torque(state) -> τ1``; ``law_a + law_b`` sums two laws."""
 
     def bind(self, robot: Robot) -> None:
-        """Check sizes against ``robot``."""
+        """Check sizes against ``robot`` once, before the first tick."""
 
+    @abstractmethod
     def torque(self, state: RobotState) -> np.ndarray:
-        raise NotImplementedError
+        """``τ1`` at ``state``: a generalised force of size ``nv`` (N·m / N per joint; the controller
+        maps it to the actuators, ``u1 = D⁺ τ1`` or the contact-consistent map). Must not modify
+        ``state``; a non-finite ``τ1`` is refused by the controller, naming the law."""
 
-    def __add__(self, other: "JointLaw") -> "SumLaw":
+    def __add__(self, other: JointLaw) -> SumLaw:
         return SumLaw(self, other)
 
 

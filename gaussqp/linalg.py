@@ -132,7 +132,7 @@ def _float(a: np.ndarray) -> np.ndarray:
     return a if a.dtype == np.float64 else a.astype(np.float64)
 
 
-def clearly_definite(a: np.ndarray, pivot_rcond: float = 1e-6, floor: float = 0.0) -> "SPDSolver | None":
+def clearly_definite(a: np.ndarray, pivot_rcond: float = 1e-6, floor: float = 0.0) -> SPDSolver | None:
     """The Cholesky factor of a symmetric ``a`` when it is clearly positive definite — every
     squared pivot of the factor at least ``pivot_rcond`` times the largest diagonal entry, and
     above ``floor`` (an absolute scale: noise is not definite) — else

@@ -27,7 +27,8 @@ SPD array or callable of size ``nu``.
 
 from __future__ import annotations
 
-from typing import Callable, Union
+from abc import ABC, abstractmethod
+from collections.abc import Callable
 
 import numpy as np
 
@@ -36,14 +37,18 @@ from .linalg import as_matrix, lower_inverse_transpose_apply, spd_lower_factor
 from .robot import RobotState
 
 
-class Metric:
+class Metric(ABC):
     """Base class: ``factor(state)`` returns ``L`` (``m × m``) with ``L Lᵀ = N⁻¹``, or ``None`` for ``N = I``."""
 
     name = "custom"
     needs_square_actuation = False
 
+    @abstractmethod
     def factor(self, state: RobotState) -> np.ndarray | None:
-        raise NotImplementedError
+        """``L`` with ``L Lᵀ = N⁻¹`` at ``state`` (``nu × nu``, any factor: the answer of Theorem 3
+        depends on ``N`` only), or ``None`` for ``N = I``. The effort ``(u − u1)ᵀ N (u − u1)`` is in
+        the actuators' units squared times ``N``'s. Raises :class:`~gaussqp.MetricError` when ``N``
+        is not symmetric positive definite or not ``nu × nu``."""
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r})"
@@ -133,7 +138,7 @@ class StateDependent(Metric):
         return factor_of(as_matrix(self.fn(state), (m, m), f"metric {self.name!r}"), f"metric {self.name!r}")
 
 
-MetricLike = Union[str, Metric, np.ndarray, Callable[[RobotState], np.ndarray]]
+MetricLike = str | Metric | np.ndarray | Callable[[RobotState], np.ndarray]
 _NAMED = {"M^-2": InverseInertiaSquared, "M^-1": InverseInertia, "I": Identity}
 
 

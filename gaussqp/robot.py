@@ -52,7 +52,7 @@ class RobotState:
     M: np.ndarray  #: joint-space inertia, exactly symmetric
     h: np.ndarray  #: C(q, q̇) + G(q) = −F
     M_solver: SPDSolver  #: Cholesky factor of ``M`` (solves, never an inverse)
-    robot: "Robot"
+    robot: Robot
     #: Measured contact force ``F_C`` the robot exerts on its environment (eq. 32), if any.
     external_force: np.ndarray | None = None
     #: Its generalised force ``Jᵀ F_C`` (eq. 32: ``u = M q̈ + C + G + Jᵀ F_C``).
@@ -178,7 +178,7 @@ class Robot:
         """Rotor inertia added to the diagonal of ``M`` (``model.armature``)."""
         return self.model.armature.copy()
 
-    def with_armature(self, armature: float | np.ndarray) -> "Robot":
+    def with_armature(self, armature: float | np.ndarray) -> Robot:
         """A copy whose model has rotor inertia ``armature`` (scalar or per joint) added to ``M``."""
         other = self.copy()
         arm = np.broadcast_to(np.asarray(armature, dtype=float), (self.nv,)).copy()
@@ -190,7 +190,7 @@ class Robot:
         other.data = other.model.createData()
         return other
 
-    def with_payload(self, mass: float, frame: str | None = None) -> "Robot":
+    def with_payload(self, mass: float, frame: str | None = None) -> Robot:
         """A copy carrying a point mass ``mass`` (kg) at ``frame`` (default: the end effector)."""
         if not (np.isfinite(mass) and mass >= 0):
             raise ScenarioError(f"payload mass must be finite and >= 0 kg, got {mass}")
@@ -331,7 +331,7 @@ class Robot:
         return self._com_drift
 
     # -- model error ---------------------------------------------------------------------------
-    def perturbed(self, seed: int, mass: float = 0.0, com: float = 0.0, inertia: float = 0.0) -> "Robot":
+    def perturbed(self, seed: int, mass: float = 0.0, com: float = 0.0, inertia: float = 0.0) -> Robot:
         """A copy with wrong inertial parameters, reproducible from ``seed``.
 
         Each link's mass is scaled by ``s_m = 1 + mass·U(−1, 1)``, its centre of mass moved by
@@ -357,7 +357,7 @@ class Robot:
         other.name = f"{self.name} (perturbed, seed {seed})"
         return other
 
-    def copy(self) -> "Robot":
+    def copy(self) -> Robot:
         """An independent copy (its own Pinocchio model and data)."""
         other = copy.copy(self)
         other.model = pin.Model(self.model)

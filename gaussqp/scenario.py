@@ -16,15 +16,14 @@ from pathlib import Path
 import numpy as np
 
 from .constraints import Constraint, JointLimits, TorqueBounds
+from .contacts import PointContact, SoleContact
 from .controller import Controller
+from .environment import Floor
 from .errors import GaussQPError, ScenarioError
 from .joint_laws import GravityCompensation, JointLaw, RestPosture
 from .linalg import as_scalar
 from .robot import Robot, load_robot
-from .sim import INTEGRATORS, SimulationResult, simulate, tick_count
-from .contacts import PointContact, SoleContact
-from .environment import Floor
-from .sim import Push
+from .sim import INTEGRATORS, Push, SimulationResult, simulate, tick_count
 from .tasks import (
     CoMTask,
     ContactWrenchTask,

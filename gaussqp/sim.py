@@ -17,9 +17,9 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -81,7 +81,7 @@ class SimulationResult:
         return path if path.suffix == ".npz" else path.with_suffix(path.suffix + ".npz")
 
     @classmethod
-    def load(cls, path: str | Path) -> "SimulationResult":
+    def load(cls, path: str | Path) -> SimulationResult:
         with np.load(path) as z:
             info = json.loads(str(z["meta"]))
             pos = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("task_position/")}

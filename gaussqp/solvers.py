@@ -14,6 +14,7 @@ Tolerances are set tight where a backend's default is loose (:data:`SETTINGS`), 
 from __future__ import annotations
 
 import warnings
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,7 +59,7 @@ class BackendResult:
     iterations: int | None
 
 
-class Backend:
+class Backend(ABC):
     """A QP solver with optional warm start across ticks.
 
     :meth:`solve` takes the condensed problem ``min ½ zᵀPz + cᵀz  s.t.  E z = e,  lo ≤ G z ≤ hi``
@@ -69,8 +70,12 @@ class Backend:
 
     name: str
 
+    @abstractmethod
     def solve(self, P, c, E, e, G, lo, hi) -> BackendResult:
-        raise NotImplementedError
+        """Solve ``min ½ zᵀPz + cᵀz  s.t.  E z = e,  lo ≤ G z ≤ hi`` (``P``: ``n × n`` SPD or PSD,
+        ``E``: ``p × n`` or None, ``G``: ``k × n`` or None, ``lo``/``hi`` size ``k`` with ±inf
+        where open). Returns a :class:`BackendResult` (``found`` False with a status rather than
+        raising where the backend allows; the caller checks every answer, :func:`gaussqp.qp.rejection`)."""
 
 
 def run(backend: Backend, P, c, E, e, G, lo, hi) -> BackendResult:
@@ -224,7 +229,8 @@ def fallback_for(name: str) -> str:
 def check_name(name, extra: tuple[str, ...]) -> None:
     """:class:`ScenarioError` unless ``name`` is one of ``extra`` or an installed backend (all listed)."""
     if not isinstance(name, str) or (name not in extra and name not in available()):
-        raise ScenarioError(f"unknown solver {name!r} (or its package is not installed); choose one of {list(extra) + available()}")
+        raise ScenarioError(f"unknown solver {name!r} (or its package is not installed); "
+                            f"choose one of {list(extra) + available()}")
 
 
 def available() -> list[str]:

@@ -13,14 +13,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .constraints import LoopClosure, SurfaceContact
-from .contacts import Contact
 import numpy as np
 
+from .constraints import LoopClosure, SurfaceContact
+from .contacts import Contact
 from .errors import DefinitionError
 from .linalg import SPDSolver, as_scalar
 from .robot import Robot
-
 
 _NONE: tuple = ([], [], [])  # (never mutated by the callers)
 

@@ -409,6 +409,22 @@ def _stats(values: list[float]) -> dict:
     return out
 
 
+def _ident(value) -> str:
+    """A hashable identity of a TOML value (lists and tables included)."""
+    return json.dumps(value, sort_keys=True)
+
+
+def _without(group: tuple, key: str) -> tuple:
+    return tuple((k, v) for k, v in group if k != key)
+
+
+def _by_seed(specs: list[RunSpec], results: dict[str, dict], key: str, value, rest: tuple) -> dict:
+    """Metrics by seed of the successful runs with ``key = value`` and the other keys ``rest``."""
+    return {s.seed: results[s.key]["metrics"] for s in specs
+            if _ident(dict(s.group)[key]) == _ident(value) and _ident(_without(s.group, key)) == _ident(rest)
+            and s.key in results and results[s.key]["status"] == "ok"}
+
+
 def summarise(specs: list[RunSpec], results: dict[str, dict], metrics=tuple(METRICS)) -> dict:
     """Per group (the non-seed overrides): run counts, failures and :func:`_stats` of each metric
     over the seeds; per varied key, paired comparisons of its values on the seeds both ran."""
@@ -425,18 +441,15 @@ def summarise(specs: list[RunSpec], results: dict[str, dict], metrics=tuple(METR
                            "errors": sorted(set(failed))[:5],
                            "metrics": {m: _stats([r["metrics"][m] for r in ok]) for m in metrics if ok}})
     pairs = []
-    varied = [k for k in dict.fromkeys(k for s in specs for k, _ in s.group)
-              if len({dict(s.group)[k] for s in specs}) > 1]
+    keys = list(dict.fromkeys(k for s in specs for k, _ in s.group))
+    varied = [k for k in keys if len({_ident(dict(s.group)[k]) for s in specs}) > 1]
     for key in varied:
-        values = list(dict.fromkeys(dict(s.group)[key] for s in specs))
+        values = list({_ident(dict(s.group)[key]): dict(s.group)[key] for s in specs}.values())
+        others = list({_ident(_without(s.group, key)): _without(s.group, key) for s in specs}.values())
         for a, b in itertools.combinations(values, 2):
-            for rest in dict.fromkeys(tuple((k, v) for k, v in s.group if k != key) for s in specs):
-                def by_seed(value):
-                    return {s.seed: results[s.key]["metrics"] for s in specs
-                            if dict(s.group).get(key) == value and tuple((k, v) for k, v in s.group if k != key) == rest
-                            and s.key in results and results[s.key]["status"] == "ok"}
-                ra, rb = by_seed(a), by_seed(b)
-                seeds = sorted(set(ra) & set(rb), key=lambda x: (x is None, x))
+            for rest in others:
+                ra, rb = (_by_seed(specs, results, key, x, rest) for x in (a, b))
+                seeds = sorted(set(ra) & set(rb))
                 if len(seeds) < 2:
                     continue
                 for m in ("rms_m", "max_error_m"):

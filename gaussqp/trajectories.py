@@ -5,6 +5,7 @@ They feed the attractor of eq. (9): ``ẍ = ẍ_d + K_D (ẋ_d − ẋ) + K_P (x
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -23,13 +24,16 @@ class Sample(NamedTuple):
     acc: np.ndarray
 
 
-class Trajectory:
+class Trajectory(ABC):
     """Base class: ``trajectory(t) -> Sample``; ``dim`` is the size of a position."""
 
     dim: int
 
+    @abstractmethod
     def __call__(self, t: float) -> Sample:
-        raise NotImplementedError
+        """Desired position, velocity and acceleration at time ``t`` [s]: three float arrays of
+        size ``dim`` in the task's units (m, m/s, m/s² for positions). Defined for every finite
+        ``t ≥ 0``; a NaN is caught by the controller and reported with the task's name."""
 
 
 class Constant(Trajectory):
@@ -92,7 +96,8 @@ class FigureEight(Trajectory):
     """A figure-eight ("8") in the plane spanned by ``horizontal`` and ``vertical`` through ``center``.
 
     ``x(t) = c + a_h sin(2ωt) ê_h + a_v sin(ωt) ê_v`` with ``ω = 2π/period`` — a lemniscate of
-    Gerono standing upright: one cycle per ``period``, half width ``a_h``, half height ``a_v``. The paper's evaluation uses 8 s (slow) and 4 s (fast) per cycle in a vertical plane.
+    Gerono standing upright: one cycle per ``period``, half width ``a_h``, half height ``a_v``.
+    The paper's evaluation uses 8 s (slow) and 4 s (fast) per cycle in a vertical plane.
     """
 
     center: np.ndarray

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,7 +34,7 @@ class Rows:
         return out
 
 
-class Constraint:
+class Constraint(ABC):
     """Base class: ``bind(robot)`` once, then ``rows(state)`` every tick.
 
     ``priority`` — ``None`` (the default): the rows are hard, above every level. An integer ``k``
@@ -46,7 +47,7 @@ class Constraint:
     name = "constraint"
     priority: int | None = None
 
-    def at_level(self, priority: int) -> "Constraint":
+    def at_level(self, priority: int) -> Constraint:
         """These rows at priority level ``priority`` (an integer ≥ 0) instead of hard; returns self."""
         if isinstance(priority, bool) or not isinstance(priority, int) or priority < 0:
             raise DefinitionError(f"{self.name}: priority must be an integer level >= 0, got {priority!r}")
@@ -54,10 +55,15 @@ class Constraint:
         return self
 
     def bind(self, robot: Robot) -> None:
-        """Check sizes and names against ``robot``."""
+        """Check sizes and names against ``robot`` once, before the first tick (a
+        :class:`~gaussqp.GaussQPError` naming the misfit)."""
 
+    @abstractmethod
     def rows(self, state: RobotState) -> Rows:
-        raise NotImplementedError
+        """The two-sided rows ``lo ≤ G_q q̈ + G_u u + G_f f ≤ hi`` at ``state``: ``G_q`` is
+        ``k × nv``, ``G_u`` ``k × nu``, ``G_f`` ``k × n_forces`` (or ``None`` / ``"identity"``),
+        ``lo``/``hi`` of size ``k`` in the rows' units (N·m, rad/s², N), ``-inf``/``inf`` where
+        open, one label per row. Finite where bounded; may raise a :class:`~gaussqp.GaussQPError`."""
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r})"

@@ -14,12 +14,16 @@ import numpy as np
 from ..errors import ScenarioError
 from ..linalg import as_scalar, as_vector
 from ..robot import Robot, RobotState
-from .base import Constraint, Rows
+from .base import Rows
 from .closure import ClosureEquation
 
 
-class SurfaceContact(Constraint):
-    """A point contact of ``frame`` with a plane of normal ``normal`` (sliding or sticking)."""
+class SurfaceContact:
+    """A point contact of ``frame`` with a plane of normal ``normal`` (sliding or sticking).
+
+    Not an inequality on its own: an equality ``J_c q̈ = γ`` (:meth:`equation`) whose reaction
+    force is an unknown of the problem, bounded by :meth:`force_rows` — the same interface as
+    :class:`gaussqp.contacts.Contact`; give it to ``Controller(contacts=...)``."""
 
     def __init__(self, frame: str, normal, sliding: bool = True, mu: float | None = None,
                  min_normal_force: float = 0.0, name: str | None = None) -> None:
@@ -41,9 +45,11 @@ class SurfaceContact(Constraint):
         self.size = 1 if sliding else 3
 
     def bind(self, robot: Robot) -> None:
+        """Resolve the frame (an :class:`~gaussqp.UnknownFrameError` with close names if absent)."""
         self._fid = robot.frame_id(self.frame)
 
     def equation(self, state: RobotState) -> ClosureEquation:
+        """The normal row ``nᵀ J q̈ = −nᵀ J̇ q̇`` (sliding), or all three (sticking), world axes."""
         robot = state.robot
         J = robot.frame_jacobian(self._fid)[:3]
         drift = robot.frame_drift(self._fid)[:3]

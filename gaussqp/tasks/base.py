@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import DefinitionError, NonFiniteError, ShapeError
 from .. import kernels
+from ..errors import DefinitionError, NonFiniteError, ShapeError
 from ..linalg import as_real, as_scalar, as_vector
 from ..robot import Robot, RobotState
 from ..trajectories import Constant, Sample, Trajectory
@@ -53,14 +54,14 @@ def as_trajectory(target, dim: int, name: str) -> Trajectory:
     return traj
 
 
-def describe_nonfinite(task: "Task", t: float) -> str:
+def describe_nonfinite(task: Task, t: float) -> str:
     """Say which part of a task's target is NaN or inf at ``t`` (for error messages)."""
     parts = [p for p, x in zip(("position", "velocity", "acceleration"), task.trajectory(t)) if not np.all(np.isfinite(x))]
     where = f"its target {'/'.join(parts)} at t = {t:g}" if parts else f"its equation at t = {t:g} (state or gains)"
     return f"task {task.name!r}: NaN or inf in {where}"
 
 
-class Task:
+class Task(ABC):
     """A task ``A q̈ = b`` made an attractor (eq. 9): ``ẍ* = ẍ_d + K_D (ẋ_d − ẋ) + K_P (x_d − x)``.
 
     Subclasses implement :meth:`bind` (check names against the robot) and :meth:`evaluate`.
@@ -109,11 +110,19 @@ class Task:
         return self.weight is None and self.priority is None
 
     def bind(self, robot: Robot) -> None:
-        """Resolve names against ``robot``; raise a :class:`~gaussqp.GaussQPError` naming what is missing."""
+        """Resolve names against ``robot`` once, before the first tick; raise a
+        :class:`~gaussqp.GaussQPError` naming what is missing (:class:`~gaussqp.UnknownFrameError`
+        with the closest frame names, :class:`~gaussqp.ShapeError` for a target of the wrong size)."""
 
+    @abstractmethod
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
-        """``A q̈ = b`` (or ``A f = b`` on contact forces) at ``state`` and time ``t`` [s]."""
-        raise NotImplementedError
+        """The task at ``state`` (after :meth:`Robot.update`) and time ``t`` [s].
+
+        Returns a :class:`TaskEquation`: ``A`` of shape ``dim × nv`` (``dim × n_forces`` with
+        ``on_forces``), ``b`` of size ``dim`` in the task's units per s² (world axes for
+        Cartesian tasks, eq. 9 with the drift ``J̇ q̇`` subtracted), the position, target and
+        error logged for the RMS. Must not modify ``state``; may raise a
+        :class:`~gaussqp.GaussQPError` (never return NaN: the controller checks ``b``)."""
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r})"
