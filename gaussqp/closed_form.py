@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernels
-from .errors import InfeasibleTaskError, NonFiniteError, ShapeError
+from .errors import InfeasibleTaskError, NonFiniteError, ShapeError, SolverError
 from .linalg import RCOND, SPDSolver, as_matrix, as_rcond, as_vector, symmetrize
 from .metrics import factor_of
 
@@ -72,6 +72,9 @@ def solve(
     u, qdd, task_error, residual, rank, status = kernels.theorem3(
         M_solver.lower(), F, A, b,
         _IDENTITY if L is None else L, np.zeros(m) if u1 is None else u1, _IDENTITY if D is None else D, rcond)
+    if status == kernels.NO_CONVERGENCE:
+        raise SolverError(f"Theorem 3: the SVD of the {A.shape[0]} × {m} matrix A M⁻¹ D L did not converge in "
+                          f"{kernels.MAX_SWEEPS} Jacobi sweeps")
     if status != kernels.OK:
         raise NonFiniteError("Theorem 3 produced a non-finite command from finite inputs: the problem is "
                              "numerically out of range (see docs/design.md, 'Envelope')")

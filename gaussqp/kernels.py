@@ -102,8 +102,11 @@ def _jacobi(x, v):  # pragma: no cover - compiled
     mutually orthogonal, accumulating the rotations in ``v`` (``s × s``, starts as ``I``).
     Afterwards ``x_in V = W`` with orthogonal columns, ``σ_i = ‖W[:, i]‖``. The most accurate
     SVD there is for small dense matrices (Demmel & Veselić 1992): relative accuracy in every σ_i.
-    Returns whether it converged within :data:`MAX_SWEEPS`."""
+    Returns whether it converged within :data:`MAX_SWEEPS`: no pair left with
+    ``|w_iᵀ w_j| > p·ε ‖w_i‖ ‖w_j‖`` (a tolerance at rounding level ε alone can cycle forever,
+    rotating pairs whose cosine is already rounding noise; LAPACK's ``dgesvj`` uses ``√p·ε``)."""
     p, s = x.shape
+    tol = max(p, 1) * _EPS
     for _ in range(MAX_SWEEPS):
         rotated = False
         for i in range(s - 1):
@@ -115,7 +118,7 @@ def _jacobi(x, v):  # pragma: no cover - compiled
                     alpha += x[k, i] * x[k, i]
                     beta += x[k, j] * x[k, j]
                     gamma += x[k, i] * x[k, j]
-                if gamma == 0.0 or abs(gamma) <= _EPS * math.sqrt(alpha * beta):
+                if gamma == 0.0 or abs(gamma) <= tol * math.sqrt(alpha * beta):
                     continue
                 rotated = True
                 zeta = (beta - alpha) / (2.0 * gamma)

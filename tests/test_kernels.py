@@ -1,5 +1,7 @@
 """The compiled kernels against independent references (LAPACK through numpy, finite differences)."""
 
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -30,6 +32,23 @@ def test_jacobi_pseudo_inverse_matches_lapack_on_wide_tall_and_rank_deficient_ma
     assert rank == ref_rank == r
     # the minimum-norm least-squares answer: the same to rounding relative to its size
     assert np.allclose(z, ref, rtol=0, atol=1e-9 * (1 + np.abs(ref).max()))
+
+
+def test_jacobi_converges_on_badly_scaled_columns():
+    """Found by the 100-seed sweep: a tolerance of ε alone let a well-conditioned 3 × 7 product
+    rotate forever at rounding level (60 sweeps, no answer). That tick's arrays (M's factor, F, A,
+    b, L = M, u1; tests/data/jacobi_cycling.npz, where the old tolerance returns NO_CONVERGENCE),
+    then columns scaled over 16 decades."""
+    z = np.load(Path(__file__).parent / "data" / "jacobi_cycling.npz")
+    u, qdd, err, residual, rank, status = kernels.theorem3(z["r"], z["F"], z["A"], z["b"], z["L"], z["u1"],
+                                                           np.zeros((0, 0)), 1e-10)
+    assert status == kernels.OK and rank == 3 and residual < 1e-12 * (1 + np.abs(z["b"]).max())
+    rng = np.random.default_rng(0)
+    for _ in range(3000):
+        k, m = rng.integers(1, 10, 2)
+        a = rng.standard_normal((k, m)) * 10.0 ** rng.uniform(-8, 8, (1, m))
+        z, rank, status = kernels.pinv_solve(a, rng.standard_normal((k, 1)), 1e-10, -1.0)
+        assert status == kernels.OK
 
 
 def test_pseudo_inverse_cut_off_is_relative_and_scale_makes_noise_rank_zero():
