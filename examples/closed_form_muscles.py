@@ -5,16 +5,15 @@ redistributes the effort between the antagonists, and that the task is met eithe
 Run: python examples/closed_form_muscles.py
 """
 
+import gaussqp
 import numpy as np
 import pinocchio as pin
-
-import gaussqp
 
 
 def main() -> None:
     arm = gaussqp.load_robot("double_pendulum")
-    l = 0.05  # moment arm [m]
-    D = np.array([[-l, l, 0.0, 0.0], [0.0, 0.0, -l, l]])  # eq. (20)
+    arm_m = 0.05  # moment arm [m]
+    D = np.array([[-arm_m, arm_m, 0.0, 0.0], [0.0, 0.0, -arm_m, arm_m]])  # eq. (20)
     q, v = np.array([0.4, -0.3]), np.array([0.1, 0.0])
     data = arm.model.createData()
     M = pin.crba(arm.model, data, q)

@@ -16,6 +16,7 @@ import statistics
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -89,6 +90,7 @@ def bench_tick(n_states: int = 400, repeats: int = 5, period: float = 4.0) -> li
 
 
 def format_tick(rows: list[dict]) -> str:
+    """The tick rows as an aligned text table (µs, ratios, real-time factors)."""
     head = f"{'metric':<7} {'tick µs (med/p90)':>18} {'floor µs (med/p90)':>19} {'ratio':>6} {'sim ×RT':>8}"
     lines = [head]
     for r in rows:
@@ -179,7 +181,8 @@ def bench_solvers(n_states: int = 200, repeats: int = 3) -> list[dict]:
         ref_ctrl = problem.make(REFERENCE)
         reference = [ref_ctrl.compute(q, v, t).u for q, v, t in problem.states]
         bounds = ref_ctrl.constraints[0]
-        stats = {n: {"us": [], "qp": 0, "iters": [], "dev": 0.0, "viol": 0, "fail": 0} for n in names}
+        stats: dict[str, dict[str, Any]] = {n: {"us": [], "qp": 0, "iters": [], "dev": 0.0, "viol": 0, "fail": 0}
+                                           for n in names}
         for _ in range(repeats):
             ctrls = {n: problem.make(n) for n in names}
             for (q, v, t), u_ref in zip(problem.states, reference):
@@ -195,7 +198,7 @@ def bench_solvers(n_states: int = 200, repeats: int = 3) -> list[dict]:
                     s["qp"] += cmd.path != "closed-form"
                     if cmd.iterations is not None:
                         s["iters"].append(cmd.iterations)
-                    s["dev"] = max(s["dev"], float(np.linalg.norm(cmd.u - u_ref) / max(1.0, np.linalg.norm(u_ref))))
+                    s["dev"] = max(s["dev"], float(np.linalg.norm(cmd.u - u_ref)) / max(1.0, float(np.linalg.norm(u_ref))))
                     rows_b = bounds.rows(None)
                     s["viol"] += bool(np.any(cmd.u > rows_b.hi + 1e-6) or np.any(cmd.u < rows_b.lo - 1e-6))
         total = repeats * len(problem.states)
@@ -212,6 +215,7 @@ def bench_solvers(n_states: int = 200, repeats: int = 3) -> list[dict]:
 
 
 def format_solvers(rows: list[dict]) -> str:
+    """The solver rows as one aligned text table per problem."""
     lines = []
     for problem in dict.fromkeys(r["problem"] for r in rows):
         lines.append(problem)
@@ -284,6 +288,7 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
 
 
 def format_whole_body(rows: list[dict]) -> str:
+    """The whole-body rows as an aligned text table with a legend of the columns."""
     lines = [f"{'variant':<11} {'tick µs med/p90':>16} {'floor µs':>9} {'ratio':>6} {'update':>7} {'build':>7} "
              f"{'solve':>7} {'CoM RMS mm (2nd half)':>22} {'min fn N':>9} {'QP size (var/eq/in)':>20} {'fails':>5}"]
     for r in rows:
@@ -352,6 +357,7 @@ def bench_sweep(n_runs: int = 12, duration: float = 12.0, repeats: int = 2) -> d
 
 
 def format_sweep(r: dict) -> str:
+    """The sweep benchmark as text: wall times, overheads, speed-ups."""
     m = r["median_wall_s"]
     return (f"{r['runs']} runs of tasks/table1.toml ({r['duration_s']:g} s simulated each, {r['mean_run_s']:.2f} s "
             f"per run in a loop), medians of {r['repeats']} interleaved repeats:\n"

@@ -111,8 +111,10 @@ def _bench(args: argparse.Namespace) -> int:
         rows = bench.bench_tick(n_states=args.states, repeats=args.repeats)
         print(bench.format_tick(rows))
     elif args.what == "sweep":
-        rows = bench.bench_sweep(repeats=args.repeats)
-        print(bench.format_sweep(rows))
+        report = bench.bench_sweep(repeats=args.repeats)
+        print(bench.format_sweep(report))
+        _write_json(args.json, report)
+        return 0
     elif args.what == "whole-body":
         rows = bench.bench_whole_body(n_states=min(args.states, 200), repeats=args.repeats)
         print(bench.format_whole_body(rows))
@@ -154,7 +156,7 @@ def _run(args: argparse.Namespace) -> int:
             print(f"  sole {sole!r}: loaded {r['loaded_share']:.0%} of the run, min normal force "
                   f"{r['min_normal_force_n']:.1f} N, max slip {1e3 * r['max_slip_m']:.3f} mm, min CoP margin {margin}")
         print(f"  fell: {'YES' if report['fell'] else 'no'} (lowest base height {report['min_base_height_m']:.3f} m)")
-    elif result.closure_gap is not None:
+    elif result.closure_gap is not None and result.constraint_forces is not None:
         print(f"  loop closure: largest gap {result.closure_gap.max():.3g} m, "
               f"largest constraint force {np.abs(result.constraint_forces).max():.3g} N")
     if args.save:
@@ -230,6 +232,7 @@ def _cluster_options(parser: argparse.ArgumentParser, store: str) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``gaussqp`` argument parser (every sub-command, its options and their defaults)."""
     from . import __version__
 
     fmt = argparse.ArgumentDefaultsHelpFormatter
@@ -320,6 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; a :class:`~gaussqp.GaussQPError` becomes a one-line message and exit code 2."""
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

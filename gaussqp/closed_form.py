@@ -45,6 +45,7 @@ class Solution:
     task_error: np.ndarray  #: A q̈ − b (zero when the task is met)
 
     def met(self, b: np.ndarray) -> bool:
+        """Whether the residual is within :data:`RESIDUAL_TOL` relative to ``1 + ‖b‖``."""
         return self.residual <= RESIDUAL_TOL * (1.0 + float(np.linalg.norm(b)))
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,7 +35,7 @@ SOLVERS = ("auto", "closed-form")
 _NO_FORCES = np.zeros(0)
 
 
-def _instances(items, kind: type, what: str, expected: str) -> list:
+def _instances(items, kind: type | tuple[type, ...], what: str, expected: str) -> list:
     """``items`` as a list of ``kind`` instances, or :class:`DefinitionError` naming the misfit."""
     if items is None or isinstance(items, (str, bytes)) or not hasattr(items, "__iter__"):
         raise DefinitionError(f"{what} must be {expected}, got {items!r:.80}")
@@ -107,9 +108,9 @@ class Controller:
     """
 
     def __init__(self, robot: Robot, tasks: list[Task] | Task, metric: MetricLike = "M^-1",
-                 joint_law: JointLaw | None = None, *, constraints: list[Constraint] | None = None,
+                 joint_law: JointLaw | None = None, *, constraints: Sequence[Constraint] | None = None,
                  solver: str = "auto", qp_backend: str = "daqp-native", on_infeasible: str = "raise",
-                 contacts: list[Contact | SurfaceContact] | None = None, force_frame: str | None = None,
+                 contacts: Sequence[Contact | SurfaceContact] | None = None, force_frame: str | None = None,
                  exact: bool = False, rcond: float = RCOND) -> None:
         if not isinstance(robot, Robot):
             raise DefinitionError(f"robot must be a gaussqp.Robot (load_robot(...)), got {type(robot).__name__}")
@@ -240,6 +241,7 @@ class Controller:
 
     def _u1(self, state: RobotState, closures, activities) -> np.ndarray:
         """The joint law's ``τ1`` on the actuators (:func:`gaussqp.stack.to_actuators`)."""
+        assert self.joint_law is not None  # called only with one
         return to_actuators(self.joint_law.torque(state), self.robot, closures, activities)
 
     def matching_velocity(self, q, t: float = 0.0) -> np.ndarray:
@@ -291,7 +293,7 @@ class Controller:
                 self._check_exact(eqs, residuals, rank, t)
                 return self._command(u, qdd, residuals, eqs, rank, start, "closed-form", forces=f)
         res, path, notes = self._solve(problem)
-        if res.found:
+        if res.found and res.z is not None:
             self._bound_active = qpmod.any_active(problem, res.z)
             u, qdd = problem.answer(res.z)
             u = qpmod.clip_boxes(rows, u)
@@ -305,6 +307,7 @@ class Controller:
         backend that failed, what went wrong."""
         notes: list[str] = []
         for backend in (self._backend, self._fallback):
+            assert backend is not None  # the QP path runs only with a backend
             if problem.levels is None:
                 res = solvers.run(backend, problem.P, problem.c, problem.E, problem.e, problem.G, problem.lo, problem.hi)
             else:
@@ -322,7 +325,8 @@ class Controller:
         found = []
         if not self._level_constraints:  # (with inequalities in the levels there is no closed form)
             z, _ = qpmod.equality_optimum(problem, self.rcond)
-            found = qpmod.violations(rows, *reversed(problem.answer(z)), problem.forces(z))
+            u_eq, qdd_eq = problem.answer(z)
+            found = qpmod.violations(rows, qdd_eq, u_eq, problem.forces(z))
         culprits: dict[str, list[str]] = {}
         hard_eqs = [e for e, h in zip(eqs, self._hard) if h]
         for task, eq, is_hard in zip(self.tasks, eqs, self._hard):
@@ -339,7 +343,7 @@ class Controller:
         if self.on_infeasible == "relax" and hard_eqs:
             relaxed = self._build(state, eqs, L, u1, rows, closures, relax=True)
             again, path, relaxed_notes = self._solve(relaxed)
-            if again.found:
+            if again.found and again.z is not None:
                 u, qdd = relaxed.answer(again.z)
                 u = qpmod.clip_boxes(rows, u)
                 f = relaxed.forces(again.z)
@@ -383,7 +387,7 @@ class Controller:
         residual = math.sqrt(sum(residuals[name] ** 2 for name, _ in hard))
         scale = 1.0 + math.sqrt(sum(float(e.b @ e.b) for _, e in hard))
         if residual > RESIDUAL_TOL * scale:
-            worst = max((name for name, _ in hard), key=residuals.get)
+            worst = max((name for name, _ in hard), key=lambda name: residuals[name])
             raise InfeasibleTaskError(
                 f"tasks cannot all be met at t = {t:g}: rank {rank} for {sum(e.b.size for _, e in hard)} rows; "
                 f"largest residual in task {worst!r}: {residuals[worst]:.3e}", residual)

@@ -26,6 +26,7 @@ from .viz import MeshcatScene
 
 
 def figure_eight(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, SimulationResult]:
+    """The Panda's hand on the paper's figure-eight (``N = M⁻¹``), with the path drawn."""
     from .evaluation import ARMATURE, run_figure_eight
 
     robot = load_robot("panda", armature=ARMATURE)
@@ -38,6 +39,7 @@ def figure_eight(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, S
 
 
 def muscle_arm(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, SimulationResult]:
+    """The planar muscle arm, its four muscles coloured by activation."""
     from .bench import MUSCLE_START, muscle_arm_circle
 
     arm = load_robot("muscle_arm")
@@ -55,6 +57,7 @@ def muscle_arm(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, Sim
 
 
 def five_bar(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, SimulationResult]:
+    """The five-bar closed chain tracing a circle."""
     from .scenario import load_scenario, scenario_files
 
     path = next(p for p in scenario_files() if p.stem == "five_bar_circle")
@@ -69,6 +72,7 @@ def five_bar(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, Simul
 
 
 def wall(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, SimulationResult]:
+    """The hand sliding along a wall while pressing on it (hybrid force/position control)."""
     import meshcat.geometry as g
     import meshcat.transformations as tf
 
@@ -91,6 +95,7 @@ def wall(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, Simulatio
     scene.vis["overlays/wall"].set_transform(tf.translation_matrix(hand + [0.004, 0.0, 0.0]))
     target = res.task_target["slide"]
     scene.path(np.column_stack([np.full(len(target), hand[0]), target]))
+    assert res.constraint_forces is not None  # the wall is a closure of the plant
     scene.arrow("panda_hand", -res.constraint_forces[:, -3:], scale=0.01)  # 1 cm per newton, the hand's push
     scene.animate(res)
     scene.camera([1.2, -1.2, 0.8])
@@ -111,6 +116,7 @@ def humanoid(scenario_name: str) -> Callable:
         plant = scenario.plant
         scene = MeshcatScene(plant, scene_vis)
         contacts = plant.frictional_contacts
+        assert res.constraint_forces is not None  # a floor plant reports its contact forces
         forces = res.constraint_forces.reshape(len(res.t), len(contacts), 3)
         data = plant.model.createData()
         pin.framesForwardKinematics(plant.model, data, res.q[0])

@@ -51,6 +51,7 @@ class Surface:
         self.name = name
 
     def signed_distance(self, p: np.ndarray) -> float:
+        """Signed distance [m] from the surface to point ``p`` (positive on the free side)."""
         return float(self.normal @ (p - self.point))
 
     def attach(self, robot: Robot, frame: str, q0) -> tuple[Robot, np.ndarray]:

@@ -10,6 +10,9 @@ from __future__ import annotations
 class GaussQPError(Exception):
     """Base class of all gaussqp errors."""
 
+    #: Simulated time [s] at which a simulation's controller or plant raised it (set by ``simulate``).
+    t: float | None = None
+
 
 class UnknownRobotError(GaussQPError, KeyError):
     """A robot name that is neither shipped, in example-robot-data, nor a URDF path."""

@@ -58,6 +58,7 @@ class Run:
     result: SimulationResult
 
     def row(self) -> dict:
+        """This run as a flat dict (metric, cycle, model condition, RMS [m], the paper's value)."""
         return {"case": "table1", "metric": self.metric, "cycle_s": self.cycle_s, "model": self.model,
                 "rms_m": self.result.rms_task_error, "realtime_factor": self.result.realtime_factor,
                 "max_abs_u": float(np.abs(self.result.u).max()),

@@ -75,12 +75,15 @@ def closed_form(levels: list[Level], E: np.ndarray | None, e: np.ndarray | None,
     z = np.zeros(n)
     Z = np.eye(n)
     ranks = []
-    blocks = ([(E, e, None)] if E is not None and E.shape[0] else []) + [(lv.C, lv.e, lv.scale) for lv in levels]
+    blocks: list[tuple[np.ndarray, np.ndarray, float | None]] = [(lv.C, lv.e, lv.scale) for lv in levels]
+    if E is not None and E.shape[0]:
+        assert e is not None  # E and e come together
+        blocks.insert(0, (E, e, None))
     for C, r, own in blocks:
         if Z.shape[1] == 0 or C.shape[0] == 0:
             ranks.append(0)
             continue
-        scale = max(np.linalg.norm(C, 2), 0.0 if own is None else own)
+        scale = max(float(np.linalg.norm(C, 2)), 0.0 if own is None else own)
         CZ = C @ Z
         U, sv, Vt = np.linalg.svd(CZ, full_matrices=True)
         k = int(np.sum(sv > rcond * scale)) if scale > 0 else 0
@@ -149,6 +152,7 @@ def daqp_hierarchical(P: np.ndarray, E, e, G, lo, hi, levels: list[Level], rcond
         offset += k
         extra = 0
         if lv.G is not None:
+            assert lv.lo is not None and lv.hi is not None  # set together with G
             blocks_A.append(np.hstack([lv.G, np.zeros((lv.G.shape[0], ns))]))
             up.append(np.minimum(lv.hi, 1e30))
             low.append(np.maximum(lv.lo, -1e30))
@@ -199,6 +203,7 @@ def cascade(backend: Backend, P: np.ndarray, E, e, G, lo, hi, levels: list[Level
             if not res.found:
                 return BackendResult(None, False, f"level {lv.priority} ({', '.join(lv.tasks)}): {res.status}",
                                      res.iterations)
+            assert res.z is not None  # found
             step = float(np.linalg.norm(lv.C @ (res.z - z)))
             z = res.z
             iterations += res.iterations or 0
@@ -223,7 +228,7 @@ def _widening(backend, H, c, E, e, Gs, los, his, n_bounds: int) -> BackendResult
     hi = np.concatenate(his) if Gs else None
     res = run(backend, H, c, E, e, G, lo, hi)
     for _ in range(2):
-        if res.found or G is None:
+        if res.found or G is None or lo is None or hi is None:
             break
         mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
         widened = np.arange(lo.size) >= n_bounds  # only the kept rows, never the inequalities

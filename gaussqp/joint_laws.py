@@ -36,13 +36,15 @@ class SumLaw(JointLaw):
     """``τ1 = Σ τ_i`` of its parts."""
 
     def __init__(self, *laws: JointLaw) -> None:
-        self.laws = [part for law in laws for part in (law.laws if isinstance(law, SumLaw) else [law])]
+        self.laws: list[JointLaw] = [part for law in laws for part in (law.laws if isinstance(law, SumLaw) else [law])]
 
     def bind(self, robot: Robot) -> None:
+        """Bind every part."""
         for law in self.laws:
             law.bind(robot)
 
     def torque(self, state: RobotState) -> np.ndarray:
+        """``Σ τ_i`` of the parts."""
         tau = self.laws[0].torque(state)
         for law in self.laws[1:]:
             tau = tau + law.torque(state)
@@ -58,6 +60,7 @@ class GravityCompensation(JointLaw):
     With a measured contact force it also compensates ``Jᵀ F_C`` (the corrected eqs. 35–38)."""
 
     def torque(self, state: RobotState) -> np.ndarray:
+        """``C + G`` (plus ``Jᵀ F_C`` with a measured contact force)."""
         return state.h if state.tau_ext is None else state.h + state.tau_ext
 
     def __repr__(self) -> str:
@@ -77,10 +80,12 @@ class RestPosture(JointLaw):
         self._q_rest = q_rest
 
     def bind(self, robot: Robot) -> None:
+        """Resolve ``q_rest`` (the robot's reference posture by default)."""
         self.q_rest = robot.q_rest if self._q_rest is None else robot.configuration(self._q_rest, "RestPosture: q_rest")
         self._model = robot.model
 
     def torque(self, state: RobotState) -> np.ndarray:
+        """``M (k_P (q_rest ⊖ q) − k_D q̇)`` (one compiled call, :func:`gaussqp.kernels.inertia_pd`)."""
         return kernels.inertia_pd(state.M, pin.difference(self._model, state.q, self.q_rest), state.v, self.kp, self.kd)
 
     def __repr__(self) -> str:

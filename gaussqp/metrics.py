@@ -61,6 +61,7 @@ class InverseInertiaSquared(Metric):
     needs_square_actuation = True
 
     def factor(self, state: RobotState) -> np.ndarray:
+        """``L = M`` (``N⁻¹ = M²``)."""
         return state.M
 
 
@@ -71,6 +72,7 @@ class InverseInertia(Metric):
     needs_square_actuation = True
 
     def factor(self, state: RobotState) -> np.ndarray:
+        """``L = chol(M)`` (``N⁻¹ = M``), the factor already computed for ``M⁻¹``."""
         return state.M_solver.lower()
 
 
@@ -80,6 +82,7 @@ class Identity(Metric):
     name = "I"
 
     def factor(self, state: RobotState) -> None:
+        """``None``: ``N = I``."""
         return None
 
 
@@ -94,6 +97,7 @@ class Diagonal(Metric):
         self._L = np.diag(1.0 / np.sqrt(w))
 
     def factor(self, state: RobotState) -> np.ndarray:
+        """``L = diag(1 / √w)``."""
         return self._L
 
 
@@ -121,6 +125,7 @@ class Matrix(Metric):
         self._L = factor_of(N, f"metric {name!r}")
 
     def factor(self, state: RobotState) -> np.ndarray:
+        """``L = R⁻ᵀ`` for the given ``N = R Rᵀ`` (computed once, at construction)."""
         if self.size != state.robot.nu:
             raise MetricError(f"metric {self.name!r} is {self.size}×{self.size}, robot has {state.robot.nu} actuators")
         return self._L
@@ -131,15 +136,16 @@ class StateDependent(Metric):
 
     def __init__(self, fn: Callable[[RobotState], np.ndarray], name: str | None = None) -> None:
         self.fn = fn
-        self.name = name or getattr(fn, "__name__", "callable")
+        self.name = name or str(getattr(fn, "__name__", "callable"))
 
     def factor(self, state: RobotState) -> np.ndarray:
+        """``L`` of the callable's ``N(state)``, checked SPD and ``nu × nu`` every tick."""
         m = state.robot.nu
         return factor_of(as_matrix(self.fn(state), (m, m), f"metric {self.name!r}"), f"metric {self.name!r}")
 
 
 MetricLike = str | Metric | np.ndarray | Callable[[RobotState], np.ndarray]
-_NAMED = {"M^-2": InverseInertiaSquared, "M^-1": InverseInertia, "I": Identity}
+_NAMED: dict[str, Callable[[], Metric]] = {"M^-2": InverseInertiaSquared, "M^-1": InverseInertia, "I": Identity}
 
 
 def as_metric(metric: MetricLike, robot=None) -> Metric:

@@ -138,10 +138,12 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
     H = np.eye(Y.shape[1])
     c = np.zeros(Y.shape[1])
     for w, eq in soft:
-        C, e, _ = task_rows(eq, *maps)
+        C, r, _ = task_rows(eq, *maps)
         H += w * (C.T @ C)
-        c -= w * (C.T @ e)
-    E = e = E_scale = None
+        c -= w * (C.T @ r)
+    E: np.ndarray | None = None
+    e: np.ndarray | None = None
+    E_scale: float | None = None
     if hard:
         parts = [task_rows(eq, *maps) for eq in hard]
         E_scale = float(np.sqrt(sum(p[2] ** 2 for p in parts)))
@@ -154,11 +156,12 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
         hierarchy = []
         n_z = Y.shape[1]
         for priority, members in levels:
-            parts = [(np.sqrt(w), task_rows(eq, *maps)) for _, w, eq in members]
-            level = Level(priority, np.vstack([s * C for s, (C, _, _) in parts]) if parts else np.zeros((0, n_z)),
-                          np.concatenate([s * r for s, (_, r, _) in parts]) if parts else np.zeros(0),
+            weighted = [(np.sqrt(w), task_rows(eq, *maps)) for _, w, eq in members]
+            level = Level(priority,
+                          np.vstack([s * C for s, (C, _, _) in weighted]) if weighted else np.zeros((0, n_z)),
+                          np.concatenate([s * r for s, (_, r, _) in weighted]) if weighted else np.zeros(0),
                           [name for name, _, _ in members],
-                          float(np.sqrt(sum((s * k) ** 2 for s, (_, _, k) in parts))) if parts else None)
+                          float(np.sqrt(sum((s * k) ** 2 for s, (_, _, k) in weighted))) if weighted else None)
             mine = [r for k, r in (level_rows or []) if k == priority]
             if mine:
                 level.G, level.lo, level.hi, _ = rows_in_z(mine, Y, qdd0, L, m, u1, basis, Lam, lam0)
@@ -250,6 +253,7 @@ def rejection(qp: CondensedQP, z: np.ndarray | None) -> str | None:
     if z is None or not all_finite(z):
         return "non-finite answer"
     if qp.E is not None:
+        assert qp.e is not None  # E and e come together
         gap = qp.E @ z - qp.e
         if gap @ gap > FEASIBILITY_TOL**2 * (1.0 + math.sqrt(float(qp.e @ qp.e))) ** 2:
             return f"its answer misses the hard task rows by {math.sqrt(float(gap @ gap)):.3g}"
@@ -257,6 +261,7 @@ def rejection(qp: CondensedQP, z: np.ndarray | None) -> str | None:
         # the rows' values G z + offset, in their own units, each within FEASIBILITY_TOL of its
         # bounds relative to the size of its terms (a cone row sums forces of hundreds of newtons
         # to a value near zero: a solver's rounding is relative to the terms, not to the sum)
+        assert qp.G_offset is not None and qp.row_lo is not None and qp.row_hi is not None  # set with G
         gz = qp.G @ z
         val = gz + qp.G_offset
         scale = 1.0 + np.abs(val) + np.abs(qp.G) @ np.abs(z) + np.abs(qp.G_offset)
@@ -292,6 +297,7 @@ def equality_optimum(qp: CondensedQP, rcond: float = RCOND) -> tuple[np.ndarray,
     soft = not np.array_equal(H, np.eye(H.shape[0]))
     if qp.E is None:
         return (SPDSolver(H, "QP Hessian").solve(g) if soft else g), 0
+    assert qp.e is not None  # E and e come together
     if not soft:
         return pinv_solve(qp.E, qp.e, rcond)  # E already of full row rank (consistent_equalities)
     Hs = SPDSolver(H, "QP Hessian")
@@ -314,7 +320,7 @@ def satisfies(rows: list[Rows], qdd: np.ndarray, u: np.ndarray, f: np.ndarray | 
 def violations(rows: list[Rows], qdd: np.ndarray, u: np.ndarray,
                f: np.ndarray | None = None) -> list[tuple[str, float, float, float]]:
     """Rows that ``(q̈, u, f)`` violates: ``(label, value, lo, hi)``."""
-    out = []
+    out: list[tuple[str, float, float, float]] = []
     for r in rows:
         val, bad = _check(r, qdd, u, f)
         out.extend((r.labels[i], float(val[i]), float(r.lo[i]), float(r.hi[i])) for i in np.flatnonzero(bad))

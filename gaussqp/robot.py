@@ -90,6 +90,10 @@ class Robot:
         Default frame for task-space examples.
     """
 
+    #: With an environment attached (:mod:`gaussqp.environment`): the robot alone, whose state is
+    #: the first ``nq`` / ``nv`` entries of this plant's.
+    robot_part: Robot | None = None
+
     def __init__(
         self,
         model: pin.Model,
@@ -162,10 +166,12 @@ class Robot:
     # -- sizes ---------------------------------------------------------------------------------
     @property
     def nq(self) -> int:
+        """Size of a configuration ``q``."""
         return self.model.nq
 
     @property
     def nv(self) -> int:
+        """Size of a velocity ``q̇`` (and of ``M``)."""
         return self.model.nv
 
     @property
@@ -328,7 +334,7 @@ class Robot:
         if self._com_drift is None:
             pin.centerOfMass(self.model, self.data, pin.KinematicLevel.ACCELERATION, False)
             self._com_drift = self.data.acom[0].copy()
-        return self._com_drift
+        return self._com_drift  # type: ignore[return-value]  # set just above
 
     # -- model error ---------------------------------------------------------------------------
     def perturbed(self, seed: int, mass: float = 0.0, com: float = 0.0, inertia: float = 0.0) -> Robot:

@@ -58,6 +58,7 @@ class Scenario:
     sim_options: dict
 
     def run(self, duration: float | None = None, progress: bool = False) -> SimulationResult:
+        """Simulate the scenario (its own duration unless ``duration`` is given) and return the logs."""
         return simulate(self.controller, self.duration if duration is None else duration, plant=self.plant,
                         q0=self.q0, v0=self.v0, progress=progress, **self.sim_options)
 
@@ -75,7 +76,8 @@ class _Section:
     def __init__(self, data, where: str) -> None:
         if not isinstance(data, dict):
             raise ScenarioError(f"{where} must be a table, got {_show(data)}")
-        self.data, self.where, self.used = data, where, set()
+        self.data, self.where = data, where
+        self.used: set[str] = set()
 
     def get(self, key: str, default=None, required: bool = False):
         if key not in self.data:
@@ -173,6 +175,7 @@ def _trajectory(spec: dict, robot: Robot, frame: str | None, q0: np.ndarray, axe
         return _position(s.get(key, required=True), robot, frame or "", q0, axes,
                          s.vector("shift", dim, scalar=True), f"{where}.{key}", com)
 
+    traj: Trajectory
     if kind == "constant":
         traj = Constant(pos("value"))
     elif kind == "figure_eight":
@@ -235,6 +238,8 @@ def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict |
                   priority=s.number("priority", lo=0, integer=True))
     if common["priority"] is not None:
         common["priority"] = int(common["priority"])
+    contacts = contacts or {}
+    task: Task
     if kind == "com":
         axes = s.string("axes", "xyz")
         target = _trajectory(s.get("target", required=True), robot, None, q0, axes, f"{where}.target", com=True)
@@ -277,6 +282,7 @@ def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict |
 def _constraint(spec: dict, robot: Robot, where: str) -> Constraint:
     s = _Section(spec, where)
     kind = s.string("type", required=True, choices=("torque_bounds", "joint_limits"))
+    con: Constraint
     if kind == "torque_bounds":
         con = TorqueBounds(s.vector("u_min", robot.nu, scalar=True), s.vector("u_max", robot.nu, scalar=True))
     else:

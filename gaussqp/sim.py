@@ -77,11 +77,12 @@ class SimulationResult:
             arrays[f"task_position/{k}"] = self.task_position[k]
             arrays[f"task_target/{k}"] = self.task_target[k]
         info = dict(self.meta, rms_errors=self.rms_errors, wall_s=self.wall_s)
-        np.savez_compressed(path, meta=np.array(json.dumps(info)), **arrays)
+        np.savez_compressed(path, meta=np.array(json.dumps(info)), **arrays)  # type: ignore[arg-type]
         return path if path.suffix == ".npz" else path.with_suffix(path.suffix + ".npz")
 
     @classmethod
     def load(cls, path: str | Path) -> SimulationResult:
+        """Read a result written by :meth:`save`."""
         with np.load(path) as z:
             info = json.loads(str(z["meta"]))
             pos = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("task_position/")}
@@ -333,8 +334,9 @@ def simulate(
     n_ticks = tick_count(duration, control_dt, plant)
     if not isinstance(sensor_noise, (tuple, list)) or len(sensor_noise) != 2:
         raise ShapeError(f"simulate: sensor_noise is (sigma_q [rad], sigma_v [rad/s]), got {sensor_noise!r}")
-    sensor_noise = tuple(as_scalar(x, "simulate: sensor_noise", lo=0.0) for x in sensor_noise)
-    step = _step_euler if integrator == "euler" else _step_rk4
+    sq, sv = (as_scalar(x, "simulate: sensor_noise", lo=0.0) for x in sensor_noise)
+    step: Callable = _step_euler if integrator == "euler" else _step_rk4
+    dynamics: _Plant | _FrictionalPlant
     if plant.frictional_contacts:
         if integrator != "euler":
             raise ScenarioError("frictional contacts are time-stepped at velocity level: use integrator='euler'")
@@ -345,7 +347,6 @@ def simulate(
     q = plant.q_rest.copy() if q0 is None else plant.configuration(q0, "q0").copy()
     v = np.zeros(plant.nv) if v0 is None else as_vector(v0, plant.nv, "v0").copy()
     rng = np.random.default_rng(seed)
-    sq, sv = sensor_noise
     pushes = list(pushes or [])
     for push in pushes:
         if not isinstance(push, Push):
@@ -356,8 +357,8 @@ def simulate(
                                   np.empty((n_ticks, plant.nv)), np.empty((n_ticks, plant.nu)))
     closed = dynamics.n_constraints > 0
     touching = body is not plant or bool(plant.frictional_contacts)  # the plant reports a contact force
-    log_f = np.empty((n_ticks, 3 * dynamics.n_constraints)) if closed else None
-    log_gap = np.empty((n_ticks, dynamics.n_constraints)) if closed else None
+    log_f = np.empty((n_ticks, 3 * dynamics.n_constraints))  # (no columns without closures: not returned)
+    log_gap = np.empty((n_ticks, dynamics.n_constraints))
     ticks = range(n_ticks)
     if progress and sys.stderr.isatty():  # a progress bar in a log file is noise
         from tqdm import tqdm
@@ -407,10 +408,10 @@ def simulate(
             if touching:
                 sensed = -log_f[k, -3:]  # the surface pushes the hand with f; the hand pushes with −f
         if not (all_finite(q) and all_finite(v)):
-            exc = NonFiniteError(f"plant state became non-finite at t = {t + control_dt:g} s "
-                                 f"({controller!r}); the closed loop is unstable")
-            exc.t = t + control_dt
-            raise exc
+            blown = NonFiniteError(f"plant state became non-finite at t = {t + control_dt:g} s "
+                                   f"({controller!r}); the closed loop is unstable")
+            blown.t = t + control_dt
+            raise blown
     wall = time.perf_counter() - start
     if from_commands:
         pos = {task.name: np.array([eqs[i].position for eqs in logged]) for i, task in enumerate(controller.tasks)}
@@ -419,9 +420,10 @@ def simulate(
         pos, tgt = _task_logs(controller, body, log_t, log_q[:, :nq_c], log_v[:, :nv_c])
     meta = {"robot": plant.name, "controller_model": controller.robot.name, "metric": controller.metric.name,
             "duration": duration, "dt": dt, "control_dt": control_dt, "integrator": integrator,
-            "sensor_noise": list(sensor_noise), "seed": seed, "qp_share": qp_ticks / n_ticks,
+            "sensor_noise": [sq, sv], "seed": seed, "qp_share": qp_ticks / n_ticks,
             "task_units": {task.name: task.unit for task in controller.tasks}}
-    return SimulationResult(log_t, log_q, log_v, log_u, pos, tgt, wall, meta, log_f, log_gap)
+    return SimulationResult(log_t, log_q, log_v, log_u, pos, tgt, wall, meta, log_f if closed else None,
+                            log_gap if closed else None)
 
 
 def tick_count(duration: float, control_dt: float, plant: Robot) -> int:
@@ -449,8 +451,8 @@ def same_kinematics(a: Robot, b: Robot) -> bool:
 
 def _task_logs(controller: Controller, plant: Robot, t, q, v):
     """Each task's position and target along the run, evaluated on the plant's true state."""
-    pos = {task.name: [] for task in controller.tasks}
-    tgt = {task.name: [] for task in controller.tasks}
+    pos: dict[str, list] = {task.name: [] for task in controller.tasks}
+    tgt: dict[str, list] = {task.name: [] for task in controller.tasks}
     for tk, qk, vk in zip(t, q, v):
         state = plant.update(qk, vk)
         for task in controller.tasks:

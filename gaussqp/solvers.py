@@ -16,6 +16,7 @@ from __future__ import annotations
 import warnings
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -102,6 +103,7 @@ class QpsolversBackend(Backend):
         self._last: np.ndarray | None = None
 
     def solve(self, P, c, E, e, G, lo, hi) -> BackendResult:
+        """Through ``qpsolvers.solve_problem`` (two-sided rows split, warm start from the last answer)."""
         from qpsolvers import Problem, solve_problem
 
         Gs, hs = _one_sided(G, lo, hi)
@@ -130,11 +132,12 @@ class ProxsuiteBackend(Backend):
     name = NATIVE
 
     def __init__(self) -> None:
-        self._qp = None
+        self._qp: Any = None  # proxqp.dense.QP, made on the first solve
         self._shape: tuple[int, int, int] | None = None
         self._warm: tuple | None = None
 
     def solve(self, P, c, E, e, G, lo, hi) -> BackendResult:
+        """proxsuite's dense QP, rebuilt when the sizes change, warm-started otherwise."""
         from proxsuite import proxqp
 
         n = P.shape[0]
@@ -171,6 +174,7 @@ class DaqpBackend(Backend):
     name = DAQP_NATIVE
 
     def solve(self, P, c, E, e, G, lo, hi) -> BackendResult:
+        """DAQP called natively (its two-sided rows and equality rows in one bound vector)."""
         import daqp
 
         blocks = [x for x in (G, E) if x is not None]

@@ -12,6 +12,7 @@ no faster than the ramp implies.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -83,7 +84,7 @@ class ContactSet:
                                          rising=True)
         self._version += 1
 
-    def update(self, t: float) -> list[tuple[object, float]]:
+    def update(self, t: float) -> list[tuple[Any, float]]:
         """The equalities active at ``t`` with their activity: closures first (activity 1), then
         contacts; a contact whose removal ramp has ended is dropped here (between ticks)."""
         done = [c for c in self.contacts if id(c) in self._ramps and not self._ramps[id(c)].rising

@@ -22,6 +22,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -52,7 +53,9 @@ class RunSpec:
 
     @property
     def seed(self) -> int | None:
-        return next((v for k, v in self.overrides if k == SEED_KEY), None)
+        """The model-perturbation seed this run uses, if ``--seeds`` varies it."""
+        seed = next((v for k, v in self.overrides if k == SEED_KEY), None)
+        return None if seed is None else int(seed)  # type: ignore[call-overload]
 
     @property
     def group(self) -> tuple[tuple[str, object], ...]:
@@ -194,7 +197,7 @@ def versions() -> dict:
     """gaussqp's version and its numerical dependencies' (stored with every run)."""
     from importlib.metadata import PackageNotFoundError, version
 
-    out = {"python": sys.version.split()[0]}
+    out: dict[str, str | None] = {"python": sys.version.split()[0]}
     for dist in ("gaussqp", "pin", "numpy", "numba", "scipy", "daqp", "dask", "distributed"):
         try:
             out[dist] = version(dist)
@@ -251,6 +254,7 @@ class RunStore:
             raise ScenarioError(f"store {self.path}: not a gaussqp sweep store ({exc})") from None
 
     def keys(self) -> set[str]:
+        """Keys of every stored run."""
         return {k for (k,) in self._db.execute("SELECT key FROM runs")}
 
     def put(self, spec: RunSpec, result: dict) -> bool:
@@ -271,6 +275,7 @@ class RunStore:
                 for k, st, er, m, f in rows if k in want}
 
     def close(self) -> None:
+        """Close the database."""
         self._db.close()
 
 
@@ -282,7 +287,7 @@ class Progress:
     total: int
     done: int = 0
     start: float = field(default_factory=time.perf_counter)
-    _bar: object = None
+    _bar: Any = None
     _shown: int = -1
 
     def __post_init__(self) -> None:
@@ -292,6 +297,7 @@ class Progress:
             self._bar = tqdm(total=self.total, unit="run", desc="sweep")
 
     def step(self) -> None:
+        """One run done."""
         self.done += 1
         if self._bar is not None:
             self._bar.update(1)
@@ -305,6 +311,7 @@ class Progress:
                   file=sys.stderr, flush=True)
 
     def close(self) -> None:
+        """Close the bar."""
         if self._bar is not None:
             self._bar.close()
 
@@ -398,7 +405,7 @@ def _stats(values: list[float]) -> dict:
 
     x = np.asarray(values, dtype=float)
     n = x.size
-    out = {"n": n, "mean": float(x.mean()), "median": float(np.median(x))}
+    out: dict[str, Any] = {"n": n, "mean": float(x.mean()), "median": float(np.median(x))}
     if n > 1:
         sd = float(x.std(ddof=1))
         half = float(stats.t.ppf(0.975, n - 1)) * sd / math.sqrt(n)
@@ -544,12 +551,13 @@ def study_table(specs: list[RunSpec], results: dict[str, dict]) -> dict:
                 and dict(s.overrides)["tasks.hand.target.period"] == period
                 and s.key in results and results[s.key]["status"] == "ok"}
 
-    out = {"cycles": {}}
+    out: dict[str, Any] = {"cycles": {}}
     for period in STUDY_CYCLES:
         by = {m: rms(period, m) for m in STUDY_METRICS}
         seeds = sorted(set.intersection(*[set(v) for v in by.values()]))
-        cell = {"seeds": len(seeds), "failed": sum(1 for s in specs if dict(s.overrides)["tasks.hand.target.period"]
-                                                   == period and results.get(s.key, {}).get("status") != "ok"),
+        failed = sum(1 for s in specs if dict(s.overrides)["tasks.hand.target.period"] == period
+                     and results.get(s.key, {}).get("status") != "ok")
+        cell: dict[str, Any] = {"seeds": len(seeds), "failed": failed,
                 "metrics": {m: _stats([by[m][s] for s in seeds]) for m in STUDY_METRICS} if seeds else {}}
         order = [by["M^-2"][s] < by["M^-1"][s] < by["I"][s] for s in seeds]
         cell["paper_order_fraction"] = float(np.mean(order)) if seeds else None
@@ -564,6 +572,7 @@ def study_table(specs: list[RunSpec], results: dict[str, dict]) -> dict:
 
 
 def format_study(table: dict) -> str:
+    """The study's table as text (mm), with the paper's order's frequency and the paired tests."""
     lines = ["Table 1 over model-error seeds: RMS hand error [mm] with the controller's model perturbed "
              "(±20 % mass and inertia, ±1 cm CoM per link, a new draw per seed); two cycles per run, RK4 plant."]
     for period, cell in table["cycles"].items():

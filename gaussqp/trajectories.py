@@ -45,6 +45,7 @@ class Constant(Trajectory):
         self._zero = np.zeros(self.dim)
 
     def __call__(self, t: float) -> Sample:
+        """The fixed value, zero velocity and acceleration."""
         return Sample(self.value, self._zero, self._zero)
 
 
@@ -65,6 +66,7 @@ class Sinusoid(Trajectory):
         self.omega = 2.0 * np.pi / as_scalar(period, "sinusoid period [s]", lo=0.0, lo_open=True)
 
     def __call__(self, t: float) -> Sample:
+        """``x(t)`` and its first two derivatives."""
         arg = self.omega * t + self.phase
         s, c = np.sin(arg), np.cos(arg)
         a, w = self.amplitude, self.omega
@@ -82,6 +84,7 @@ class MinimumJerk(Trajectory):
         self.t0 = as_scalar(t0, "minimum-jerk t0 [s]")
 
     def __call__(self, t: float) -> Sample:
+        """The quintic and its derivatives; the end points held outside ``[t0, t0 + T]``."""
         T = self.duration
         s = min(max((t - self.t0) / T, 0.0), 1.0)
         p = 10 * s**3 - 15 * s**4 + 6 * s**5
@@ -119,6 +122,7 @@ class FigureEight(Trajectory):
         self.omega = 2.0 * np.pi / self.period
 
     def __call__(self, t: float) -> Sample:
+        """Position, velocity and acceleration (one compiled call, :func:`gaussqp.kernels.figure_eight`)."""
         pos, vel, acc = kernels.figure_eight(t, self.omega, self.center, self._basis)
         return Sample(pos, vel, acc)
 
@@ -148,6 +152,7 @@ class Waypoints(Trajectory):
         self._segments = [MinimumJerk(a, b, d, t0) for a, b, d, t0 in zip(pts, pts[1:], durations, times)]
 
     def __call__(self, t: float) -> Sample:
+        """The segment active at ``t`` (the last one started), or the first point before it."""
         segment = self._segments[0]
         for candidate in self._segments:
             if t >= candidate.t0:

@@ -17,7 +17,7 @@ import io
 import numpy as np
 import pinocchio as pin
 
-from .errors import ScenarioError
+from .errors import DefinitionError, ScenarioError
 from .robot import Robot
 from .sim import SimulationResult
 
@@ -137,6 +137,8 @@ class MeshcatScene:
         import meshcat.animation as ma
 
         robot = self.robot
+        if robot.visual_model is None:
+            raise DefinitionError(f"robot {robot.name!r} has no visual model (its meshes are not on this machine)")
         anim = ma.Animation(default_framerate=fps)
         data, gdata = robot.model.createData(), robot.visual_model.createData()
         dt = float(result.t[1] - result.t[0]) if result.t.size > 1 else 1.0
@@ -175,6 +177,7 @@ class MeshcatScene:
         return self.vis.static_html()
 
     def url(self) -> str:
+        """The live viewer's address."""
         return self.vis.url()
 
     def close(self) -> None:

@@ -2,10 +2,8 @@
 
 import json
 
-import pytest
-
 import gaussqp
-
+import pytest
 from gaussqp.cli import main
 
 

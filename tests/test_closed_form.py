@@ -1,12 +1,11 @@
 """Theorem 1 and 3 (with an actuation matrix) against an independent KKT solve."""
 
+import gaussqp
 import numpy as np
 import pytest
+from gaussqp import closed_form
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-import gaussqp
-from gaussqp import closed_form
 
 
 def spd(rng, n, cond=1e3):

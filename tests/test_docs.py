@@ -39,3 +39,40 @@ def test_example_scripts(script, args, expect, monkeypatch, capsys, tmp_path):
     monkeypatch.setattr(sys, "argv", [script, *args])
     runpy.run_path(str(ROOT / "examples" / script), run_name="__main__")
     assert expect in capsys.readouterr().out
+
+
+def _undocumented() -> list[str]:
+    """Public callables of every gaussqp module (functions, classes, their methods and properties)
+    whose docstring — their own or the one they override — is missing."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    import gaussqp
+
+    missing = []
+    for info in pkgutil.walk_packages(gaussqp.__path__, "gaussqp."):
+        module = importlib.import_module(info.name)
+        if not inspect.getdoc(module):
+            missing.append(info.name)
+        for name, obj in vars(module).items():
+            if name.startswith("_") or getattr(obj, "__module__", None) != module.__name__:
+                continue
+            if inspect.isfunction(obj) and not inspect.getdoc(obj):
+                missing.append(f"{info.name}.{name}")
+            if inspect.isclass(obj):
+                if not inspect.getdoc(obj):
+                    missing.append(f"{info.name}.{name}")
+                for attr, member in vars(obj).items():
+                    if attr.startswith("_") and attr != "__call__":
+                        continue
+                    if (inspect.isfunction(member) or isinstance(member, (property, classmethod, staticmethod))) \
+                            and not inspect.getdoc(getattr(obj, attr)):
+                        missing.append(f"{info.name}.{name}.{attr}")
+    return missing
+
+
+def test_every_public_callable_has_a_docstring():
+    missing = _undocumented()
+    print(f"public callables without a docstring: {len(missing)}")
+    assert missing == []

@@ -5,13 +5,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
 from gaussqp import Controller, GravityCompensation, NonFiniteError, kernels, load_robot
 from gaussqp.joint_laws import JointLaw
 from gaussqp.linalg import SPDSolver, pinv_solve
 from gaussqp.tasks import FramePositionTask
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 
 def _lapack_pinv_solve(a, rhs, rcond):
@@ -107,7 +106,7 @@ def test_drift_after_update_is_the_zero_acceleration_pass(name):
         assert np.array_equal(d, pin.getFrameClassicalAcceleration(model, data, f, pin.LOCAL_WORLD_ALIGNED).vector)
     eps = 1e-6
     for f, d in zip(frames, ours):
-        def jv(s):
+        def jv(s, f=f):
             qs = pin.integrate(model, q, s * v)
             pin.computeJointJacobians(model, data, qs)
             pin.updateFramePlacements(model, data)

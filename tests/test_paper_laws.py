@@ -1,13 +1,13 @@
 """Each specialised law written out as the paper prints it (corrected per equations.md) equals
 the generic controller (Theorem 3) to 1e-8 relative, on real robots at random states."""
 
+import gaussqp
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import random_state
-
-import gaussqp
 from gaussqp import closed_form
+
+from conftest import random_state
 
 RTOL = 1e-8
 
@@ -66,8 +66,8 @@ def test_eq17_printed_sign_is_unstable():
 def test_eq22_overactuated_muscles_identity_metric(rng):
     """(22): u = D⁺M(q̈_d + K_D(q̇_d − q̇) + K_P(q_d − q)) + D⁺(C + G) for the muscle matrix (20), N = I."""
     robot = gaussqp.load_robot("double_pendulum")
-    l = 0.05
-    D = np.array([[-l, l, 0, 0], [0, 0, -l, l]])  # eq. (20)
+    arm = 0.05
+    D = np.array([[-arm, arm, 0, 0], [0, 0, -arm, arm]])  # eq. (20)
     for _ in range(5):
         q, v = rng.uniform(-1, 1, 2), rng.normal(size=2)
         qd, vd, ad = rng.uniform(-1, 1, 2), rng.normal(size=2), rng.normal(size=2)

@@ -13,7 +13,6 @@ import time
 
 import numpy as np
 import pytest
-
 from gaussqp import ScenarioError, evaluation, load_robot, sweep
 from gaussqp.cli import main
 

@@ -5,7 +5,6 @@ import subprocess
 
 import numpy as np
 import pytest
-
 from gaussqp import demos, viz
 from gaussqp.cli import main
 

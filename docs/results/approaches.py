@@ -18,8 +18,6 @@ from pathlib import Path
 
 import eigenpy
 import numpy as np
-import pinocchio as pin
-
 from gaussqp import kernels
 from gaussqp.bench import _floor, _spread_states
 from gaussqp.evaluation import ARMATURE, HAND, METRICS, figure_eight_controller, hand_path, run_figure_eight

@@ -27,8 +27,8 @@ class Rows:
     def evaluate(self, qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None = None) -> np.ndarray:
         """``G_q q̈ + G_u u + G_f f`` at a candidate answer."""
         terms = [x if isinstance(G, str) else G @ x
-                 for G, x in ((self.G_q, qdd), (self.G_u, u), (self.G_f, f)) if G is not None]
-        out = terms[0]
+                 for G, x in ((self.G_q, qdd), (self.G_u, u), (self.G_f, f)) if G is not None and x is not None]
+        out: np.ndarray = terms[0]
         for term in terms[1:]:
             out = out + term
         return out

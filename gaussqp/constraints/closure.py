@@ -33,9 +33,11 @@ class LoopClosure:
         self.name = f"loop {frame_a}–{frame_b}"
 
     def bind(self, robot: Robot) -> None:
+        """Resolve both frames against ``robot``."""
         self._a, self._b = robot.frame_id(self.frame_a), robot.frame_id(self.frame_b)
 
     def equation(self, state: RobotState) -> ClosureEquation:
+        """``(J_a − J_b) q̈ = −(J̇_a − J̇_b) q̇``: the two frame origins keep coinciding (3 rows, world axes)."""
         robot = state.robot
         J = robot.frame_jacobian(self._a)[:3] - robot.frame_jacobian(self._b)[:3]
         drift = robot.frame_drift(self._a)[:3] - robot.frame_drift(self._b)[:3]

@@ -37,6 +37,7 @@ class JointLimits(Constraint):
         self.position, self.velocity = position, velocity
 
     def bind(self, robot: Robot) -> None:
+        """Read the model's position and velocity limits (one row per 1-DOF joint)."""
         m = robot.model
         joints = [j for j in range(1, m.njoints) if m.nqs[j] == 1 and m.nvs[j] == 1]
         if not joints:
@@ -53,6 +54,8 @@ class JointLimits(Constraint):
                         for j in joints]
 
     def rows(self, state: RobotState) -> Rows:
+        """Acceleration bounds (rad/s² or m/s²) that stop each joint at its position limits within
+        ``horizon`` and keep its speed within its velocity limit."""
         h = self.horizon
         q, v = (state.q, state.v) if self._all else (state.q[self._iq], state.v[self._iv])
         hi = np.full(q.size, np.inf)

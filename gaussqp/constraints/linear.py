@@ -27,10 +27,12 @@ class LinearInequality(Constraint):
             raise DefinitionError(f"{name}: row {i} has lo = {self.lo[i]:g} > h = {self.h[i]:g}: no x satisfies it")
 
     def bind(self, robot: Robot) -> None:
+        """Check the rows' width against ``nv`` / ``nu``."""
         if self.G.shape[1] != robot.nv + robot.nu:
             raise ShapeError(f"{self.name}: G must have nv + nu = {robot.nv + robot.nu} columns, got {self.G.shape[1]}")
         self._rows = Rows(self.G[:, :robot.nv], self.G[:, robot.nv:], self.lo, self.h,
                           [f"{self.name} row {i}" for i in range(self.h.size)])
 
     def rows(self, state: RobotState) -> Rows:
+        """The user's constant rows ``lo ≤ G_q q̈ + G_u u ≤ hi``."""
         return self._rows

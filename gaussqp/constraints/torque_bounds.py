@@ -23,6 +23,7 @@ class TorqueBounds(Constraint):
         self._u_min, self._u_max = u_min, u_max
 
     def bind(self, robot: Robot) -> None:
+        """Read the actuator limits (the robot's, or those given), one per actuator."""
         hi = robot.u_max if self._u_max is None else _per_actuator(self._u_max, robot.nu, "u_max")
         lo = robot.u_min if self._u_min is None else _per_actuator(self._u_min, robot.nu, "u_min")
         if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
@@ -32,6 +33,7 @@ class TorqueBounds(Constraint):
                           [f"actuator {name!r} [{unit}]" for name in robot.actuator_names])
 
     def rows(self, state: RobotState) -> Rows:
+        """The box ``u_min ≤ u ≤ u_max`` (N·m or N)."""
         return self._rows
 
 

@@ -57,6 +57,7 @@ class SoleContact(Contact):
         self.length, self.width = float(dims[0]), float(dims[1])
 
     def bind(self, robot) -> None:
+        """Resolve the sole frame and check its size against the robot."""
         super().bind(robot)
         robot.update(robot.q_rest, np.zeros(robot.nv))
         forward = robot.frame_placement(self._fid).rotation[:, 0]
@@ -68,6 +69,7 @@ class SoleContact(Contact):
         return np.array([[sx * X, sy * Y, 0.0] for sx in (1, -1) for sy in (1, -1)])
 
     def equation(self, state: RobotState) -> ClosureEquation:
+        """``J q̈ = −J̇ q̇`` for the sole's 6-D velocity (linear rows, then angular, in the sole's axes)."""
         robot = state.robot
         R = self.axes.T
         J = robot.frame_jacobian(self._fid)
@@ -76,6 +78,7 @@ class SoleContact(Contact):
         return ClosureEquation(Jc, -np.concatenate([R @ drift[:3], R @ drift[3:]]), self.name)
 
     def cone(self):
+        """The 16-face contact wrench cone of a rectangular sole (Caron, Pham & Nakamura 2015)."""
         K = wrench_cone(0.5 * self.length, 0.5 * self.width, self.mu)
         labels = ([f"friction of contact {self.name!r} (μ = {self.mu:g})"] * 4
                   + [f"centre of pressure of contact {self.name!r} (sole {self.length:g} × {self.width:g} m)"] * 4

@@ -56,7 +56,8 @@ def as_trajectory(target, dim: int, name: str) -> Trajectory:
 
 def describe_nonfinite(task: Task, t: float) -> str:
     """Say which part of a task's target is NaN or inf at ``t`` (for error messages)."""
-    parts = [p for p, x in zip(("position", "velocity", "acceleration"), task.trajectory(t)) if not np.all(np.isfinite(x))]
+    parts = [p for p, x in zip(("position", "velocity", "acceleration"), getattr(task, "trajectory", lambda t: ())(t))
+             if not np.all(np.isfinite(x))]
     where = f"its target {'/'.join(parts)} at t = {t:g}" if parts else f"its equation at t = {t:g} (state or gains)"
     return f"task {task.name!r}: NaN or inf in {where}"
 

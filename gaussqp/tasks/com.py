@@ -26,6 +26,7 @@ class CoMTask(Task):
         """Nothing to resolve: every robot has a centre of mass."""
 
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
+        """``A = J_com`` (chosen rows), ``b`` of eq. (9) minus ``J̇_com q̇``."""
         robot, rows = state.robot, self._rows
         s = self.trajectory(t)
         J = robot.com_jacobian()[rows]

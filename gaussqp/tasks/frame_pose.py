@@ -31,9 +31,11 @@ class FramePoseTask(Task):
         self.rotation = as_rotation(rotation, f"task {self.name!r} rotation")
 
     def bind(self, robot: Robot) -> None:
+        """Resolve the frame."""
         self._fid = robot.frame_id(self.frame)
 
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
+        """``A = J`` (6 rows), ``b`` of eq. (9) with the error ``(x_d − x, log(R_d Rᵀ))`` minus ``J̇ q̇``."""
         robot, fid = state.robot, self._fid
         s = self.trajectory(t)
         J = robot.frame_jacobian(fid)

@@ -28,9 +28,11 @@ class FramePositionTask(Task):
         self.trajectory = as_trajectory(target, len(axes), self.name)
 
     def bind(self, robot: Robot) -> None:
+        """Resolve the frame."""
         self._fid = robot.frame_id(self.frame)
 
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
+        """``A = J`` (eq. 27) and ``b`` of eq. (28)."""
         robot, fid = state.robot, self._fid
         sample = self.trajectory(t)
         rows = self._rows

@@ -32,9 +32,11 @@ class ImpedanceTask(Task):
             raise ScenarioError(f"task {self.name!r}: the desired mass must be positive definite")
 
     def bind(self, robot: Robot) -> None:
+        """Resolve the frame."""
         self._fid = robot.frame_id(self.frame)
 
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
+        """``A = J`` and the impedance law's ``b`` with the measured force (the corrected eq. 38)."""
         robot, fid = state.robot, self._fid
         s = self.trajectory(t)
         J = robot.frame_jacobian(fid)[:3]

@@ -27,6 +27,7 @@ class JointTrajectoryTask(Task):
         self.trajectory = trajectory
 
     def bind(self, robot: Robot) -> None:
+        """Check the target's size against the robot (``nq = nv`` joints)."""
         if robot.nq != robot.nv:
             raise ScenarioError(f"task {self.name!r}: robot {robot.name!r} has nq = {robot.nq} ≠ nv = {robot.nv} "
                                 "(continuous joints or a floating base); joint tracking needs nq = nv")
@@ -36,6 +37,7 @@ class JointTrajectoryTask(Task):
         self._model = robot.model
 
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
+        """``A = I``, ``b = q̈_d + K_D (q̇_d − q̇) + K_P (q_d ⊖ q)``."""
         sample = self.trajectory(t)
         error = pin.difference(self._model, state.q, sample.pos)
         return TaskEquation(self._A, self.attractor(sample, error, state.v), state.q, sample.pos, error, sample.vel)

@@ -50,6 +50,7 @@ class OrientationTask(Task):
         self.rotation = self._rotation
 
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
+        """``A`` = the angular rows of ``J``, ``b = K_P log(R_d Rᵀ) − K_D ω − J̇_ω q̇``."""
         robot, fid = state.robot, self._fid
         J = robot.frame_jacobian(fid)[3:]
         R = robot.frame_placement(fid).rotation

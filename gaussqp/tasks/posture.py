@@ -40,6 +40,7 @@ class PostureTask(Task):
         self._zero = np.zeros(self.dim)
 
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
+        """``A`` selects the actuated joints, ``b = K_P (q_d ⊖ q) − K_D q̇``."""
         error = pin.difference(self._model, state.q, self.q_target)[self._first:]
         v = state.v[self._first:]
         b = self.Kp @ error - self.Kd @ v

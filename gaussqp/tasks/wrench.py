@@ -32,6 +32,7 @@ class ContactWrenchTask(Task):
         """The controller checks that the contact is among its contacts."""
 
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
+        """``A`` picks the contact's force block of ``f``, ``b`` = the desired wrench (``A f = b``)."""
         offset, n_forces = state.contact_slices.get(id(self.contact), (None, state.n_forces))
         A = np.zeros((self.dim, n_forces))
         if offset is not None:  # an inactive contact exerts nothing: the rows are empty
