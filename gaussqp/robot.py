@@ -326,8 +326,9 @@ class Robot:
         return self.data.com[0]
 
     def com_jacobian(self) -> np.ndarray:
-        """``J_com`` (3 × nv) at the last :meth:`update` (``computeAllTerms`` computes it)."""
-        return self.data.Jcom
+        """``J_com`` (3 × nv) at the last :meth:`update` (``computeAllTerms`` computes it); a copy,
+        so that a task equation holding it is not changed by the next update."""
+        return self.data.Jcom.copy()
 
     def com_drift(self) -> np.ndarray:
         """``J̇_com q̇``: the centre of mass's acceleration at ``q̈ = 0``."""
