@@ -5,9 +5,10 @@ redistributes the effort between the antagonists, and that the task is met eithe
 Run: python examples/closed_form_muscles.py
 """
 
-import gaussqp
 import numpy as np
 import pinocchio as pin
+
+import gaussqp
 
 
 def main() -> None:

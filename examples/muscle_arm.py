@@ -6,8 +6,9 @@ tracks a circle in closed loop with the QP, muscles pulling only.
 Run: python examples/muscle_arm.py
 """
 
-import gaussqp
 import numpy as np
+
+import gaussqp
 from gaussqp.constraints import TorqueBounds
 
 START = np.array([0.3, 1.2])  # joint angles [rad]

@@ -1,8 +1,9 @@
 """Shared fixtures: robots are loaded once per session (example-robot-data parsing is slow)."""
 
-import gaussqp
 import numpy as np
 import pytest
+
+import gaussqp
 
 
 @pytest.fixture(scope="session")

@@ -2,8 +2,9 @@
 
 import json
 
-import gaussqp
 import pytest
+
+import gaussqp
 from gaussqp.cli import main
 
 

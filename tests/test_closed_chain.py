@@ -1,9 +1,10 @@
 """The five-bar closed chain: controller and plant agree on the constrained dynamics; the tip
 tracks a path while the loop stays closed."""
 
-import gaussqp
 import numpy as np
 import pytest
+
+import gaussqp
 from gaussqp import qp
 from gaussqp.constraints import LoopClosure, TorqueBounds
 from gaussqp.sim import _Plant

@@ -1,11 +1,12 @@
 """Theorem 1 and 3 (with an actuation matrix) against an independent KKT solve."""
 
-import gaussqp
 import numpy as np
 import pytest
-from gaussqp import closed_form
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+import gaussqp
+from gaussqp import closed_form
 
 
 def spd(rng, n, cond=1e3):
@@ -149,7 +150,6 @@ def test_symmetric_root_and_cholesky_factor_agree(rng):
 def test_plant_meets_task_through_aba(panda, rng):
     """A q̈ = b holds when the controller's torques drive Pinocchio's forward dynamics."""
     import pinocchio as pin
-
     from conftest import random_state
 
     hand = panda.frame_id("panda_hand")

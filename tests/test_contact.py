@@ -2,9 +2,10 @@
 Impedance control (33–38, corrected), the paper's hybrid law (41) as printed, and the law that
 exerts the force: the contact force as an unknown of the problem."""
 
-import gaussqp
 import numpy as np
 import pytest
+
+import gaussqp
 from gaussqp import closed_form
 from gaussqp.constraints import SurfaceContact, TorqueBounds
 from gaussqp.environment import Surface

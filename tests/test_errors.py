@@ -1,8 +1,9 @@
 """Bad input: every error is a GaussQPError naming the culprit; never NaN torques."""
 
-import gaussqp
 import numpy as np
 import pytest
+
+import gaussqp
 from gaussqp import closed_form
 
 

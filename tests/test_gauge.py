@@ -3,9 +3,9 @@ every metric is unchanged by a change of task coordinates."""
 
 import numpy as np
 import pytest
-from gaussqp import closed_form
-
 from conftest import random_state
+
+from gaussqp import closed_form
 
 
 def metric_matrix(name, M):

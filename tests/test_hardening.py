@@ -8,14 +8,15 @@ public API, contradictory joint-limit rows, and wrong input accepted silently.
 
 import math
 
-import gaussqp
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import gaussqp
 from gaussqp import qp, solvers
 from gaussqp.constraints import JointLimits, LinearInequality, TorqueBounds
 from gaussqp.solvers import Backend, BackendResult
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 ALL_SOLVERS = ["auto"] + solvers.available()
 

@@ -2,13 +2,14 @@
 cascade agree; each level is optimal given the levels above (checked independently, level by
 level); a lower level never worsens a higher one; with weights only, the weighted QP."""
 
-import gaussqp
 import numpy as np
 import pytest
-from gaussqp import hierarchy, qp, solvers
-from gaussqp.hierarchy import Level
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+import gaussqp
+from gaussqp import hierarchy, qp, solvers
+from gaussqp.hierarchy import Level
 
 #: Agreement of the cascade with the exact hierarchy: it keeps each level's optimal value within
 #: hierarchy.CASCADE_KEEP (1e-7 relative), which ill-conditioned random levels amplify ~100×.

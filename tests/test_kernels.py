@@ -5,12 +5,13 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from gaussqp import Controller, GravityCompensation, NonFiniteError, kernels, load_robot
 from gaussqp.joint_laws import JointLaw
 from gaussqp.linalg import SPDSolver, pinv_solve
 from gaussqp.tasks import FramePositionTask
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 
 def _lapack_pinv_solve(a, rhs, rcond):

@@ -1,13 +1,13 @@
 """Metrics as named choices and objects: every form gives L Lᵀ = N⁻¹ and the controller's u
 equals closed_form with that N."""
 
-import gaussqp
 import numpy as np
 import pytest
+from conftest import random_state
+
+import gaussqp
 from gaussqp import closed_form
 from gaussqp.metrics import as_metric
-
-from conftest import random_state
 
 
 def N_of(name, M, robot):

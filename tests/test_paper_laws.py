@@ -1,13 +1,13 @@
 """Each specialised law written out as the paper prints it (corrected per equations.md) equals
 the generic controller (Theorem 3) to 1e-8 relative, on real robots at random states."""
 
-import gaussqp
 import numpy as np
 import pinocchio as pin
 import pytest
-from gaussqp import closed_form
-
 from conftest import random_state
+
+import gaussqp
+from gaussqp import closed_form
 
 RTOL = 1e-8
 

@@ -1,19 +1,19 @@
 """The QP generalisation: equivalence with the closed form, binding bounds (KKT), infeasibility,
 soft tasks, the muscle arm."""
 
-import gaussqp
 import numpy as np
 import pytest
+from conftest import random_state
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import gaussqp
 from gaussqp import evaluation, qp, solvers
 from gaussqp.closed_form import solve as theorem3
 from gaussqp.constraints import JointLimits, LinearInequality, Rows, TorqueBounds
 from gaussqp.linalg import SPDSolver
 from gaussqp.metrics import factor_of
 from gaussqp.tasks import TaskEquation
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
-from conftest import random_state
 
 BACKENDS = solvers.available()
 

@@ -1,11 +1,11 @@
 """Robots: loaders, per-tick quantities against direct Pinocchio calls, model error."""
 
-import gaussqp
 import numpy as np
 import pinocchio as pin
 import pytest
-
 from conftest import random_state
+
+import gaussqp
 
 
 @pytest.mark.parametrize("name,nv,nu,frame", [

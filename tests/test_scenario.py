@@ -1,8 +1,9 @@
 """Scenario files (tasks/*.toml): every shipped file runs; bad files say what is wrong, where."""
 
-import gaussqp
 import numpy as np
 import pytest
+
+import gaussqp
 from gaussqp.cli import main
 from gaussqp.scenario import load_scenario, scenario_files
 

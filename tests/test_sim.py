@@ -1,8 +1,9 @@
 """The closed-loop simulator, and the paper's evaluation in small."""
 
-import gaussqp
 import numpy as np
 import pytest
+
+import gaussqp
 from gaussqp import evaluation
 
 

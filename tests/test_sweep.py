@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 import pytest
+
 from gaussqp import ScenarioError, evaluation, load_robot, sweep
 from gaussqp.cli import main
 

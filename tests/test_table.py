@@ -1,9 +1,10 @@
 """A unilateral contact with Coulomb friction in the plant (environment.Table, Pinocchio's ADMM
 constraint solver): the hand presses, sticks, slides past μ f_n, lifts off; hybrid control on it."""
 
-import gaussqp
 import numpy as np
 import pytest
+
+import gaussqp
 from gaussqp.constraints import SurfaceContact, TorqueBounds
 from gaussqp.environment import Table
 from gaussqp.tasks import ContactForceTask

@@ -5,6 +5,7 @@ import subprocess
 
 import numpy as np
 import pytest
+
 from gaussqp import demos, viz
 from gaussqp.cli import main
 

@@ -1,16 +1,17 @@
 """Whole-body control on Talos: floating base, contact wrench cone, CoM / orientation / posture
 tasks, contacts made and broken, the floor plant, and the scenarios end to end."""
 
-import gaussqp
 import numpy as np
 import pinocchio as pin
 import pytest
+from scipy.optimize import linprog
+
+import gaussqp
 from gaussqp.constraints import TorqueBounds
 from gaussqp.contacts import PointContact, SoleContact, wrench_cone
 from gaussqp.environment import Floor
 from gaussqp.sim import _FrictionalPlant, contact_report
 from gaussqp.tasks import CoMTask, OrientationTask, PostureTask
-from scipy.optimize import linprog
 
 
 @pytest.fixture(scope="module")

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import eigenpy
 import numpy as np
+
 from gaussqp import kernels
 from gaussqp.bench import _floor, _spread_states
 from gaussqp.evaluation import ARMATURE, HAND, METRICS, figure_eight_controller, hand_path, run_figure_eight
