@@ -77,7 +77,7 @@ def _study(args: argparse.Namespace) -> int:
     print(sweep.format_study(table))
     print(f"{len(specs)} runs in {args.store} ({wall:.0f} s wall for the runs not stored before)")
     if args.plot:
-        print(f"wrote {sweep.plot(specs, results, args.plot, title='Table 1 over model-error seeds: hand RMS')}")
+        print(f"wrote {sweep.plot_study(specs, results, args.plot)}")
     _write_json(args.json, {"table": table, "runs": len(specs), "wall_s": wall, "store": str(args.store)})
     return 0
 

@@ -590,3 +590,48 @@ def format_study(table: dict) -> str:
                 lines.append(f"  {p['a']} < {p['b']} on {p['a_lower_fraction']:.0%} of seeds, median difference "
                              f"{1e3 * p['median_difference_m']:+.4f} mm, Wilcoxon signed-rank p = {p['wilcoxon_p']:.3g}")
     return "\n".join(lines)
+
+
+def plot_study(specs: list[RunSpec], results: dict[str, dict], path: str | Path) -> Path:
+    """The study's figure: left, each metric's RMS over the seeds per cycle (boxes); right, the
+    paired differences to ``M⁻¹`` on the same seed (what the Wilcoxon tests look at)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    def rms(period, metric):
+        return {s.seed: 1e3 * results[s.key]["metrics"]["rms_m"] for s in specs
+                if dict(s.overrides)["controller.metric"] == metric
+                and dict(s.overrides)["tasks.hand.target.period"] == period
+                and s.key in results and results[s.key]["status"] == "ok"}
+
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11.0, 4.2))
+    labels, boxes, diffs, diff_labels = [], [], [], []
+    for period in STUDY_CYCLES:
+        by = {m: rms(period, m) for m in STUDY_METRICS}
+        for m in STUDY_METRICS:
+            labels.append(f"N = {m}\n{period:g} s cycle")
+            boxes.append(list(by[m].values()))
+        for m in ("M^-2", "I"):
+            seeds = sorted(set(by[m]) & set(by["M^-1"]))
+            diffs.append([by[m][s] - by["M^-1"][s] for s in seeds])
+            diff_labels.append(f"{m} − M^-1\n{period:g} s cycle")
+    left.boxplot(boxes, showmeans=True)
+    left.set_xticks(range(1, len(labels) + 1), labels, fontsize=7)
+    left.set_ylabel("hand RMS error [mm]")
+    left.set_title("RMS over model-error seeds", fontsize=10)
+    right.boxplot(diffs, showmeans=True)
+    right.axhline(0.0, color="grey", lw=0.8)
+    right.set_xticks(range(1, len(diff_labels) + 1), diff_labels, fontsize=7)
+    right.set_ylabel("paired difference on the same seed [mm]")
+    right.set_title("against N = M^-1, seed by seed (< 0: lower error)", fontsize=10)
+    for ax in (left, right):
+        ax.grid(axis="y", alpha=0.3)
+    fig.suptitle("Table 1 as distributions: the figure-eight with the controller's model perturbed", fontsize=11)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
