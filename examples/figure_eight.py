@@ -6,7 +6,7 @@ Run: python examples/figure_eight.py [--period 4] [--perturbed]
 import argparse
 
 import gaussqp
-from gaussqp import evaluation
+from gaussqp.apps import evaluation
 
 
 def main() -> None:

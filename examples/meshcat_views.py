@@ -10,7 +10,7 @@ import argparse
 import time
 from pathlib import Path
 
-from gaussqp import demos
+from gaussqp.apps import demos
 
 
 def main() -> None:

@@ -4,6 +4,7 @@ Peters, Mistry, Udwadia, Cory, Nakanishi & Schaal, *A unifying methodology for t
 robotic systems* (2005): ``u = u1 + L (A M⁻¹ D L)⁺ (b − A M⁻¹ (F + D u1))`` with ``L Lᵀ = N⁻¹``.
 """
 
+from .apps.scenario import load_scenario
 from .closed_form import Solution, TaskResidualWarning, closed_form
 from .constraints import JointLimits, LinearInequality, LoopClosure, SurfaceContact, TorqueBounds
 from .controller import Command, Controller
@@ -14,7 +15,9 @@ from .errors import (
     InfeasibleProblemError,
     InfeasibleTaskError,
     MetricError,
+    ModelError,
     NonFiniteError,
+    PlantError,
     ScenarioError,
     ShapeError,
     SolverError,
@@ -24,7 +27,6 @@ from .errors import (
 from .joint_laws import GravityCompensation, JointLaw, RestPosture, paper_joint_law
 from .metrics import Metric, as_metric, torque_limited
 from .robot import Robot, RobotState, load_robot
-from .scenario import load_scenario
 from .sim import SimulationResult, simulate
 from .tasks import ContactForceTask, FramePoseTask, FramePositionTask, ImpedanceTask, JointTrajectoryTask, Task
 from .trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory, Waypoints, figure_eight
@@ -36,7 +38,8 @@ __all__ = [
     "Controller", "Command",
     "TorqueBounds", "JointLimits", "LinearInequality", "LoopClosure", "SurfaceContact", "Surface", "Table", "Floor",
     "InfeasibleProblemError", "load_scenario",
-    "GaussQPError", "DefinitionError", "SolverError", "InfeasibleTaskError", "MetricError", "NonFiniteError",
+    "GaussQPError", "DefinitionError", "SolverError", "InfeasibleTaskError", "MetricError", "ModelError",
+    "PlantError", "NonFiniteError",
     "ScenarioError", "ShapeError",
     "UnknownFrameError", "UnknownRobotError",
     "JointLaw", "GravityCompensation", "RestPosture", "paper_joint_law",

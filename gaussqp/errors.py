@@ -40,8 +40,18 @@ class NonFiniteError(DefinitionError):
     """NaN or inf in a state, target or model quantity."""
 
 
-class MetricError(GaussQPError, ValueError):
-    """A metric N that is not symmetric positive definite (or not the right size)."""
+class MetricError(DefinitionError):
+    """A metric N that is not symmetric positive definite (or not the right size): a definition error."""
+
+
+class ModelError(GaussQPError, ValueError):
+    """The robot model yields an impossible quantity: an inertia matrix ``M`` (or a closure's
+    ``J M⁻¹ Jᵀ``) that is not positive definite — a URDF with a massless or degenerate body."""
+
+
+class PlantError(GaussQPError, RuntimeError):
+    """The simulator's plant failed: its contact solver did not converge, or its state became
+    non-finite (an unstable closed loop). ``t`` says when, in simulated time."""
 
 
 class InfeasibleTaskError(GaussQPError):

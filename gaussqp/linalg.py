@@ -12,7 +12,7 @@ import numpy as np
 from scipy.linalg import solve_triangular
 
 from . import kernels
-from .errors import DefinitionError, MetricError, NonFiniteError, ShapeError, SolverError
+from .errors import DefinitionError, GaussQPError, MetricError, ModelError, NonFiniteError, ShapeError, SolverError
 
 #: Relative singular-value cut-off of :func:`pinv_solve`: singular values below
 #: ``RCOND * σ_max`` are treated as zero.
@@ -100,21 +100,23 @@ def spd_lower_factor(a: np.ndarray, name: str, tol: float = 1e-9) -> np.ndarray:
     scale = max(1.0, float(np.abs(a).max()))
     if not np.allclose(a, a.T, rtol=0.0, atol=tol * scale):
         raise MetricError(f"{name} is not symmetric (max |N - Nᵀ| = {np.abs(a - a.T).max():.3g})")
-    return SPDSolver(a, name).lower()
+    return SPDSolver(a, name, MetricError).lower()
 
 
 class SPDSolver:
     """Cholesky factorisation ``a = R Rᵀ`` of an SPD matrix (:func:`gaussqp.kernels.cholesky`):
-    the replacement of ``inv``. Only the lower triangle of ``a`` is read."""
+    the replacement of ``inv``. Only the lower triangle of ``a`` is read. A matrix that is not
+    positive definite raises ``error`` naming it (:class:`~gaussqp.ModelError` by default: an
+    inertia matrix; :class:`~gaussqp.MetricError` for a metric)."""
 
     __slots__ = ("_r",)
 
-    def __init__(self, a: np.ndarray, name: str = "M") -> None:
+    def __init__(self, a: np.ndarray, name: str = "M", error: type[GaussQPError] = ModelError) -> None:
         if a.ndim != 2 or a.shape[0] != a.shape[1] or a.shape[0] == 0:
             raise ShapeError(f"{name} must be a non-empty square matrix, got shape {a.shape}")
         r, status = kernels.cholesky(_float(a))
         if status != kernels.OK:
-            raise MetricError(f"{name} is not positive definite")
+            raise error(f"{name} is not positive definite")
         self._r = r
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:

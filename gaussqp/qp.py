@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .constraints import ClosureEquation, Rows
-from .errors import ScenarioError
+from .errors import ScenarioError, SolverError
 from .linalg import RCOND, SPDSolver, all_finite, clearly_definite, pinv_solve
 from .tasks import TaskEquation
 
@@ -296,11 +296,11 @@ def equality_optimum(qp: CondensedQP, rcond: float = RCOND) -> tuple[np.ndarray,
     H, g = 0.5 * qp.P, -0.5 * qp.c
     soft = not np.array_equal(H, np.eye(H.shape[0]))
     if qp.E is None:
-        return (SPDSolver(H, "QP Hessian").solve(g) if soft else g), 0
+        return (SPDSolver(H, "QP Hessian", SolverError).solve(g) if soft else g), 0
     assert qp.e is not None  # E and e come together
     if not soft:
         return pinv_solve(qp.E, qp.e, rcond)  # E already of full row rank (consistent_equalities)
-    Hs = SPDSolver(H, "QP Hessian")
+    Hs = SPDSolver(H, "QP Hessian", SolverError)
     Hg, HBt = Hs.solve(g), Hs.solve(qp.E.T)
     nu, rank = pinv_solve(qp.E @ HBt, qp.e - qp.E @ Hg, rcond)
     return Hg + HBt @ nu, rank

@@ -26,7 +26,7 @@ import pinocchio as pin
 
 from . import kernels
 from .controller import Controller
-from .errors import DefinitionError, GaussQPError, NonFiniteError, ScenarioError, ShapeError
+from .errors import DefinitionError, GaussQPError, PlantError, ScenarioError, ShapeError
 from .linalg import all_finite, as_scalar, as_vector
 from .robot import Robot
 
@@ -213,7 +213,7 @@ class _FrictionalPlant:
         self._solver.solve(chol.getDelassusOperatorCholeskyExpression(), g, cms, cds, self._settings, result)
         worst = max(result.primal_feasibility, result.dual_feasibility, result.complementarity)
         if not (result.converged or worst <= ADMM_ACCEPT):
-            raise NonFiniteError(f"plant {self.robot.name!r}: the contact solver (ADMM) did not converge "
+            raise PlantError(f"plant {self.robot.name!r}: the contact solver (ADMM) did not converge "
                                  f"({result.iterations} iterations; primal {result.primal_feasibility:.2g}, dual "
                                  f"{result.dual_feasibility:.2g}, complementarity {result.complementarity:.2g})")
         impulse = np.asarray(result.retrieveConstraintImpulses())
@@ -408,7 +408,7 @@ def simulate(
             if touching:
                 sensed = -log_f[k, -3:]  # the surface pushes the hand with f; the hand pushes with −f
         if not (all_finite(q) and all_finite(v)):
-            blown = NonFiniteError(f"plant state became non-finite at t = {t + control_dt:g} s "
+            blown = PlantError(f"plant state became non-finite at t = {t + control_dt:g} s "
                                    f"({controller!r}); the closed loop is unstable")
             blown.t = t + control_dt
             raise blown

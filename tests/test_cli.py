@@ -5,7 +5,7 @@ import json
 import pytest
 
 import gaussqp
-from gaussqp.cli import main
+from gaussqp.apps.cli import main
 
 
 def test_reproduce_quick_writes_table_json_and_figures(tmp_path, capsys):
@@ -41,7 +41,7 @@ def test_bench_tick_small(tmp_path, capsys):
 
 
 def test_error_exit_code(capsys, monkeypatch):
-    import gaussqp.evaluation as ev
+    import gaussqp.apps.evaluation as ev
     from gaussqp.errors import ScenarioError
 
     def boom(**kwargs):
@@ -93,7 +93,7 @@ def test_a_non_editable_install_finds_its_robots_and_scenarios(tmp_path):
                                 str(root)], capture_output=True, text=True)
     assert build.returncode == 0, build.stderr[-2000:]
     code = ("import gaussqp, sys; assert gaussqp.__file__.startswith(sys.argv[1]), gaussqp.__file__; "
-            "from gaussqp.scenario import load_scenario, scenario_files; "
+            "from gaussqp.apps.scenario import load_scenario, scenario_files; "
             "assert {p.stem for p in scenario_files()} >= {'figure_eight', 'five_bar_circle'}; "
             "s = load_scenario('figure_eight'); print(s.name); "
             "print(gaussqp.load_robot('muscle_arm').nu)")

@@ -63,7 +63,7 @@ def test_unknown_metric_and_joint_torque_metric_on_muscles(panda):
 
 
 def test_non_spd_inertia():
-    with pytest.raises(gaussqp.MetricError, match="M is not positive definite"):
+    with pytest.raises(gaussqp.ModelError, match="M is not positive definite"):
         closed_form(-np.eye(3), np.zeros(3), np.ones((1, 3)), np.zeros(1))
 
 
@@ -133,5 +133,10 @@ def test_bad_scenarios(panda):
 def test_all_errors_derive_from_base():
     for cls in (gaussqp.UnknownRobotError, gaussqp.UnknownFrameError, gaussqp.ShapeError, gaussqp.NonFiniteError,
                 gaussqp.MetricError, gaussqp.InfeasibleTaskError, gaussqp.InfeasibleProblemError,
-                gaussqp.ScenarioError):
+                gaussqp.ScenarioError, gaussqp.ModelError, gaussqp.PlantError, gaussqp.SolverError):
         assert issubclass(cls, gaussqp.GaussQPError)
+    # the categories: what happened, not only that something did
+    assert issubclass(gaussqp.MetricError, gaussqp.DefinitionError)
+    assert issubclass(gaussqp.ScenarioError, gaussqp.DefinitionError)
+    assert not issubclass(gaussqp.ModelError, gaussqp.DefinitionError)
+    assert not issubclass(gaussqp.PlantError, (gaussqp.DefinitionError, gaussqp.SolverError))

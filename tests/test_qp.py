@@ -8,7 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gaussqp
-from gaussqp import evaluation, qp, solvers
+from gaussqp import qp, solvers
+from gaussqp.apps import evaluation
 from gaussqp.closed_form import solve as theorem3
 from gaussqp.constraints import JointLimits, LinearInequality, Rows, TorqueBounds
 from gaussqp.linalg import SPDSolver
@@ -237,7 +238,7 @@ def test_muscle_arm_closed_form_pushes_qp_pulls():
 
 def test_muscle_arm_closed_loop_pulls_only():
     """Closed loop with the QP: the hand tracks its circle and no muscle ever pushes."""
-    from gaussqp.bench import MUSCLE_START, muscle_arm_circle
+    from gaussqp.apps.bench import MUSCLE_START, muscle_arm_circle
 
     arm = gaussqp.load_robot("muscle_arm")
     circle, v0 = muscle_arm_circle(arm)
@@ -252,7 +253,7 @@ def test_muscle_arm_closed_loop_pulls_only():
 def test_bench_solvers_cli_small(tmp_path, capsys):
     import json
 
-    from gaussqp.cli import main
+    from gaussqp.apps.cli import main
 
     out, png = tmp_path / "solvers.json", tmp_path / "solvers.png"
     assert main(["bench", "solvers", "--states", "8", "--repeats", "1", "--json", str(out), "--plot", str(png)]) == 0

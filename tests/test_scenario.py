@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 import gaussqp
-from gaussqp.cli import main
-from gaussqp.scenario import load_scenario, scenario_files
+from gaussqp.apps.cli import main
+from gaussqp.apps.scenario import load_scenario, scenario_files
 
 FILES = scenario_files()
 
@@ -27,7 +27,7 @@ def test_scenario_runs(path):
 
 def test_figure_eight_scenario_is_the_evaluation(panda):
     """The file reproduces the evaluation's controller: same torques on the same state."""
-    from gaussqp import evaluation
+    from gaussqp.apps import evaluation
 
     scenario = load_scenario(next(p for p in FILES if p.stem == "figure_eight"))
     reference = evaluation.figure_eight_controller(panda, "M^-1", evaluation.hand_path(panda, 4.0))

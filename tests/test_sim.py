@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import gaussqp
-from gaussqp import evaluation
+from gaussqp.apps import evaluation
 
 
 @pytest.fixture(scope="module")

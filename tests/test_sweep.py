@@ -14,8 +14,9 @@ import time
 import numpy as np
 import pytest
 
-from gaussqp import ScenarioError, evaluation, load_robot, sweep
-from gaussqp.cli import main
+from gaussqp import ScenarioError, load_robot
+from gaussqp.apps import evaluation, sweep
+from gaussqp.apps.cli import main
 
 SHORT = [("controller.metric", ["M^-2", "I"]), ("simulation.duration", [0.2])]
 
@@ -49,7 +50,7 @@ def test_plan_refuses_bad_keys_and_values_before_running(tmp_path):
 
 
 def test_a_run_is_the_evaluation_row_and_a_failure_is_stored_not_raised():
-    """tasks/table1.toml at seed 0 is gaussqp.evaluation's perturbed row (same plant, model,
+    """tasks/table1.toml at seed 0 is gaussqp.apps.evaluation's perturbed row (same plant, model,
     start and integrator): the same RMS to rounding."""
     spec = sweep.plan("table1", [("controller.metric", ["M^-1"]), ("tasks.hand.target.period", [4.0]),
                                  ("simulation.duration", [0.5])], seeds=1)[0]
@@ -113,7 +114,7 @@ def test_separate_scheduler_and_worker_through_the_cli(tmp_path):
 
 def test_a_killed_sweep_resumes_without_losing_or_repeating_a_run(tmp_path):
     store = tmp_path / "resume.sqlite"
-    cmd = [sys.executable, "-m", "gaussqp.cli", "sweep", "table1", "--set", "controller.metric=M^-2,M^-1,I",
+    cmd = [sys.executable, "-m", "gaussqp.apps.cli", "sweep", "table1", "--set", "controller.metric=M^-2,M^-1,I",
            "--set", "simulation.duration=0.6", "--seeds", "3", "--workers", "1", "--store", str(store),
            "--no-progress"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)

@@ -6,8 +6,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from gaussqp import demos, viz
-from gaussqp.cli import main
+from gaussqp.apps import demos, viz
+from gaussqp.apps.cli import main
 
 
 def chromium() -> str | None:

@@ -247,7 +247,7 @@ def test_point_contact_hand_on_a_table(panda):
                                            ("talos_push", 1.0), ("talos_reach_priorities", 0.5),
                                            ("talos_reach_weighted", 0.5)])
 def test_whole_body_scenarios_run_and_stand(name, duration):
-    from gaussqp.scenario import load_scenario
+    from gaussqp.apps.scenario import load_scenario
 
     scenario = load_scenario(name)
     result = scenario.run(duration=duration)
@@ -261,7 +261,7 @@ def test_whole_body_scenarios_run_and_stand(name, duration):
 def test_shift_and_step(tmp_path):
     """CoM over the left sole, right foot lifted 5 cm and put down: no slip of the stance foot,
     no loaded foot below f_min, the foot really in the air."""
-    from gaussqp.scenario import load_scenario
+    from gaussqp.apps.scenario import load_scenario
 
     scenario = load_scenario("talos_shift_and_step")
     result = scenario.run()

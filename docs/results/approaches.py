@@ -20,8 +20,8 @@ import eigenpy
 import numpy as np
 
 from gaussqp import kernels
-from gaussqp.bench import _floor, _spread_states
-from gaussqp.evaluation import ARMATURE, HAND, METRICS, figure_eight_controller, hand_path, run_figure_eight
+from gaussqp.apps.bench import _floor, _spread_states
+from gaussqp.apps.evaluation import ARMATURE, HAND, METRICS, figure_eight_controller, hand_path, run_figure_eight
 from gaussqp.robot import load_robot
 
 OPTS = int(eigenpy.DecompositionOptions.ComputeThinU) | int(eigenpy.DecompositionOptions.ComputeThinV)

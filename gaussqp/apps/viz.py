@@ -17,9 +17,9 @@ import io
 import numpy as np
 import pinocchio as pin
 
-from .errors import DefinitionError, ScenarioError
-from .robot import Robot
-from .sim import SimulationResult
+from ..errors import DefinitionError, ScenarioError
+from ..robot import Robot
+from ..sim import SimulationResult
 
 FPS = 25
 ACTIVATION_COLOURS = [0x3060ff, 0x40c0ff, 0xf0f040, 0xff9020, 0xff2020]  # low → high

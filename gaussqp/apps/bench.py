@@ -21,15 +21,15 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .constraints import TorqueBounds
-from .controller import Controller
-from .errors import GaussQPError
+from ..constraints import TorqueBounds
+from ..controller import Controller
+from ..errors import GaussQPError
+from ..joint_laws import GravityCompensation
+from ..robot import Robot, load_robot
+from ..sim import simulate
+from ..tasks import FramePositionTask
+from ..trajectories import Sinusoid
 from .evaluation import ARMATURE, HAND, METRICS, figure_eight_controller, hand_path, run_figure_eight, start_on_path
-from .joint_laws import GravityCompensation
-from .robot import Robot, load_robot
-from .sim import simulate
-from .tasks import FramePositionTask
-from .trajectories import Sinusoid
 
 
 def _percentile(xs: list[float], p: float) -> float:
@@ -173,7 +173,7 @@ def solver_problems(n_states: int = 200) -> list[SolverProblem]:
 def bench_solvers(n_states: int = 200, repeats: int = 3) -> list[dict]:
     """Rows ``{problem, solver, us_median, us_p90, qp_share, iterations_median, max_deviation,
     bound_violations, failures}``; all solvers are timed in rotation on each state."""
-    from . import solvers as backends
+    from .. import solvers as backends
 
     names = ["closed-form", "auto"] + backends.available()
     rows = []
@@ -250,8 +250,8 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
     (model update, problem build, solve = tick − build) and with the Pinocchio floor on the same
     state — ``computeAllTerms`` plus, for each sole, its frame Jacobian and classical
     acceleration at ``q̈ = 0``."""
+    from ..sim import contact_report
     from .scenario import load_scenario
-    from .sim import contact_report
 
     rows = []
     for variant, name in WHOLE_BODY.items():
@@ -308,7 +308,7 @@ def bench_sweep(n_runs: int = 12, duration: float = 12.0, repeats: int = 2) -> d
     """The same ``n_runs`` simulations (``tasks/table1.toml``, ``duration`` s each, seeds 0…) four
     ways, interleaved ``repeats`` times (medians reported): a plain loop in this process; two
     plain processes splitting the runs (``multiprocessing``: the machine's own parallel ceiling,
-    the baseline of the 2-worker overhead); and :func:`gaussqp.sweep.execute` on a LocalCluster
+    the baseline of the 2-worker overhead); and :func:`gaussqp.apps.sweep.execute` on a LocalCluster
     of 1 and of 2 workers. Every pool and cluster is started and warmed (one run per process, not
     timed) before its clock starts: the numbers are the per-run machinery (submission,
     scheduling, transfer, the store), not start-up. Overheads: 1 worker ``T_1 / T_loop − 1``,

@@ -24,13 +24,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .controller import Controller
-from .errors import GaussQPError
-from .joint_laws import paper_joint_law
-from .robot import Robot, load_robot
-from .sim import SimulationResult, simulate
-from .tasks import FramePositionTask
-from .trajectories import FigureEight, figure_eight
+from ..controller import Controller
+from ..errors import GaussQPError
+from ..joint_laws import paper_joint_law
+from ..robot import Robot, load_robot
+from ..sim import SimulationResult, simulate
+from ..tasks import FramePositionTask
+from ..trajectories import FigureEight, figure_eight
 
 #: The paper's Table 1: RMS task error [m] (slow 8 s, fast 4 s) measured on the Sarcos arm.
 PAPER_TABLE1 = {"M^-2": (0.0122, 0.0130), "M^-1": (0.0126, 0.0136), "I": (0.0130, 0.0140)}
@@ -171,8 +171,8 @@ def example1(duration: float = 10.0) -> list[dict]:
     rest), with an internal velocity along ``(1, −1)``, and tracking a moving target. Reports the
     internal coordinate ``s = (q1 − q2)/2`` (its final value and largest excursion) and the task RMS.
     """
-    from .joint_laws import RestPosture
-    from .trajectories import Constant, Sinusoid
+    from ..joint_laws import RestPosture
+    from ..trajectories import Constant, Sinusoid
 
     robot = load_robot("prismatic2")
     targets = {"hold x_d": Constant([EXAMPLE1_TARGET_X]),

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GaussQPError, ScenarioError
+from ..errors import GaussQPError, ScenarioError
 
 
 def _write_json(path: str | None, payload) -> None:
@@ -148,7 +148,7 @@ def _run(args: argparse.Namespace) -> int:
     print(f"  |u| max {np.abs(result.u).max():.4g} {unit}, u in [{result.u.min():.4g}, {result.u.max():.4g}] {unit}")
     report = None
     if scenario.legged:
-        from .sim import contact_report
+        from ..sim import contact_report
 
         report = contact_report(result, scenario.plant)
         for sole, r in report["soles"].items():
@@ -233,7 +233,7 @@ def _cluster_options(parser: argparse.ArgumentParser, store: str) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``gaussqp`` argument parser (every sub-command, its options and their defaults)."""
-    from . import __version__
+    from .. import __version__
 
     fmt = argparse.ArgumentDefaultsHelpFormatter
     parser = argparse.ArgumentParser(prog="gaussqp", description=DESCRIPTION, formatter_class=fmt)

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import GaussQPError, ScenarioError
+from ..errors import GaussQPError, ScenarioError
 
 #: The key ``--seeds N`` varies: the seed of the controller model's perturbation.
 SEED_KEY = "robot.perturbed.seed"
@@ -208,8 +208,8 @@ def versions() -> dict:
 
 def run_one(spec: RunSpec) -> dict:
     """Build and simulate one configuration; its metrics, or the error it raised (never raises)."""
+    from ..sim import contact_report
     from .scenario import scenario_from_data
-    from .sim import contact_report
 
     start = time.perf_counter()
     try:
@@ -526,7 +526,7 @@ def plot(summary_specs: list[RunSpec], results: dict[str, dict], path: str | Pat
 
 
 # -- the study: Table 1 over model-error seeds -----------------------------------------------------
-#: Table 1's cycles [s] and the runs' length: two cycles each, as in :mod:`gaussqp.evaluation`.
+#: Table 1's cycles [s] and the runs' length: two cycles each, as in :mod:`gaussqp.apps.evaluation`.
 STUDY_CYCLES = (8.0, 4.0)
 STUDY_METRICS = ("M^-2", "M^-1", "I")
 

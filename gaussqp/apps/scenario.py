@@ -15,16 +15,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .constraints import Constraint, JointLimits, TorqueBounds
-from .contacts import PointContact, SoleContact
-from .controller import Controller
-from .environment import Floor
-from .errors import GaussQPError, ScenarioError
-from .joint_laws import GravityCompensation, JointLaw, RestPosture
-from .linalg import as_scalar
-from .robot import Robot, load_robot
-from .sim import INTEGRATORS, Push, SimulationResult, simulate, tick_count
-from .tasks import (
+from ..constraints import Constraint, JointLimits, TorqueBounds
+from ..contacts import PointContact, SoleContact
+from ..controller import Controller
+from ..environment import Floor
+from ..errors import GaussQPError, ScenarioError
+from ..joint_laws import GravityCompensation, JointLaw, RestPosture
+from ..linalg import as_scalar
+from ..robot import Robot, load_robot
+from ..sim import INTEGRATORS, Push, SimulationResult, simulate, tick_count
+from ..tasks import (
     CoMTask,
     ContactWrenchTask,
     FramePoseTask,
@@ -34,7 +34,7 @@ from .tasks import (
     PostureTask,
     Task,
 )
-from .trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory, Waypoints
+from ..trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory, Waypoints
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -356,7 +356,7 @@ def load_scenario(path: str | Path) -> Scenario:
 
 def scenario_from_data(path: Path, data: dict) -> Scenario:
     """A :class:`Scenario` from the tables of a file (``path`` names it in messages) — e.g. a file's
-    tables with some values replaced (:mod:`gaussqp.sweep`). Checked as :func:`load_scenario` does."""
+    tables with some values replaced (:mod:`gaussqp.apps.sweep`). Checked as :func:`load_scenario` does."""
     unknown = sorted(set(data) - SECTIONS)
     if unknown:
         raise ScenarioError(f"{path}: unknown section(s) {unknown}; expected {sorted(SECTIONS)}")
@@ -495,7 +495,7 @@ def _start_velocity(spec, plant: Robot, ctrl: Controller, q0: np.ndarray, where:
 
 def scenario_files() -> list[Path]:
     """The scenario files gaussqp ships (repository ``tasks/`` or the installed copy)."""
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parents[1]  # the gaussqp package
     for folder in (here / "scenarios", here.parent / "tasks"):
         if folder.is_dir():
             return sorted(folder.glob("*.toml"))

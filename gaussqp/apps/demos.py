@@ -13,15 +13,15 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from .constraints import SurfaceContact, TorqueBounds
-from .controller import Controller
-from .environment import Surface
-from .errors import ScenarioError
-from .joint_laws import GravityCompensation, paper_joint_law
-from .robot import load_robot
-from .sim import SimulationResult, simulate
-from .tasks import ContactForceTask, FramePositionTask
-from .trajectories import MinimumJerk, Sinusoid
+from ..constraints import SurfaceContact, TorqueBounds
+from ..controller import Controller
+from ..environment import Surface
+from ..errors import ScenarioError
+from ..joint_laws import GravityCompensation, paper_joint_law
+from ..robot import load_robot
+from ..sim import SimulationResult, simulate
+from ..tasks import ContactForceTask, FramePositionTask
+from ..trajectories import MinimumJerk, Sinusoid
 from .viz import MeshcatScene
 
 
@@ -108,8 +108,8 @@ def humanoid(scenario_name: str) -> Callable:
     soles' outlines at the start (the support polygon)."""
 
     def build(scene_vis=None, duration: float | None = None) -> tuple[MeshcatScene, SimulationResult]:
+        from ..sim import contact_report
         from .scenario import load_scenario
-        from .sim import contact_report
 
         scenario = load_scenario(scenario_name)
         res = scenario.run(duration=duration)
