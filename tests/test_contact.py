@@ -3,12 +3,14 @@ Impedance control (33–38, corrected), the paper's hybrid law (41) as printed, 
 exerts the force: the contact force as an unknown of the problem."""
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import gaussqp
 from gaussqp import closed_form
 from gaussqp.constraints import SurfaceContact, TorqueBounds
 from gaussqp.environment import Surface
+from gaussqp.joint_laws import GravityCompensation, RestPosture
 from gaussqp.sim import _Plant
 from gaussqp.tasks import ContactForceTask, ImpedanceTask
 
@@ -163,3 +165,68 @@ def test_sticking_contact_friction_pyramid(panda):
                               contacts=[slippery])
     f_free = free.compute(panda.q_rest, np.zeros(7), 0.0).constraint_forces
     assert max(abs(t1 @ f_free), abs(t2 @ f_free)) > 0.2 * 10.0  # the bound did bind
+
+
+def _impedance_state(panda, seed=4):
+    rng = np.random.default_rng(seed)
+    q = panda.q_rest + 0.2 * rng.standard_normal(7)
+    v = rng.standard_normal(7)
+    F_C = np.array([6.0, -2.0, 3.0])  # measured force the hand exerts [N]
+    return q, v, F_C
+
+
+def _impedance_terms(panda, q, v, F_C, Md, Dd, Pd, target):
+    """Everything the printed laws are written in, from Pinocchio directly (not the task)."""
+    model, data = panda.model, panda.model.createData()
+    fid = panda.frame_id("panda_hand")
+    M = pin.crba(model, data, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    h = pin.nonLinearEffects(model, data, q, v)
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
+    x = data.oMf[fid].translation.copy()
+    pin.forwardKinematics(model, data, q, v, np.zeros(7))
+    Jdqd = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
+    s = target(0.3)
+    force = Md @ s.acc + Dd @ (s.vel - J @ v) + Pd @ (s.pos - x) - F_C  # eq. (33) solved for M_d ẍ
+    u0 = M @ (10.0 * pin.difference(model, q, panda.q_rest) - 2.0 * np.sqrt(10.0) * v)  # RestPosture(10)
+    return M, h + J.T @ F_C, J, x, Jdqd, force, u0
+
+
+@pytest.mark.parametrize("metric", ["M^-2", "M^-1"])
+def test_corrected_impedance_laws_34_to_38_are_the_controller(panda, metric):
+    """(34) as corrected — A = M_d J, b = M_d ẍ_d + D_d(ẋ_d − Jq̇) + P_d(x_d − f) − F_C − M_d J̇q̇ —
+    and the closed laws it yields with u1 = h + JᵀF_C + u0 (the h of (35)–(38) must include JᵀF_C
+    under plant (32)): for N = M⁻¹ the corrected (38)
+    u = JᵀΛM_d⁻¹(M_d ẍ_d + D_d(ẋ_d − Jq̇) + P_d(x_d − f) − F_C) − JᵀΛJ̇q̇ + h + JᵀF_C + (I − JᵀΛJM⁻¹)u0,
+    Λ = (JM⁻¹Jᵀ)⁻¹; for N = M⁻² the corrected (36)
+    u = MJ⁺M_d⁻¹(…) − MJ⁺J̇q̇ + h + JᵀF_C + M(I − J⁺J)M⁻¹u0 — each written out from Pinocchio's
+    quantities and compared with the controller's answer, to 1e-9 relative."""
+    from gaussqp.trajectories import Sinusoid
+
+    q, v, F_C = _impedance_state(panda)
+    panda.update(panda.q_rest, np.zeros(7))
+    x0 = panda.frame_placement(panda.frame_id("panda_hand")).translation.copy()
+    target = Sinusoid(x0, [0.02, 0.03, 0.01], period=2.0, phase=[0.0, 0.5, 1.0])
+    Md, Dd, Pd = np.diag([2.0, 3.0, 4.0]), np.diag([40.0, 30.0, 20.0]), np.diag([400.0, 300.0, 200.0])
+    task = ImpedanceTask("panda_hand", target, mass=Md, damping=Dd, stiffness=Pd, name="hand")
+    ctrl = gaussqp.Controller(panda, [task], metric, RestPosture(10.0) + GravityCompensation(),
+                              force_frame="panda_hand")
+    cmd = ctrl.compute(q, v, 0.3, external_force=F_C)
+    M, h_fc, J, x, Jdqd, force, u0 = _impedance_terms(panda, q, v, F_C, Md, Dd, Pd, target)
+    eq = cmd.equations[0]  # (34), corrected
+    np.testing.assert_allclose(eq.A, Md @ J, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(eq.b, force - Md @ Jdqd, rtol=1e-10, atol=1e-10)
+    Minv_Jt = np.linalg.solve(M, J.T)
+    if metric == "M^-1":
+        Lam = np.linalg.inv(J @ Minv_Jt)
+        u = J.T @ Lam @ np.linalg.solve(Md, force) - J.T @ Lam @ Jdqd + h_fc + u0 - J.T @ Lam @ (Minv_Jt.T @ u0)
+    else:
+        J_pinv = np.linalg.pinv(J)
+        u = M @ J_pinv @ np.linalg.solve(Md, force) - M @ J_pinv @ Jdqd + h_fc \
+            + M @ (np.eye(7) - J_pinv @ J) @ np.linalg.solve(M, u0)
+    np.testing.assert_allclose(cmd.u, u, rtol=1e-9, atol=1e-9 * np.abs(u).max())
+    # with the printed h (without JᵀF_C) the law misses by exactly that term (here 3.5 % of |u|)
+    missed = np.linalg.norm(cmd.u - (u - J.T @ F_C)) / np.linalg.norm(u)
+    assert missed == pytest.approx(np.linalg.norm(J.T @ F_C) / np.linalg.norm(u), rel=1e-9) and missed > 0.01
