@@ -5,6 +5,8 @@ import json
 import pytest
 
 import gaussqp
+from gaussqp import load_robot
+from gaussqp.apps import evaluation
 from gaussqp.apps.cli import main
 
 
@@ -20,7 +22,15 @@ def test_reproduce_quick_writes_table_json_and_figures(tmp_path, capsys):
     assert len(rows) == 12 and [r["armature_kg_m2"] for r in every if r["case"] == "reaction_wheel"] == [0.1, 0.0]
     assert {(r["metric"], r["cycle_s"], r["model"]) for r in rows} == {
         (m, c, mod) for m in ("M^-2", "M^-1", "I") for c in (8.0, 4.0) for mod in ("perfect", "perturbed")}
-    assert all(0 < r["rms_m"] < 0.05 for r in rows)
+    # the numbers are the library's own: one row recomputed through the evaluation's API
+    plant = load_robot("panda", armature=evaluation.ARMATURE)
+    row = next(r for r in rows if (r["metric"], r["cycle_s"], r["model"]) == ("M^-1", 4.0, "perturbed"))
+    again = evaluation.run_figure_eight(plant, plant.perturbed(evaluation.PERTURB_SEED, **evaluation.PERTURBATION),
+                                        "M^-1", 4.0, cycles=0.5)
+    assert row["rms_m"] == pytest.approx(again.rms_task_error, rel=1e-9)
+    # and the model error dominates: every perturbed row ≥ 100× its perfect row (measured 182–746×)
+    rms = {(r["metric"], r["cycle_s"], r["model"]): r["rms_m"] for r in rows}
+    assert all(rms[(m, c, "perturbed")] > 100 * rms[(m, c, "perfect")] for m, c, _ in rms)
     pngs = sorted(p.name for p in (tmp_path / "figs").glob("*.png"))
     assert len(pngs) == 6
     assert all((tmp_path / "figs" / p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)

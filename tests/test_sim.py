@@ -26,11 +26,31 @@ def test_perturbed_model_errs_more(panda):
     assert bad.rms_task_error > 10 * good.rms_task_error
 
 
+def test_integrators_have_their_order_against_a_fine_solution(panda):
+    """The closed loop (1 kHz control, zero-order hold) integrated with plant steps of 1, 0.5 and
+    0.25 ms against RK4 at 0.01 ms: Euler's error halves with the step (first order: measured
+    ratios 1.999, 2.000), RK4's drops 16× (fourth order: measured 16.03, then rounding at
+    1e-14) — a stage evaluated at the wrong point breaks these ratios; its error at 1 ms is
+    3.7e-13 rad."""
+    def final_q(integrator, dt):
+        return evaluation.run_figure_eight(panda, panda, "M^-2", 4.0, cycles=0.05, integrator=integrator,
+                                           dt=dt, control_dt=1e-3).q[-1]
+    ref = final_q("rk4", 1e-5)
+    euler = [np.abs(final_q("euler", dt) - ref).max() for dt in (1e-3, 5e-4, 2.5e-4)]
+    rk4 = [np.abs(final_q("rk4", dt) - ref).max() for dt in (1e-3, 5e-4)]
+    assert 1.95 < euler[0] / euler[1] < 2.05 and 1.95 < euler[1] / euler[2] < 2.05
+    assert 14.0 < rk4[0] / rk4[1] < 18.0 and rk4[0] < 1e-12
+
+
 @pytest.mark.parametrize("integrator", ["euler", "rk4"])
 def test_integrators_and_control_rate(panda, integrator):
+    """Control at 1 kHz over a 2 kHz plant: 1000 ticks for 0.25 s × 4 s, logged per control tick;
+    the hand tracks to the zero-order hold's residue (measured 3.5e-5 m with Euler, 1.3e-5 m with
+    RK4: the plant's own error is part of it with Euler)."""
     res = evaluation.run_figure_eight(panda, panda, "M^-2", 4.0, cycles=0.25, integrator=integrator,
                                       dt=5e-4, control_dt=1e-3)
-    assert res.t.size == 1000 and res.rms_task_error < 3e-4
+    assert res.t.size == 1000 and np.allclose(np.diff(res.t), 1e-3)
+    assert res.rms_task_error < {"euler": 5e-5, "rk4": 2e-5}[integrator]
     assert res.meta["integrator"] == integrator
 
 
