@@ -14,6 +14,16 @@ from .evaluation import Run  # noqa: E402
 _STYLE = {"M^-2": dict(color="tab:blue"), "M^-1": dict(color="tab:orange"), "I": dict(color="tab:green")}
 
 
+def save(fig, path: str | Path) -> Path:
+    """Lay out ``fig``, write it to ``path`` (PNG, 120 dpi; folders made as needed) and close it."""
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def hand_paths(runs: list[Run], cycle_s: float, model: str, path: Path) -> Path:
     """Figs. 2 / 3: the hand's x–z and y–z paths for the three laws against the desired path."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.5))
@@ -34,10 +44,7 @@ def hand_paths(runs: list[Run], cycle_s: float, model: str, path: Path) -> Path:
     axes[1].set_title("y–z plane")
     axes[1].legend(loc="best", fontsize=8)
     fig.suptitle(f"Figure-eight at {cycle_s:g} s per cycle ({model} model)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def major_joints(runs: list[Run], cycle_s: float, model: str, path: Path) -> Path:
@@ -52,10 +59,7 @@ def major_joints(runs: list[Run], cycle_s: float, model: str, path: Path) -> Pat
     axes[0].legend(loc="best", fontsize=8)
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"Major joints, {cycle_s:g} s per cycle ({model} model)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def write_figures(runs: list[Run], folder: Path) -> list[Path]:
@@ -87,7 +91,4 @@ def solver_bars(rows: list[dict], path: Path) -> Path:
     ax.set_ylabel("µs per control tick (median)")
     ax.legend(fontsize=8, ncol=len(names), loc="upper center", bbox_to_anchor=(0.5, -0.1))
     ax.grid(alpha=0.3, axis="y")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)

@@ -499,10 +499,7 @@ def format_summary(summary: dict, metrics=("rms_m", "max_error_m", "max_torque_r
 def plot(summary_specs: list[RunSpec], results: dict[str, dict], path: str | Path, metric: str = "rms_m",
          title: str | None = None) -> Path:
     """Box plot of ``metric`` over seeds, one box per group (Table 1 turned into distributions)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plots import plt, save  # (plots selects the Agg backend first)
 
     groups: dict[tuple, list[float]] = {}
     for s in summary_specs:
@@ -517,12 +514,7 @@ def plot(summary_specs: list[RunSpec], results: dict[str, dict], path: str | Pat
     ax.set_ylabel(metric + unit)
     ax.set_title(title or f"{summary_specs[0].scenario}: {metric} over seeds")
     ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 # -- the study: Table 1 over model-error seeds -----------------------------------------------------
@@ -595,10 +587,7 @@ def format_study(table: dict) -> str:
 def plot_study(specs: list[RunSpec], results: dict[str, dict], path: str | Path) -> Path:
     """The study's figure: left, each metric's RMS over the seeds per cycle (boxes); right, the
     paired differences to ``M⁻¹`` on the same seed (what the Wilcoxon tests look at)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plots import plt, save  # (plots selects the Agg backend first)
 
     def rms(period, metric):
         return {s.seed: 1e3 * results[s.key]["metrics"]["rms_m"] for s in specs
@@ -629,9 +618,4 @@ def plot_study(specs: list[RunSpec], results: dict[str, dict], path: str | Path)
     for ax in (left, right):
         ax.grid(axis="y", alpha=0.3)
     fig.suptitle("Table 1 as distributions: the figure-eight with the controller's model perturbed", fontsize=11)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)
