@@ -29,6 +29,46 @@ from .errors import ScenarioError
 from .linalg import as_scalar, as_vector
 from .robot import Robot
 
+
+class Plant(Robot):
+    """The robot as the simulator sees it: its model plus what it touches — frictional point
+    contacts (:class:`Table`, :class:`Floor`) and, with a :class:`Surface`, the carriage's extra
+    joints after the robot's (``robot_part`` is then the robot alone, whose state is the first
+    ``nq`` / ``nv`` entries of the plant's). Made by the environments' ``attach``; a plain
+    :class:`~gaussqp.Robot` is a plant that touches nothing."""
+
+    frictional_contacts: list[FrictionalContact]
+    robot_part: Robot | None
+
+    @classmethod
+    def around(cls, robot: Robot, contacts=(), robot_part: Robot | None = None) -> Plant:
+        """A copy of ``robot`` (a plant already: its contacts kept) that also touches ``contacts``."""
+        copied = robot.copy()
+        copied.__class__ = cls  # the same attributes, plus the environment's
+        plant: Plant = copied  # type: ignore[assignment]  # (its class is Plant now)
+        plant.frictional_contacts = contacts_of(robot) + list(contacts)
+        plant.robot_part = robot_part if robot_part is not None else (
+            robot.robot_part if isinstance(robot, Plant) else None)
+        return plant
+
+    def copy(self) -> Plant:
+        """An independent copy (its own Pinocchio model and data, its own contact list)."""
+        other = super().copy()
+        assert isinstance(other, Plant)
+        other.frictional_contacts = list(self.frictional_contacts)
+        return other
+
+
+def contacts_of(plant: Robot) -> list[FrictionalContact]:
+    """The frictional contacts a plant simulates (none for a plain robot)."""
+    return plant.frictional_contacts if isinstance(plant, Plant) else []
+
+
+def body_of(plant: Robot) -> Robot:
+    """The robot part of a plant (the plant itself unless a :class:`Surface` added joints)."""
+    return plant.robot_part if isinstance(plant, Plant) and plant.robot_part is not None else plant
+
+
 #: Mass of each of the two sliding carriage bodies [kg]: negligible against the arm (its
 #: accelerations are set by the closure, so the tiny mass does not make the dynamics stiff).
 CARRIAGE_MASS = 1e-6
@@ -54,7 +94,7 @@ class Surface:
         """Signed distance [m] from the surface to point ``p`` (positive on the free side)."""
         return float(self.normal @ (p - self.point))
 
-    def attach(self, robot: Robot, frame: str, q0) -> tuple[Robot, np.ndarray]:
+    def attach(self, robot: Robot, frame: str, q0) -> tuple[Plant, np.ndarray]:
         """The plant: ``robot`` plus the surface's carriage, with ``frame`` closed onto it.
 
         ``q0`` (the robot's configuration) must put ``frame`` on the surface; returns the plant
@@ -78,11 +118,11 @@ class Surface:
         model.armature = np.concatenate([robot.model.armature, np.zeros(2)])
         D = np.vstack([robot.D, np.zeros((2, robot.nu))])
         s = np.array([t @ (p - self.point) for t in self.tangents])
-        plant = Robot(model, f"{robot.name} on {self.name}", q_rest=np.concatenate([q0, s]), D=D,
-                      u_max=robot.u_max, u_min=robot.u_min, end_effector=robot.end_effector,
-                      visual_model=robot.visual_model, actuator_names=robot.actuator_names)
-        plant.loop_closures = list(robot.loop_closures) + [(frame, carriage)]
-        plant.robot_part = robot
+        joined = Robot(model, f"{robot.name} on {self.name}", q_rest=np.concatenate([q0, s]), D=D,
+                       u_max=robot.u_max, u_min=robot.u_min, end_effector=robot.end_effector,
+                       visual_model=robot.visual_model, actuator_names=robot.actuator_names)
+        joined.loop_closures = list(robot.loop_closures) + [(frame, carriage)]
+        plant = Plant.around(joined, contacts_of(robot), robot_part=robot)
         return plant, plant.q_rest.copy()
 
 
@@ -109,11 +149,9 @@ class Floor:
         self.mu = as_scalar(mu, "floor friction mu", lo=0.0)
         self.name = name
 
-    def attach(self, robot: Robot, soles: dict[str, tuple[float, float]]) -> Robot:
+    def attach(self, robot: Robot, soles: dict[str, tuple[float, float]]) -> Plant:
         """A copy of ``robot`` (the plant) whose ``soles`` (frame → length × width [m]) rest on this floor."""
-        plant = robot.copy()
-        plant.name = f"{robot.name} on {self.name}"
-        contacts = list(robot.frictional_contacts)
+        contacts = []
         for frame, (length, width) in soles.items():
             robot.frame_id(frame)
             for sx in (1, -1):
@@ -121,7 +159,8 @@ class Floor:
                     contacts.append(FrictionalContact(frame, np.array([0.0, 0.0, self.height]), np.array([0.0, 0.0, 1.0]),
                                                       self.mu, np.array([0.5 * sx * length, 0.5 * sy * width, 0.0]),
                                                       frame))
-        plant.frictional_contacts = contacts
+        plant = Plant.around(robot, contacts)
+        plant.name = f"{robot.name} on {self.name}"
         return plant
 
 
@@ -135,11 +174,9 @@ class Table:
             raise ScenarioError(f"table: need a non-zero normal and mu >= 0, got {normal} and {mu}")
         self.normal, self.mu, self.name = n / np.linalg.norm(n), float(mu), name
 
-    def attach(self, robot: Robot, frame: str) -> Robot:
+    def attach(self, robot: Robot, frame: str) -> Plant:
         """A copy of ``robot`` (the plant) whose ``frame`` touches this table."""
         robot.frame_id(frame)
-        plant = robot.copy()
+        plant = Plant.around(robot, [FrictionalContact(frame, self.point, self.normal, self.mu)])
         plant.name = f"{robot.name} on {self.name}"
-        plant.frictional_contacts = list(robot.frictional_contacts) + [
-            FrictionalContact(frame, self.point, self.normal, self.mu)]
         return plant

@@ -90,10 +90,6 @@ class Robot:
         Default frame for task-space examples.
     """
 
-    #: With an environment attached (:mod:`gaussqp.environment`): the robot alone, whose state is
-    #: the first ``nq`` / ``nv`` entries of this plant's.
-    robot_part: Robot | None = None
-
     def __init__(
         self,
         model: pin.Model,
@@ -157,8 +153,6 @@ class Robot:
         self.muscle_paths: dict[str, list] = {}
         #: Pairs of frames whose origins the mechanism keeps together (closed kinematic chains).
         self.loop_closures: list[tuple[str, str]] = []
-        #: Unilateral frictional contacts the plant simulates (``environment.Table``).
-        self.frictional_contacts: list = []
         self._frame_ids: dict[str, int] = {}
         self._mirror_M = not _crba_fills_lower_triangle(model)
         self._unit_blocks = _unit_norm_blocks(model)
@@ -372,7 +366,6 @@ class Robot:
         other._frame_ids = dict(self._frame_ids)
         other.q_rest = self.q_rest.copy()
         other.loop_closures = list(self.loop_closures)
-        other.frictional_contacts = list(self.frictional_contacts)
         return other
 
     def __repr__(self) -> str:

@@ -26,6 +26,7 @@ import pinocchio as pin
 
 from . import kernels
 from .controller import Controller
+from .environment import body_of, contacts_of
 from .errors import DefinitionError, GaussQPError, PlantError, ScenarioError, ShapeError
 from .linalg import all_finite, as_scalar, as_vector
 from .robot import Robot
@@ -159,7 +160,7 @@ class _FrictionalPlant:
         if robot.loop_closures:
             raise ScenarioError(f"plant {robot.name!r}: frictional contacts with loop closures are not supported")
         self.robot, self.model, self.data = robot, robot.model, robot.model.createData()
-        self.contacts = robot.frictional_contacts
+        self.contacts = contacts_of(robot)
         self._fids = [robot.frame_id(c.frame) for c in self.contacts]
         self._solver = pin.ADMMConstraintSolver(3 * len(self.contacts))
         self._settings = pin.ADMMSolverSettings()
@@ -322,7 +323,7 @@ def simulate(
     plant = controller.robot if plant is None else plant
     # a plant with an environment attached (environment.Surface) carries extra, unactuated DOFs
     # after the robot's; the controller sees the robot's part of the state
-    body = getattr(plant, "robot_part", None) or plant
+    body = body_of(plant)
     nq_c, nv_c = controller.robot.nq, controller.robot.nv
     if body.nv != nv_c or body.nq != nq_c or plant.nu != controller.robot.nu:
         raise ScenarioError(f"plant {plant.name!r} and controller model {controller.robot.name!r} differ in size")
@@ -337,7 +338,7 @@ def simulate(
     sq, sv = (as_scalar(x, "simulate: sensor_noise", lo=0.0) for x in sensor_noise)
     step: Callable = _step_euler if integrator == "euler" else _step_rk4
     dynamics: _Plant | _FrictionalPlant
-    if plant.frictional_contacts:
+    if contacts_of(plant):
         if integrator != "euler":
             raise ScenarioError("frictional contacts are time-stepped at velocity level: use integrator='euler'")
         dynamics = _FrictionalPlant(plant)
@@ -356,7 +357,7 @@ def simulate(
     log_t, log_q, log_v, log_u = (np.empty(n_ticks), np.empty((n_ticks, plant.nq)),
                                   np.empty((n_ticks, plant.nv)), np.empty((n_ticks, plant.nu)))
     closed = dynamics.n_constraints > 0
-    touching = body is not plant or bool(plant.frictional_contacts)  # the plant reports a contact force
+    touching = body is not plant or bool(contacts_of(plant))  # the plant reports a contact force
     log_f = np.empty((n_ticks, 3 * dynamics.n_constraints))  # (no columns without closures: not returned)
     log_gap = np.empty((n_ticks, dynamics.n_constraints))
     ticks = range(n_ticks)
@@ -469,7 +470,7 @@ def contact_report(result: SimulationResult, plant: Robot, loaded: float = 1.0) 
     smallest centre-of-pressure margin to the sole's edge while loaded [m]; and whether the
     robot fell (its base below 60 % of its start height, or no sole loaded at some tick).
     """
-    contacts = plant.frictional_contacts
+    contacts = contacts_of(plant)
     if result.constraint_forces is None or not contacts:
         raise ScenarioError("contact_report needs a run on a plant with frictional contacts (a Floor)")
     normals = result.constraint_forces.reshape(len(result.t), len(contacts), 3) @ np.array([0.0, 0.0, 1.0])

@@ -15,7 +15,7 @@ import pinocchio as pin
 
 from ..constraints import SurfaceContact, TorqueBounds
 from ..controller import Controller
-from ..environment import Surface
+from ..environment import Surface, contacts_of
 from ..errors import ScenarioError
 from ..joint_laws import GravityCompensation, paper_joint_law
 from ..robot import load_robot
@@ -115,7 +115,7 @@ def humanoid(scenario_name: str) -> Callable:
         res = scenario.run(duration=duration)
         plant = scenario.plant
         scene = MeshcatScene(plant, scene_vis)
-        contacts = plant.frictional_contacts
+        contacts = contacts_of(plant)
         assert res.constraint_forces is not None  # a floor plant reports its contact forces
         forces = res.constraint_forces.reshape(len(res.t), len(contacts), 3)
         data = plant.model.createData()

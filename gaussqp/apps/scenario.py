@@ -18,7 +18,7 @@ import numpy as np
 from ..constraints import Constraint, JointLimits, TorqueBounds
 from ..contacts import PointContact, SoleContact
 from ..controller import Controller
-from ..environment import Floor
+from ..environment import Floor, contacts_of
 from ..errors import GaussQPError, ScenarioError
 from ..joint_laws import GravityCompensation, JointLaw, RestPosture
 from ..linalg import as_scalar
@@ -65,7 +65,7 @@ class Scenario:
     @property
     def legged(self) -> bool:
         """Whether the plant stands on a floor (its run has a contact report)."""
-        return bool(self.plant.frictional_contacts)
+        return bool(contacts_of(self.plant))
 
 
 class _Section:
