@@ -189,7 +189,7 @@ def _check(path: Path, text: str, overrides, what: str) -> None:
     try:
         scenario_from_data(path, configure(text, overrides))
     except GaussQPError as exc:
-        raise type(exc)(f"{what}: {exc}") from None
+        raise (exc if str(exc).startswith("--set") else type(exc)(f"{what}: {exc}")) from None
 
 
 # -- one run (on a worker) -----------------------------------------------------------------------
