@@ -323,13 +323,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; a :class:`~gaussqp.GaussQPError` becomes a one-line message and exit code 2."""
+    """Run the command line; a :class:`~gaussqp.GaussQPError` becomes a one-line message and exit code 2;
+    output piped into a reader that stops early (``gaussqp run --list | head``) ends quietly."""
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
     except GaussQPError as exc:
         print(f"gaussqp: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
+        return 0
 
 
 if __name__ == "__main__":
