@@ -304,15 +304,16 @@ def format_whole_body(rows: list[dict]) -> str:
 
 
 # -- the sweep's machinery -----------------------------------------------------------------------
-def bench_sweep(n_runs: int = 12, duration: float = 12.0, repeats: int = 2) -> dict:
+def bench_sweep(n_runs: int = 12, duration: float = 12.0, repeats: int = 3) -> dict:
     """The same ``n_runs`` simulations (``tasks/table1.toml``, ``duration`` s each, seeds 0…) four
-    ways, interleaved ``repeats`` times (medians reported): a plain loop in this process; two
-    plain processes splitting the runs (``multiprocessing``: the machine's own parallel ceiling,
-    the baseline of the 2-worker overhead); and :func:`gaussqp.apps.sweep.execute` on a LocalCluster
-    of 1 and of 2 workers. Every pool and cluster is started and warmed (one run per process, not
-    timed) before its clock starts: the numbers are the per-run machinery (submission,
-    scheduling, transfer, the store), not start-up. Overheads: 1 worker ``T_1 / T_loop − 1``,
-    2 workers ``T_2 / T_2proc − 1``; speed-up ``T_1 / T_2``."""
+    ways: a plain loop in this process; two plain processes splitting the runs
+    (``multiprocessing``: the machine's own parallel ceiling, the baseline of the 2-worker
+    overhead); and :func:`gaussqp.apps.sweep.execute` on a LocalCluster of 1 and of 2 workers.
+    The pool and both clusters are started and warmed first and stay up; in each of ``repeats``
+    rounds the two stages of a compared pair (loop / 1 worker, 2 processes / 2 workers) run side
+    by side, in swapped order every other round, and every ratio is taken within a round (this
+    VM's speed drifts by tens of percent over a minute); the median over rounds is reported.
+    Overheads: 1 worker ``T_1 / T_loop − 1``, 2 workers ``T_2 / T_2proc − 1``; speed-up ``T_1 / T_2``."""
     import multiprocessing
     import tempfile
     from pathlib import Path
@@ -326,41 +327,52 @@ def bench_sweep(n_runs: int = 12, duration: float = 12.0, repeats: int = 2) -> d
     for spec in warm:
         sweep.run_one(spec)
     times: dict[str, list[float]] = {"loop": [], "2 processes": [], "1 worker": [], "2 workers": []}
-    with tempfile.TemporaryDirectory() as tmp:
-        for rep in range(repeats):
-            t0 = time.perf_counter()
-            for spec in specs:
-                sweep.run_one(spec)
-            times["loop"].append(time.perf_counter() - t0)
-            with multiprocessing.get_context("spawn").Pool(2) as pool:
-                pool.map(sweep.run_one, warm, chunksize=1)
-                t0 = time.perf_counter()
-                pool.map(sweep.run_one, specs, chunksize=1)
-                times["2 processes"].append(time.perf_counter() - t0)
-            for k, name in ((1, "1 worker"), (2, "2 workers")):
-                with LocalCluster(n_workers=k, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
-                        Client(cl) as client:
-                    client.gather([client.submit(sweep.run_one, s, pure=False, workers=[w])
-                                   for s, w in zip(warm, client.scheduler_info()["workers"])])
-                    store = sweep.RunStore(Path(tmp) / f"{name}-{rep}.sqlite")
-                    t0 = time.perf_counter()
-                    sweep.execute(specs, store, client, progress=False)
-                    times[name].append(time.perf_counter() - t0)
-                    store.close()
-    med = {k: statistics.median(v) for k, v in times.items()}
-    return {"runs": n_runs, "duration_s": duration, "repeats": repeats, "wall_s": times, "median_wall_s": med,
-            "mean_run_s": med["loop"] / n_runs,
-            "overhead_1_worker": med["1 worker"] / med["loop"] - 1.0,
-            "overhead_2_workers": med["2 workers"] / med["2 processes"] - 1.0,
-            "machine_speedup_2_processes": med["loop"] / med["2 processes"],
-            "speedup_1_to_2": med["1 worker"] / med["2 workers"]}
+
+    def clock(stage, run):
+        t0 = time.perf_counter()
+        run()
+        times[stage].append(time.perf_counter() - t0)
+
+    with tempfile.TemporaryDirectory() as tmp, multiprocessing.get_context("spawn").Pool(2) as pool, \
+            LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as c1, \
+            LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c2, \
+            Client(c1) as one, Client(c2) as two:
+        pool.map(sweep.run_one, warm, chunksize=1)
+        for client in (one, two):
+            client.gather([client.submit(sweep.run_one, s, pure=False, workers=[w])
+                           for s, w in zip(warm, client.scheduler_info()["workers"])])
+        def on(name, client, rep):
+            store = sweep.RunStore(Path(tmp) / f"{name}-{rep}.sqlite")
+            clock(name, lambda: sweep.execute(specs, store, client, progress=False))
+            store.close()
+
+        for rep in range(repeats):  # each compared pair side by side, its order swapped every round
+            pairs = [(lambda: clock("loop", lambda: [sweep.run_one(spec) for spec in specs]),
+                      lambda rep=rep: on("1 worker", one, rep)),
+                     (lambda: clock("2 processes", lambda: pool.map(sweep.run_one, specs, chunksize=1)),
+                      lambda rep=rep: on("2 workers", two, rep))]
+            for first, second in pairs:
+                for stage in ((first, second) if rep % 2 == 0 else (second, first)):
+                    stage()
+    rounds = range(repeats)
+
+    def ratio(a: str, b: str) -> float:
+        return statistics.median(times[a][i] / times[b][i] for i in rounds)
+
+    return {"runs": n_runs, "duration_s": duration, "repeats": repeats, "wall_s": times,
+            "median_wall_s": {k: statistics.median(v) for k, v in times.items()},
+            "mean_run_s": statistics.median(times["loop"]) / n_runs,
+            "overhead_1_worker": ratio("1 worker", "loop") - 1.0,
+            "overhead_2_workers": ratio("2 workers", "2 processes") - 1.0,
+            "machine_speedup_2_processes": ratio("loop", "2 processes"),
+            "speedup_1_to_2": ratio("1 worker", "2 workers")}
 
 
 def format_sweep(r: dict) -> str:
     """The sweep benchmark as text: wall times, overheads, speed-ups."""
     m = r["median_wall_s"]
     return (f"{r['runs']} runs of tasks/table1.toml ({r['duration_s']:g} s simulated each, {r['mean_run_s']:.2f} s "
-            f"per run in a loop), medians of {r['repeats']} interleaved repeats:\n"
+            f"per run in a loop), {r['repeats']} rounds (ratios within a round, median over rounds):\n"
             f"  plain loop {m['loop']:.2f} s; sweep on 1 worker {m['1 worker']:.2f} s (overhead "
             f"{r['overhead_1_worker']:+.1%})\n"
             f"  two plain processes {m['2 processes']:.2f} s (this machine's ceiling: "
