@@ -73,6 +73,10 @@ def solve(
     u, qdd, task_error, residual, rank, status = kernels.theorem3(
         M_solver.lower(), F, A, b,
         _IDENTITY if L is None else L, np.zeros(m) if u1 is None else u1, _IDENTITY if D is None else D, rcond)
+    if status == kernels.BAD_SHAPE:
+        raise ShapeError(f"Theorem 3: sizes do not fit — M {M_solver.lower().shape}, F {F.shape}, A {A.shape}, "
+                         f"b {b.shape}, L {None if L is None else L.shape}, u1 (the joint law's command) "
+                         f"{None if u1 is None else u1.shape}, D {None if D is None else D.shape}")
     if status == kernels.NO_CONVERGENCE:
         raise SolverError(f"Theorem 3: the SVD of the {A.shape[0]} × {m} matrix A M⁻¹ D L did not converge in "
                           f"{kernels.MAX_SWEEPS} Jacobi sweeps")

@@ -242,7 +242,10 @@ class Controller:
     def _u1(self, state: RobotState, closures, activities) -> np.ndarray:
         """The joint law's ``τ1`` on the actuators (:func:`gaussqp.stack.to_actuators`)."""
         assert self.joint_law is not None  # called only with one
-        return to_actuators(self.joint_law.torque(state), self.robot, closures, activities)
+        tau = self.joint_law.torque(state)
+        if type(tau) is not np.ndarray or tau.shape != (self.robot.nv,):  # a user law's list or wrong size
+            tau = as_vector(tau, self.robot.nv, f"joint law {self.joint_law!r}: torque τ1")
+        return to_actuators(tau, self.robot, closures, activities)
 
     def matching_velocity(self, q, t: float = 0.0) -> np.ndarray:
         """The least-squares joint velocity that moves every hard task with its target and keeps

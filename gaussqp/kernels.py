@@ -3,9 +3,11 @@ Jacobi SVD for the rank-revealing pseudo-inverse, Theorem 3, and the task attrac
 
 These are *the* implementations — :class:`gaussqp.linalg.SPDSolver`, :func:`gaussqp.linalg.pinv_solve`,
 :func:`gaussqp.closed_form.solve` and :meth:`gaussqp.tasks.Task.attractor` call them — not a fast
-copy beside a reference one. Each kernel works on validated, C-contiguous float64 arrays (the
-callers check shapes and types in Python first) and reports failure through a status code, never
-by raising inside compiled code; the callers turn a status into a :class:`~gaussqp.GaussQPError`.
+copy beside a reference one. Each kernel works on float64 arrays and checks their sizes against
+each other first (bounds are not checked inside the loops: a size that does not fit returns the
+status ``BAD_SHAPE`` or an empty answer instead of reading past an array); it reports failure
+through a status code or an empty answer, never by raising inside compiled code; the callers turn
+either into a :class:`~gaussqp.GaussQPError`.
 
 Compilation is eager (explicit signatures) and cached on disk (``cache=True``): the first import
 after an install compiles (measured in ``docs/performance.md``), every later one loads the cache.
@@ -23,7 +25,7 @@ _EPS = 2.220446049250313e-16
 MAX_SWEEPS = 60
 
 #: Status codes returned by the kernels.
-OK, NOT_PD, NOT_FINITE, NO_CONVERGENCE = 0, 1, 2, 3
+OK, NOT_PD, NOT_FINITE, NO_CONVERGENCE, BAD_SHAPE = 0, 1, 2, 3, 4
 
 _opts = dict(cache=True, nogil=True, error_model="numpy", boundscheck=False)
 
@@ -252,6 +254,11 @@ def theorem3(r, F, A, b, L, u1, D, rcond):  # pragma: no cover - compiled
     k = A.shape[0]
     has_d = D.shape[0] > 0
     has_l = L.shape[0] > 0
+    m = D.shape[1] if has_d else n
+    if (r.shape[0] != n or r.shape[1] != n or A.shape[1] != n or b.shape[0] != k or u1.shape[0] != m
+            or (has_d and D.shape[0] != n) or (has_l and (L.shape[0] != m or L.shape[1] != m))):
+        empty = np.zeros(0)
+        return empty, empty, empty, 0.0, 0, BAD_SHAPE
     amt = cho_solve(r, A.T)  # (A M⁻¹)ᵀ = M⁻¹ Aᵀ, n × k (M symmetric)
     f = F + (_matvec(D, u1) if has_d else u1)
     res = np.empty((k, 1))  # b − A M⁻¹ f
@@ -286,8 +293,12 @@ def theorem3(r, F, A, b, L, u1, D, rcond):  # pragma: no cover - compiled
 
 @nb.njit("f8[::1](f8[:], f8[:], f8[:], f8[:, :], f8[:, :], f8[:], f8[:])", **_opts)
 def attractor(acc, vel, error, Kp, Kd, velocity, drift):  # pragma: no cover - compiled
-    """Eq. (9) minus the drift: ``b = ẍ_d + K_D (ẋ_d − ẋ) + K_P e − J̇ q̇``."""
+    """Eq. (9) minus the drift: ``b = ẍ_d + K_D (ẋ_d − ẋ) + K_P e − J̇ q̇`` (empty if the sizes
+    do not all match ``acc``'s)."""
     k = acc.shape[0]
+    if (vel.shape[0] != k or error.shape[0] != k or velocity.shape[0] != k or drift.shape[0] != k
+            or Kp.shape[0] != k or Kp.shape[1] != k or Kd.shape[0] != k or Kd.shape[1] != k):
+        return np.zeros(0)
     b = np.empty(k)
     for i in range(k):
         acc_i = acc[i] - drift[i]
@@ -313,8 +324,11 @@ def figure_eight(t, w, center, basis):  # pragma: no cover - compiled
 
 @nb.njit("f8[::1](f8[:, :], f8[:], f8[:], f8, f8)", **_opts)
 def inertia_pd(M, error, v, kp, kd):  # pragma: no cover - compiled
-    """``M (k_P e − k_D q̇)``: a joint-space PD shaped by the inertia (the evaluation's ``u0``)."""
+    """``M (k_P e − k_D q̇)``: a joint-space PD shaped by the inertia (the evaluation's ``u0``);
+    empty if the sizes do not match."""
     n = v.shape[0]
+    if M.shape[0] != n or M.shape[1] != n or error.shape[0] != n:
+        return np.zeros(0)
     out = np.zeros(n)
     for i in range(n):
         acc = 0.0

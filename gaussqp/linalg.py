@@ -121,6 +121,9 @@ class SPDSolver:
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """``a⁻¹ rhs`` for a vector or matrix right-hand side (same shape as ``rhs``)."""
+        if rhs.ndim not in (1, 2) or rhs.shape[0] != self._r.shape[0]:
+            raise ShapeError(f"solve: a {self._r.shape[0]} × {self._r.shape[0]} matrix against a right-hand side "
+                             f"of shape {rhs.shape}")
         if rhs.ndim == 1:
             return kernels.cho_solve_vector(self._r, _float(rhs))
         return kernels.cho_solve(self._r, _float(rhs))

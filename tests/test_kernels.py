@@ -130,3 +130,35 @@ def test_nan_from_a_joint_law_is_named_on_the_closed_form_path():
         ctrl.compute(robot.q_rest, np.zeros(robot.nv), 0.0)
     ok = Controller(robot, [FramePositionTask("panda_hand", [0.4, 0.0, 0.5])], "M^-1", GravityCompensation())
     assert np.all(np.isfinite(ok.compute(robot.q_rest, np.zeros(robot.nv), 0.0).u))
+
+
+def test_sizes_that_do_not_fit_are_errors_never_reads_past_an_array():
+    """The kernels do not check bounds inside their loops: a size that does not fit must be
+    refused before (a user trajectory's 2-vector velocity, a joint law of the wrong size)."""
+    from gaussqp.errors import ShapeError
+    from gaussqp.joint_laws import JointLaw
+    from gaussqp.trajectories import Sample, Trajectory
+
+    class Short(Trajectory):
+        dim = 3
+
+        def __call__(self, t):
+            return Sample(np.zeros(3), np.zeros(2), np.zeros(3))
+
+    class Wrong(JointLaw):
+        def torque(self, state):
+            return np.zeros(5)
+
+    robot = load_robot("panda")
+    with pytest.raises(ShapeError, match="target velocity"):
+        Controller(robot, [FramePositionTask("panda_hand", Short())], "M^-1").compute(robot.q_rest, np.zeros(7), 0.0)
+    with pytest.raises(ShapeError, match="joint law"):
+        Controller(robot, [FramePositionTask("panda_hand", [0.4, 0.0, 0.5])], "M^-1", Wrong()).compute(
+            robot.q_rest, np.zeros(7), 0.0)
+    E = np.zeros((0, 0))
+    status = kernels.theorem3(np.eye(3), np.zeros(3), np.ones((1, 3)), np.ones(2), E, np.zeros(3), E, 1e-10)[-1]
+    assert status == kernels.BAD_SHAPE
+    assert kernels.attractor(np.zeros(3), np.zeros(2), np.zeros(3), np.eye(3), np.eye(3), np.zeros(3),
+                             np.zeros(3)).size == 0
+    with pytest.raises(ShapeError):
+        SPDSolver(np.eye(3)).solve(np.ones(4))

@@ -98,12 +98,16 @@ class Task(ABC):
         eq. 28's drift; ``drift=None``: none) — one compiled call (:func:`gaussqp.kernels.attractor`)."""
         drift = self._no_drift if drift is None else drift
         try:
-            return kernels.attractor(sample.acc, sample.vel, error, self.Kp, self.Kd, velocity, drift)
-        except TypeError:  # not float64 vectors (a user trajectory's lists or integers): convert, once
-            vectors = [as_vector(x, self.dim, f"task {self.name!r}: {what}") for what, x in
-                       (("target acceleration", sample.acc), ("target velocity", sample.vel), ("error", error),
-                        ("velocity", velocity), ("drift", drift))]
-            return kernels.attractor(*vectors[:3], self.Kp, self.Kd, *vectors[3:])
+            b = kernels.attractor(sample.acc, sample.vel, error, self.Kp, self.Kd, velocity, drift)
+            if b.size == self.dim:
+                return b
+        except TypeError:  # not float64 vectors (a user trajectory's lists or integers): converted below
+            pass
+        # the slow path, only for inputs the kernel refused: each converted and sized, or named in a ShapeError
+        vectors = [as_vector(x, self.dim, f"task {self.name!r}: {what}") for what, x in
+                   (("target acceleration", sample.acc), ("target velocity", sample.vel), ("error", error),
+                    ("velocity", velocity), ("drift", drift))]
+        return kernels.attractor(*vectors[:3], self.Kp, self.Kd, *vectors[3:])
 
     @property
     def hard(self) -> bool:
