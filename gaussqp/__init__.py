@@ -7,6 +7,7 @@ robotic systems* (2005): ``u = u1 + L (A M⁻¹ D L)⁺ (b − A M⁻¹ (F + D u
 from .apps.scenario import load_scenario
 from .closed_form import Solution, TaskResidualWarning, closed_form
 from .constraints import JointLimits, LinearInequality, LoopClosure, SurfaceContact, TorqueBounds
+from .contacts import PointContact, SoleContact
 from .controller import Command, Controller
 from .environment import Floor, Surface, Table
 from .errors import (
@@ -28,7 +29,17 @@ from .joint_laws import GravityCompensation, JointLaw, RestPosture, paper_joint_
 from .metrics import Metric, as_metric, torque_limited
 from .robot import Robot, RobotState, load_robot
 from .sim import SimulationResult, simulate
-from .tasks import ContactForceTask, FramePoseTask, FramePositionTask, ImpedanceTask, JointTrajectoryTask, Task
+from .tasks import (
+    CoMTask,
+    ContactForceTask,
+    FramePoseTask,
+    FramePositionTask,
+    ImpedanceTask,
+    JointTrajectoryTask,
+    OrientationTask,
+    PostureTask,
+    Task,
+)
 from .trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory, Waypoints, figure_eight
 
 __version__ = "0.1.0"
@@ -47,5 +58,6 @@ __all__ = [
     "Robot", "RobotState", "load_robot",
     "simulate", "SimulationResult",
     "Task", "JointTrajectoryTask", "FramePositionTask", "FramePoseTask", "ImpedanceTask", "ContactForceTask",
+    "CoMTask", "PostureTask", "OrientationTask", "SoleContact", "PointContact",
     "Trajectory", "Constant", "Sinusoid", "MinimumJerk", "FigureEight", "Waypoints", "figure_eight",
 ]

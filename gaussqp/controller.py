@@ -62,6 +62,9 @@ class Command:
     iterations: int | None = None  #: QP iterations, where the backend reports them
     relaxed: bool = False  #: hard tasks were turned into heavily weighted soft ones
     constraint_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))  #: predicted closure forces
+    #: one report per priority level (residual, rank, whether a bound made it a QP, its KKT
+    #: certificate; :class:`gaussqp.hierarchy.LevelReport`) — empty without priorities
+    levels: list[hierarchy.LevelReport] = field(default_factory=list)
 
 
 class Controller:
@@ -284,8 +287,10 @@ class Controller:
     def _solve_qp(self, state: RobotState, eqs, L, u1, rows: list[Rows], closures, t: float, start: float,
                   closed_form_tried: bool = False) -> Command:
         problem = self._build(state, eqs, L, u1, rows, closures)
+        # a prioritised stack goes to the cascade directly: it takes each level's least-squares
+        # step itself wherever no bound blocks it (hierarchy.solve)
         if (self._closed_form_first and not self._bound_active and not closed_form_tried
-                and not self._level_constraints):
+                and not self._level_constraints and (problem.levels is None or self._backend is None)):
             # the equality-constrained optimum in closed form (soft tasks, priorities, closures,
             # contacts): the answer whenever it meets every inequality
             z, rank = qpmod.equality_optimum(problem, self.rcond)
@@ -301,7 +306,8 @@ class Controller:
             u, qdd = problem.answer(res.z)
             u = qpmod.clip_boxes(rows, u)
             f = problem.forces(res.z)
-            return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path, res.iterations, forces=f)
+            return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path, res.iterations, forces=f,
+                                 levels=getattr(res, "levels", None))
         return self._infeasible(state, eqs, L, u1, rows, closures, problem, notes, t, start)
 
     def _solve(self, problem: qpmod.CondensedQP) -> tuple[solvers.BackendResult, str, list[str]]:
@@ -351,7 +357,7 @@ class Controller:
                 u = qpmod.clip_boxes(rows, u)
                 f = relaxed.forces(again.z)
                 return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path,
-                                     again.iterations, relaxed=True, forces=f)
+                                     again.iterations, relaxed=True, forces=f, levels=getattr(again, "levels", None))
         elif self.on_infeasible == "relax":
             relaxed_notes = notes
         if not found and not relaxed_notes:
@@ -370,7 +376,7 @@ class Controller:
             raise NonFiniteError(f"joint law {self.joint_law!r} produced a non-finite u1 at t = {t:g}")
 
     def _command(self, u, qdd, residuals, eqs, rank, start, path, iterations=None, relaxed=False,
-                 forces=None) -> Command:
+                 forces=None, levels=None) -> Command:
         """The tick's :class:`Command`, every field finite (else :class:`NonFiniteError` naming it)."""
         forces = _NO_FORCES if forces is None else forces
         for name, x in (("torques u", u), ("accelerations qdd", qdd), ("constraint forces", forces)):
@@ -380,7 +386,8 @@ class Controller:
         if not math.isfinite(sum(residuals.values())):
             bad = [k for k, r in residuals.items() if not math.isfinite(r)]
             raise NonFiniteError(f"controller produced non-finite residuals for task(s) {bad} (path {path!r})")
-        return Command(u, qdd, residuals, eqs, rank, time.perf_counter() - start, path, iterations, relaxed, forces)
+        return Command(u, qdd, residuals, eqs, rank, time.perf_counter() - start, path, iterations, relaxed, forces,
+                       levels or [])
 
     def _check_exact(self, eqs: list[TaskEquation], residuals: dict[str, float], rank: int, t: float) -> None:
         """With ``exact=True``, raise unless every hard task is met (relative to ``1 + ‖b‖``)."""

@@ -3,48 +3,68 @@
 After condensation (:mod:`gaussqp.qp`) every task is rows ``C z ≈ e`` on ``z`` (``u = u1 + L z``,
 ``L Lᵀ = N⁻¹``). A stack of levels ``0, 1, …`` is solved lexicographically::
 
-    level −1 (hard):  E z = e  (consistent rows),  lo ≤ G z ≤ hi
-    level k:          minimise Σ_{i ∈ k} w_i ‖C_i z − e_i‖²  among the optima of the levels above
-    last:             minimise ‖z‖² = (u − u1)ᵀ N (u − u1)  — the paper's principle as the tie-break
+    hard:     E z = e  (consistent rows),  lo ≤ G z ≤ hi
+    level k:  minimise f_k(z) = ‖C_k z − e_k‖² + Σ_i (v_i / ‖g_i‖)²  among the optima of the levels above
+    last:     minimise ½ zᵀ P z = (u − u1)ᵀ N (u − u1)  — the paper's principle as the tie-break
 
-Three solvers, which must agree whenever the problem has a unique answer (tests):
+(``v_i`` the violation of an inequality row ``g_i`` placed at level ``k``, in units of that row's
+norm; none for a level of tasks only.)
 
-* :func:`closed_form` — equalities only: nested pseudo-inverses in successive null spaces,
-  ``z_k = z_{k−1} + Z_{k−1} (C_k Z_{k−1})⁺ (e_k − C_k z_{k−1})`` with ``Z_k`` an orthonormal basis of
-  the null space left by levels ``≤ k`` (Siciliano & Slotine 1991, here in the metric's
-  coordinates, so the final ``z`` is the least-effort lexicographic optimum). The rank of each
-  level is decided relative to that level's own scale ``σ_max(C_k)``, not to what is left of it.
-* :func:`daqp_hierarchical` — DAQP's hierarchical solve (``break_points``): inequalities handled
-  exactly, every level in one active-set run.
-* :func:`cascade` — one ordinary QP per level on any backend, each level keeping the previous
-  levels' optimal task values ``C_j z = C_j z_j*`` (to :data:`CASCADE_KEEP`); a level's Hessian ``2 CᵀC`` is
-  only semi-definite, so :data:`CASCADE_EPS` ``· (1 + ‖C‖²) ‖z − z_prev‖²`` is added to make it
-  definite and the level is re-solved centred on its last answer (proximal-point passes: the
-  ε-bias shrinks by ``ε/(σ² + ε)`` per pass); the last level, ``‖z‖²``, is definite as it is.
+One solver, :func:`solve`: a null-space cascade (Kanoun et al. 2011, Escande et al. 2014, here on
+the metric's coordinates). ``z = z_k + Z_k y`` with ``Z_k`` an orthonormal basis of the directions
+no level above constrains. Level ``k``:
+
+1. ``C_k Z_k`` is factored by a column-pivoted QR of its transpose, ``(C_k Z_k)ᵀ Π = Q R``; its
+   rank is the number of ``|R_ii| > rcond · s_k`` with ``s_k`` the level's own scale (the size
+   ``C_k`` would have without cancellation), not what is left of it.
+2. The least-squares, least-norm step ``y = Q₁ (R₁ᵀ)⁺ Πᵀ(e_k − C_k z_k)`` is taken when it keeps
+   every inequality (then it is the level's optimum: the same minimum as without inequalities).
+   Otherwise — or when the level has inequality rows of its own — the level is the convex QP
+   ``min_y ‖C_k Z_k y − r_k‖² (+ violation)`` under the inequalities, solved by the backend: DAQP
+   natively with its proximal-point outer loop (the Hessian ``2 (CZ)ᵀ CZ`` is only
+   semi-definite), any other backend by proximal-point passes ``‖·‖² + ε‖y − y_prev‖²``.
+   Every such answer must pass :func:`kkt_certificate` — its KKT conditions, with multipliers
+   found by non-negative least squares on the rows active at the answer, independent of what the
+   backend claims — or the level fails (never returned as success).
+3. The optimal residual ``w_k* = C_k z − e_k`` (and violation) of a level is unique (its cost is
+   strictly convex in them), so the optimal set of level ``k`` is exactly ``{C_k z = e_k + w_k*}``
+   within the feasible set: ``Z_{k+1} = Z_k Q₂`` (the null space of ``C_k Z_k``), and a level's own
+   inequality rows join the hard ones, widened by their optimal violation.
+
+Without inequalities this is the nested pseudo-inverse ``z_k = z_{k−1} + Z (C_k Z)⁺(e_k − C_k
+z_{k−1})`` (Siciliano & Slotine 1991) — :func:`closed_form` is this same function with no
+inequality rows. The last level, ``½ zᵀPz`` on ``Z_K``, is strictly convex (a plain QP when its
+minimiser ``y = −(ZᵀPZ)⁻¹ZᵀP z_K`` leaves a bound).
 """
 
 from __future__ import annotations
 
-import ctypes
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.optimize import nnls
 
+from . import kernels
 from .errors import DefinitionError
 from .linalg import RCOND
-from .solvers import ACCURACY, SETTINGS, Backend, BackendResult, run
+from .solvers import DAQP_NATIVE, MAX_ITER, SETTINGS, TIME_LIMIT_S, Backend, BackendResult, run
 
-#: DAQP regularises each soft level by ``rho_soft``: its default 1e-6 gave a 30 % error on a level
-#: of condition 3e3; 1e-9 is exact there to ~3e-9 but, on a Talos stack, let a hard bound slip by
-#: 0.04 %; 1e-12 solved that one and lost a level elsewhere. So :func:`solve` tries these in turn
-#: and takes the first answer that meets the hard rows.
-DAQP_RHO_SOFT = (1e-9, 1e-12, 1e-6)
-#: Proximal weight that makes each cascade level's QP strictly convex (relative to ``1 + ‖C‖²``),
-#: and how many proximal-point passes (centred on the last answer) each level gets at most.
-CASCADE_EPS, CASCADE_PASSES = 1e-8, 4
-#: Relative width within which the cascade keeps a level's optimal task value below it: the
-#: backend's stated accuracy (:data:`gaussqp.solvers.ACCURACY`), at least this.
-CASCADE_KEEP = 1e-7
+#: Slack (relative to ``1 + |bound|``) within which an inequality counts as met by a
+#: least-squares step, or as active in a certificate.
+ACTIVE_TOL = 1e-9
+#: A level's QP answer is accepted when its KKT stationarity residual is at most this, relative
+#: to the size of the gradient's terms (:func:`kkt_certificate`).
+KKT_TOL = 1e-7
+#: Proximal weight of a level's semi-definite QP, relative to its Hessian's largest diagonal
+#: entry; at most this many passes (backends other than DAQP, whose own loop iterates); and the
+#: stationarity at which DAQP's loop stops (its ``eta_prox``, on the same scale).
+PROX_EPS, PROX_PASSES, PROX_ETA = 1e-6, 60, 1e-11
+#: A level's optimal violation keeps its rows below it widened by this much more (relative).
+KEEP_TOL = 1e-9
+#: A bound whose multiplier exceeds this share of the level's gradient scale is pinned (kept as an
+#: equality below: it is active on the level's whole optimal set); rank cut of the pinned rows.
+PIN_TOL, PIN_RCOND = 1e-6, 1e-9
 
 
 @dataclass
@@ -55,12 +75,38 @@ class Level:
     C: np.ndarray
     e: np.ndarray
     tasks: list[str]
-    #: the size ``C`` would have without cancellation (ranks are decided relative to it; None: ‖C‖)
+    #: the size ``C`` would have without cancellation (ranks are decided relative to it; None: ‖C‖_F)
     scale: float | None = None
     #: inequality rows ``lo ≤ G z ≤ hi`` whose violation this level minimises (None: none)
     G: np.ndarray | None = None
     lo: np.ndarray | None = None
     hi: np.ndarray | None = None
+
+
+@dataclass
+class LevelReport:
+    """What one level of the cascade achieved — the evidence that it is the lexicographic optimum."""
+
+    priority: int
+    tasks: list[str]
+    residual: float  #: ‖C z − e‖ at the answer (in the condensed, weighted units)
+    violation: float  #: ‖v / ‖g‖‖ of the level's own inequality rows (0 without)
+    rank: int  #: directions the level fixed (column-pivoted QR)
+    qp: bool  #: an inequality blocked its least-squares step: solved as a QP and certified
+    stationarity: float  #: relative KKT stationarity residual of that QP (0 for a least-squares step)
+    iterations: int  #: the backend's iterations on this level
+
+
+@dataclass
+class Solution(BackendResult):
+    """A prioritised answer: :class:`~gaussqp.solvers.BackendResult` plus one report per level."""
+
+    levels: list[LevelReport] = field(default_factory=list)
+    hard_rank: int = 0  #: rank of the hard equality rows ``E``
+
+
+class LevelFailure(Exception):
+    """A level's QP had no certified answer (internal: becomes a failed :class:`Solution`)."""
 
 
 def closed_form(levels: list[Level], E: np.ndarray | None, e: np.ndarray | None, n: int,
@@ -71,199 +117,243 @@ def closed_form(levels: list[Level], E: np.ndarray | None, e: np.ndarray | None,
     """
     if any(lv.G is not None for lv in levels):
         raise DefinitionError("the lexicographic closed form has no inequality below the top level; "
-                              "the controller solves such a stack with DAQP's hierarchy")
-    z = np.zeros(n)
-    Z = np.eye(n)
-    ranks = []
-    blocks: list[tuple[np.ndarray, np.ndarray, float | None]] = [(lv.C, lv.e, lv.scale) for lv in levels]
-    if E is not None and E.shape[0]:
-        assert e is not None  # E and e come together
-        blocks.insert(0, (E, e, None))
-    for C, r, own in blocks:
-        if Z.shape[1] == 0 or C.shape[0] == 0:
-            ranks.append(0)
-            continue
-        scale = max(float(np.linalg.norm(C, 2)), 0.0 if own is None else own)
-        CZ = C @ Z
-        U, sv, Vt = np.linalg.svd(CZ, full_matrices=True)
-        k = int(np.sum(sv > rcond * scale)) if scale > 0 else 0
-        if k:
-            z = z + Z @ (Vt[:k].T @ ((U[:, :k].T @ (r - C @ z)) / sv[:k]))
-        Z = Z @ Vt[k:].T
-        ranks.append(k)
-    return z, ranks
+                              "the controller solves such a stack as a QP (hierarchy.solve)")
+    sol = _cascade(None, 2.0 * np.eye(n), E, e, None, None, None, levels, rcond)
+    assert sol.z is not None  # no inequality: every level is a least-squares step
+    hard = [] if E is None or not E.shape[0] else [sol.hard_rank]
+    return sol.z, hard + [lv.rank for lv in sol.levels]
 
 
-def daqp_hierarchical(P: np.ndarray, E, e, G, lo, hi, levels: list[Level], rcond: float = RCOND,
-                      rho_soft: float | None = None) -> BackendResult:
-    """DAQP's hierarchical QP, with each level's residual as explicit variables.
-
-    DAQP normalises every row before measuring its slack, so a level handed to it as rows
-    ``C z ≈ e`` would be solved in row-normalised units (a different least-squares problem, and
-    the within-level weights would vanish). Instead each level ``k`` gets residual variables
-    ``s_k = C_k z − e_k`` (equalities at the top, with the hard rows and the inequalities), and
-    level ``k`` is the unit rows ``s_k = 0`` — whose normalised slack *is* ``‖C_k z − e_k‖``. The
-    objective ``½ zᵀPz (+ ½ ‖s‖²)`` is the final tie-break (``s`` is fixed by then).
-    """
-    import daqp
-
-    from .qp import consistent_equalities
-
-    n = P.shape[0]
-    levels = [lv for lv in levels if lv.C.shape[0] or lv.G is not None]
-    reduced = [consistent_equalities(lv.C, lv.e, rcond) if lv.C.shape[0] else (lv.C, lv.e) for lv in levels]
-    sizes = [C.shape[0] for C, _ in reduced]
-    ns = int(sum(sizes))
-    width = n + ns
-
-    def padded(A):
-        return np.hstack([A, np.zeros((A.shape[0], ns))])
-
-    blocks_A, up, low, sense = [], [], [], []
-    if G is not None:
-        blocks_A.append(padded(G))
-        up.append(np.minimum(hi, 1e30))
-        low.append(np.maximum(lo, -1e30))
-        sense.append(np.zeros(G.shape[0], dtype=ctypes.c_int))
-    if E is not None and E.shape[0]:
-        blocks_A.append(padded(E))
-        up.append(e)
-        low.append(e)
-        sense.append(np.full(E.shape[0], 5, dtype=ctypes.c_int))
-    offset = n
-    for (C, r), k in zip(reduced, sizes):  # s_k = C_k z − e_k
-        row = np.zeros((k, width))
-        row[:, :n] = C
-        row[:, offset:offset + k] = -np.eye(k)
-        blocks_A.append(row)
-        up.append(r)
-        low.append(r)
-        sense.append(np.full(k, 5, dtype=ctypes.c_int))
-        offset += k
-    breaks = [sum(a.shape[0] for a in blocks_A)]
-    offset = n
-    for lv, k in zip(levels, sizes):  # level k: s_k = 0, and its inequalities (their slack minimised)
-        row = np.zeros((k, width))
-        row[:, offset:offset + k] = np.eye(k)
-        blocks_A.append(row)
-        up.append(np.zeros(k))
-        low.append(np.zeros(k))
-        sense.append(np.full(k, 5, dtype=ctypes.c_int))
-        offset += k
-        extra = 0
-        if lv.G is not None:
-            assert lv.lo is not None and lv.hi is not None  # set together with G
-            blocks_A.append(np.hstack([lv.G, np.zeros((lv.G.shape[0], ns))]))
-            up.append(np.minimum(lv.hi, 1e30))
-            low.append(np.maximum(lv.lo, -1e30))
-            sense.append(np.zeros(lv.G.shape[0], dtype=ctypes.c_int))
-            extra = lv.G.shape[0]
-        breaks.append(breaks[-1] + k + extra)
-    H = np.zeros((width, width))
-    H[:n, :n] = P
-    H[n:, n:] = np.eye(ns)
-    x, _, flag, info = daqp.solve(H, np.zeros(width), np.vstack(blocks_A), np.concatenate(up), np.concatenate(low),
-                                  np.concatenate(sense), break_points=np.array(breaks, dtype=ctypes.c_int),
-                                  rho_soft=DAQP_RHO_SOFT[0] if rho_soft is None else rho_soft,
-                                  **SETTINGS["daqp"])
-    found = flag > 0 and bool(np.all(np.isfinite(x)))  # DAQP: positive exit flags are solutions
-    status = {1: "optimal", 2: "optimal (a lower level not met exactly)", -1: "infeasible",
-              -4: "iteration limit"}.get(flag, f"exit flag {flag}")
-    return BackendResult(np.asarray(x)[:n] if found else None, found, status,
-                         int(info.get("iterations", 0)) if isinstance(info, dict) else None)
-
-
-def cascade(backend: Backend, P: np.ndarray, E, e, G, lo, hi, levels: list[Level],
-            rcond: float = RCOND) -> BackendResult:
-    """One QP per level on ``backend``; each level's optimal ``C_k z`` is kept below it.
-
-    The kept values are two-sided rows ``|C_k z − t_k| ≤ κ (1 + |t_k|)`` next to the inequalities,
-    ``κ = max(CASCADE_KEEP, ACCURACY[backend])`` (an exact equality on a value reached at a
-    bound is, to a backend's tolerance, often infeasible — even quadprog's, at a degenerate vertex).
-    """
-    n = P.shape[0]
-    if any(lv.G is not None for lv in levels):
-        return BackendResult(None, False, "the cascade has no inequality below the top level (DAQP's hierarchy has)",
-                             None)
-    keep = max(CASCADE_KEEP, ACCURACY.get(backend.name, 1e-6))
-    n_bounds = 0 if G is None else G.shape[0]
-    kept_G = [] if G is None else [G]
-    kept_lo = [] if G is None else [lo]
-    kept_hi = [] if G is None else [hi]
-    z = np.zeros(n)
-    iterations = 0
-
-    for lv in levels:
-        if lv.C.shape[0] == 0:
-            continue
-        eps = CASCADE_EPS * (1.0 + np.linalg.norm(lv.C, 2) ** 2)
-        H = 2.0 * (lv.C.T @ lv.C + eps * np.eye(n))
-        for _ in range(CASCADE_PASSES):  # proximal-point passes: each shrinks the ε-bias by ε/(σ² + ε)
-            res = _widening(backend, H, -2.0 * (lv.C.T @ lv.e + eps * z), E, e, kept_G, kept_lo, kept_hi, n_bounds)
-            if not res.found:
-                return BackendResult(None, False, f"level {lv.priority} ({', '.join(lv.tasks)}): {res.status}",
-                                     res.iterations)
-            assert res.z is not None  # found
-            step = float(np.linalg.norm(lv.C @ (res.z - z)))
-            z = res.z
-            iterations += res.iterations or 0
-            if step <= 1e-12 * (1.0 + float(np.linalg.norm(lv.e))):
-                break
-        t = lv.C @ z
-        slack = keep * (1.0 + np.abs(t))
-        kept_G.append(lv.C)
-        kept_lo.append(t - slack)
-        kept_hi.append(t + slack)
-    res = _widening(backend, P, np.zeros(n), E, e, kept_G, kept_lo, kept_hi, n_bounds)
-    if not res.found:
-        return BackendResult(None, False, f"effort level: {res.status}", res.iterations)
-    return BackendResult(res.z, True, "optimal", iterations + (res.iterations or 0))
-
-
-def _widening(backend, H, c, E, e, Gs, los, his, n_bounds: int) -> BackendResult:
-    """Solve with the kept rows; should the backend find them infeasible (a value kept at a
-    degenerate vertex, to its precision), widen the kept slabs ×10, at most twice."""
-    G = np.vstack(Gs) if Gs else None
-    lo = np.concatenate(los) if Gs else None
-    hi = np.concatenate(his) if Gs else None
-    res = run(backend, H, c, E, e, G, lo, hi)
-    for _ in range(2):
-        if res.found or G is None or lo is None or hi is None:
-            break
-        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        widened = np.arange(lo.size) >= n_bounds  # only the kept rows, never the inequalities
-        half = np.where(widened & np.isfinite(half), 10.0 * half, half)
-        lo, hi = np.where(widened, mid - half, lo), np.where(widened, mid + half, hi)
-        res = run(backend, H, c, E, e, G, lo, hi)
-    return res
-
-
-def _meets_hard_rows(z, E, e, G, lo, hi, tol: float = 1e-7) -> bool:
-    """The top level holds at ``z``: ``E z = e`` and ``lo ≤ G z ≤ hi`` within ``tol (1 + |·|)``."""
-    if E is not None and E.shape[0] and np.any(np.abs(E @ z - e) > tol * (1 + np.abs(e))):
-        return False
-    if G is None:
-        return True
-    g = G @ z
-    with np.errstate(invalid="ignore"):
-        return not bool(np.any(np.maximum(g - hi, lo - g) > tol * (1 + np.abs(g))))
-
-
-def solve(backend: Backend, P, E, e, G, lo, hi, levels: list[Level], rcond: float = RCOND) -> BackendResult:
-    """A prioritised problem on ``backend``: DAQP's hierarchical solve for DAQP, the cascade otherwise.
-    Exceptions become failed results (as :func:`gaussqp.solvers.run`)."""
+def solve(backend: Backend | None, P: np.ndarray, E, e, G, lo, hi, levels: list[Level],
+          rcond: float = RCOND) -> Solution:
+    """The prioritised problem by the null-space cascade (module docstring); level QPs on
+    ``backend`` (DAQP natively when ``None``). A level without a certified answer, or a
+    backend's exception, is a failed :class:`Solution` naming the level — never an answer."""
     try:
         with np.errstate(all="ignore"):
-            if backend.name in ("daqp-native", "daqp"):
-                tried = []
-                for rho in DAQP_RHO_SOFT:
-                    res = daqp_hierarchical(P, E, e, G, lo, hi, levels, rcond, rho)
-                    if res.found and _meets_hard_rows(res.z, E, e, G, lo, hi):
-                        return res
-                    tried.append(f"rho_soft {rho:g}: {res.status if not res.found else 'hard rows not met'}")
-                return BackendResult(None, False, "DAQP hierarchical: " + "; ".join(tried), None)
-            return cascade(backend, P, E, e, G, lo, hi, levels, rcond)
+            return _cascade(backend, P, E, e, G, lo, hi, levels, rcond)
+    except LevelFailure as failure:
+        return Solution(None, False, str(failure), None)
     except Exception as exc:  # noqa: BLE001 - a backend's own exception types
-        return BackendResult(None, False, f"{type(exc).__name__}: {exc}", None)
+        return Solution(None, False, f"{type(exc).__name__}: {exc}", None)
 
 
+def _cascade(backend, P, E, e, G, lo, hi, levels: list[Level], rcond: float) -> Solution:
+    n = P.shape[0]
+    hard = E is not None and E.shape[0] > 0
+    blocks = ([E] if hard else []) + [lv.C for lv in levels]
+    targets = ([e] if hard else []) + [lv.e for lv in levels]
+    C_all = np.vstack(blocks) if blocks else np.zeros((0, n))
+    e_all = np.concatenate(targets) if targets else np.zeros(0)
+    offsets = np.cumsum([0] + [b.shape[0] for b in blocks]).astype(np.int64)
+    scales = np.array(([_frobenius(E)] if hard else []) + [max(lv.scale or 0.0, _frobenius(lv.C)) for lv in levels])
+    #: 0: a least-squares step unless a bound blocks it; 1: always a QP (own inequalities); 2: the
+    #: hard rows, always taken (the first level a bound blocks restores feasibility)
+    mode = np.array(([2] if hard else []) + [1 if lv.G is not None else 0 for lv in levels], dtype=np.int64)
+    A = np.zeros((0, n)) if G is None else np.ascontiguousarray(G)
+    A_lo = np.zeros(0) if G is None else lo
+    A_hi = np.zeros(0) if G is None else hi
+    ranks = np.zeros(len(blocks), dtype=np.int64)
+    residuals = np.zeros(len(blocks))
+    z, Z = np.zeros(n), np.eye(n)
+    qp_reports: dict[int, LevelReport] = {}
+    iterations, k = 0, 0
+    while True:
+        z, Z, Z_next, k, status = kernels.lex_levels(C_all, e_all, offsets, scales, mode, P, z, Z, A, A_lo, A_hi, k,
+                                                     rcond, ACTIVE_TOL, ranks, residuals)
+        if status != kernels.OK:
+            raise LevelFailure(f"the cascade's arithmetic failed (status {status}: non-finite rows, or an effort "
+                               "Hessian that is not positive definite)")
+        if k < 0:
+            break
+        if k == len(blocks):  # the effort, ½ zᵀPz over what is left, blocked by a bound: strictly convex QP
+            H, f = Z.T @ P @ Z, Z.T @ (P @ z)
+            y, its = _strict_qp(backend, H, f, *_on_null_space(A, A_lo, A_hi, z, Z))
+            z = z + Z @ y
+            iterations += its
+            break
+        lv = levels[k - hard]
+        y, its, stat, pinned = _level_qp(backend, lv, lv.C @ Z, lv.e - lv.C @ z, Z, z, A, A_lo, A_hi)
+        z = z + Z @ y
+        iterations += its
+        qp_reports[k] = LevelReport(lv.priority, lv.tasks, _norm(lv.C @ z - lv.e), _violation(lv, z), int(ranks[k]),
+                                    True, stat, its)
+        if pinned.shape[0] and Z_next.shape[1]:  # bounds active on the whole optimal set: kept as equalities
+            Z_next = Z_next @ _null_space_of_unit_rows(pinned @ (Z.T @ Z_next))
+        if lv.G is not None:  # its rows join the hard ones, widened by their (unique) optimal violation
+            assert lv.lo is not None and lv.hi is not None  # set together with G
+            g = lv.G @ z
+            widen = np.maximum(np.maximum(g - lv.hi, lv.lo - g), 0.0) + KEEP_TOL * (1.0 + np.abs(g))
+            A = np.vstack([A, lv.G])
+            A_lo, A_hi = np.concatenate([A_lo, lv.lo - widen]), np.concatenate([A_hi, lv.hi + widen])
+        Z, k = Z_next, k + 1
+    reports = [qp_reports.get(i + hard) or LevelReport(lv.priority, lv.tasks, float(residuals[i + hard]), 0.0,
+                                                       int(ranks[i + hard]), False, 0.0, 0)
+               for i, lv in enumerate(levels)]
+    return Solution(z, True, "optimal (every level certified)", iterations, reports, int(ranks[0]) if hard else 0)
+
+
+def _on_null_space(A, lo, hi, z, Z):
+    """Rows ``lo ≤ A(z + Z y) ≤ hi`` as rows on ``y``: ``(A Z, lo − A z, hi − A z)``, without the
+    rows left with no coefficient (``‖a Z‖ ≤ PIN_RCOND ‖a‖``: constants the levels above settled —
+    a backend that normalises rows would blow their rounding up), and with a bound that
+    ``y = 0`` meets or misses by rounding only (within :data:`ACTIVE_TOL`) moved onto it — a
+    backend must not call the answer of the levels above infeasible, or a degenerate vertex
+    inconsistent, for a last-digit difference."""
+    Az = A @ z
+    AZ = A @ Z
+    keep = np.sum(AZ * AZ, axis=1) > PIN_RCOND**2 * np.sum(A * A, axis=1)
+    tol = ACTIVE_TOL * (1.0 + np.abs(Az))
+    low, up = lo - Az, hi - Az
+    low = np.where(np.abs(low) <= tol, 0.0, low)
+    up = np.where(np.abs(up) <= tol, 0.0, up)
+    return AZ[keep], low[keep], up[keep]
+
+
+def _null_space_of_unit_rows(F: np.ndarray) -> np.ndarray:
+    """An orthonormal basis (columns) of the null space of ``F``, its rows normalised first (bound
+    rows of any units; rank at :data:`PIN_RCOND`)."""
+    norms = np.sqrt(np.sum(F * F, axis=1))
+    F = F[norms > PIN_RCOND] / norms[norms > PIN_RCOND, None]
+    if not F.shape[0]:
+        return np.eye(F.shape[1])
+    Q, R, _ = kernels.qr_pivoted(np.ascontiguousarray(F.T))
+    rank = int(np.sum(np.abs(np.diag(R)) > PIN_RCOND))
+    return Q[:, rank:]
+
+
+def _level_qp(backend, lv: Level, CZ, r, Z, z, A, A_lo, A_hi):
+    """Level ``k`` as a QP in ``x = (y, s)``: ``min ‖CZ y − r‖² + Σ (s_i/‖g_i‖)²`` under the kept
+    inequalities and, for the level's own rows, ``lo − s ≤ G(z + Z y) ≤ hi + s``, ``s ≥ 0``.
+
+    Returns ``y``, iterations, the certificate's stationarity and the kept rows (on ``y``) whose
+    multiplier is clearly positive: a convex QP's multipliers serve every optimal point, so these
+    rows are active on the level's whole optimal set and the levels below keep them as equalities
+    (Escande et al. 2014) — which also spares them degenerate vertices. Raises :class:`LevelFailure`."""
+    dim = Z.shape[1]
+    m = 0 if lv.G is None else lv.G.shape[0]
+    H = np.zeros((dim + m, dim + m))
+    H[:dim, :dim] = 2.0 * (CZ.T @ CZ)
+    f = np.zeros(dim + m)
+    f[:dim] = -2.0 * (CZ.T @ r)
+    rows, low, up = [], [], []
+    AZ = np.zeros((0, dim))
+    if A.shape[0]:
+        AZ, A_low, A_up = _on_null_space(A, A_lo, A_hi, z, Z)
+        rows.append(np.hstack([AZ, np.zeros((AZ.shape[0], m))]))
+        low.append(A_low)
+        up.append(A_up)
+    if m:
+        assert lv.G is not None and lv.lo is not None and lv.hi is not None  # m > 0
+        GZ, Gz = lv.G @ Z, lv.G @ z
+        H[dim:, dim:] = np.diag(2.0 / np.maximum(np.sum(lv.G * lv.G, axis=1), 1e-300))
+        rows += [np.hstack([GZ, -np.eye(m)]), np.hstack([GZ, np.eye(m)]), np.hstack([np.zeros((m, dim)), np.eye(m)])]
+        low += [np.full(m, -np.inf), lv.lo - Gz, np.zeros(m)]
+        up += [lv.hi - Gz, np.full(m, np.inf), np.full(m, np.inf)]
+    Aq = np.vstack(rows) if rows else np.zeros((0, dim + m))
+    lq = np.concatenate(low) if low else np.zeros(0)
+    uq = np.concatenate(up) if up else np.zeros(0)
+    scale = max(float(np.max(np.diag(H), initial=0.0)), 1e-300)
+    x, its = _psd_qp(backend, H / scale, f / scale, Aq, lq, uq)
+    if x is None:
+        raise LevelFailure(f"level {lv.priority} ({', '.join(lv.tasks)}): the backend found no answer ({its})")
+    stat, strong = kkt_certificate(H / scale, f / scale, Aq, lq, uq, x)
+    if not stat <= KKT_TOL:
+        raise LevelFailure(f"level {lv.priority} ({', '.join(lv.tasks)}): the backend's answer is not the level's "
+                           f"optimum (KKT stationarity {stat:.2e} > {KKT_TOL:g})")
+    return x[:dim], int(its), stat, AZ[strong[:AZ.shape[0]]]
+
+
+def _psd_qp(backend, H, f, A, lo, hi):
+    """A convex QP with a semi-definite ``H`` (scaled to ``max diag H = 1``): DAQP with its own
+    proximal-point loop, or proximal passes on another backend. Returns ``(x, iterations)`` or
+    ``(None, status)``."""
+    if backend is None or backend.name in (DAQP_NATIVE, "daqp"):
+        return _daqp(H, f, A, lo, hi, PROX_EPS)
+    x = np.zeros(H.shape[0])
+    eye = PROX_EPS * np.eye(H.shape[0])
+    total = 0
+    for _ in range(PROX_PASSES):
+        res = run(backend, H + eye, f - PROX_EPS * x, None, None, A, lo, hi)
+        if not res.found or res.z is None:
+            return None, res.status
+        total += res.iterations or 0
+        step = _norm(res.z - x)
+        x = res.z
+        if step <= 1e-12 * (1.0 + _norm(x)):
+            break
+    return x, total
+
+
+def _strict_qp(backend, H, f, A, lo, hi):
+    """The effort level's strictly convex QP; raises :class:`LevelFailure`."""
+    if backend is None or backend.name in (DAQP_NATIVE, "daqp"):
+        x, its = _daqp(H, f, A, lo, hi, 0.0)
+    else:
+        res = run(backend, H, f, None, None, A, lo, hi)
+        x, its = (res.z, res.iterations or 0) if res.found else (None, res.status)
+    if x is None:
+        raise LevelFailure(f"effort level: the backend found no answer ({its})")
+    return x, int(its)
+
+
+def _daqp(H, f, A, lo, hi, eps_prox: float):
+    import daqp
+
+    sense = np.zeros(A.shape[0], dtype=np.intc)
+    # unit rows: DAQP 0.11 called a feasible, strictly convex problem infeasible when some rows were
+    # ~1e-7 of the others (rows nearly settled by the levels above), and solved it once they were unit
+    norms = np.maximum(np.sqrt(np.sum(A * A, axis=1)), 1e-300)
+    x, _, flag, info = daqp.solve(H, f, A / norms[:, None], np.minimum(hi / norms, 1e30), np.maximum(lo / norms, -1e30),
+                                  sense, eps_prox=eps_prox, eta_prox=PROX_ETA, **SETTINGS["daqp"])
+    if flag != 1 or not np.all(np.isfinite(x)):  # 1: optimal (2 "soft optimal" has no meaning here)
+        return None, f"DAQP exit flag {flag}"
+    return np.asarray(x), int(info.get("iterations", 0)) if isinstance(info, dict) else 0
+
+
+def kkt_certificate(H, f, A, lo, hi, x) -> tuple[float, np.ndarray]:
+    """Relative KKT stationarity of ``x`` for ``min ½xᵀHx + fᵀx, lo ≤ A x ≤ hi``, and which rows
+    carry a clearly positive multiplier.
+
+    The rows active at ``x`` (within :data:`ACTIVE_TOL`) get multipliers of the right sign by
+    non-negative least squares, ``μ = argmin_{μ ≥ 0} ‖H x + f + B μ‖`` (``B``: ``+a_i`` at an upper
+    bound, ``−a_i`` at a lower one); the stationarity is ``‖H x + f + B μ‖ / (‖H x‖ + ‖f‖ + ‖B μ‖ +
+    tiny)``, ``inf`` if ``x`` leaves a bound. Zero means ``x`` is a KKT point, hence optimal (convex
+    QP). A row is *pinned* when ``μ_i ‖a_i‖`` exceeds :data:`PIN_TOL` of that scale.
+    """
+    g = H @ x + f
+    ax = A @ x
+    tol = ACTIVE_TOL * (1.0 + np.abs(ax))
+    pinned = np.zeros(A.shape[0], dtype=bool)
+    if np.any(ax > hi + 1e3 * tol) or np.any(ax < lo - 1e3 * tol):
+        return math.inf, pinned
+    at_hi, at_lo = ax >= hi - tol, ax <= lo + tol
+    B = np.hstack([A[at_hi].T, -A[at_lo].T])
+    push = np.zeros_like(g)
+    mu = np.zeros(0)
+    if B.shape[1]:
+        mu, _ = nnls(B, -g, maxiter=50 * B.shape[1])
+        push = B @ mu
+    size = _norm(H @ x) + _norm(f) + _norm(push) + 1e-300
+    if mu.size:
+        strong = mu * np.sqrt(np.sum(B * B, axis=0)) > PIN_TOL * size
+        pinned[np.flatnonzero(at_hi)] = strong[:int(at_hi.sum())]
+        pinned[np.flatnonzero(at_lo)] |= strong[int(at_hi.sum()):]
+    return _norm(g + push) / size, pinned
+
+
+def _violation(lv: Level, z) -> float:
+    if lv.G is None:
+        return 0.0
+    assert lv.lo is not None and lv.hi is not None  # set together with G
+    g = lv.G @ z
+    excess = np.maximum(np.maximum(g - lv.hi, lv.lo - g), 0.0)
+    return _norm(excess / np.maximum(np.sqrt(np.sum(lv.G * lv.G, axis=1)), 1e-300))
+
+
+def _norm(x) -> float:
+    return math.sqrt(float(x @ x))
+
+
+def _frobenius(a: np.ndarray) -> float:
+    return math.sqrt(float(np.sum(a * a)))

@@ -28,6 +28,9 @@ MAX_SWEEPS = 60
 OK, NOT_PD, NOT_FINITE, NO_CONVERGENCE, BAD_SHAPE = 0, 1, 2, 3, 4
 
 _opts = dict(cache=True, nogil=True, error_model="numpy", boundscheck=False)
+#: For the Householder kernels: their inner products may be reassociated (vectorised) and
+#: multiply-adds fused — rounding-level differences only; no assumption about NaN or inf.
+_fast = dict(_opts, fastmath={"reassoc", "contract"})
 
 
 @nb.njit("Tuple((f8[:, ::1], i8))(f8[:, :])", **_opts)
@@ -360,3 +363,227 @@ def finite(x):  # pragma: no cover - compiled
         if not math.isfinite(value):
             return False
     return True
+
+
+# -- strict priorities: the null-space cascade's least-squares steps (gaussqp.hierarchy) -------
+@nb.njit(**_fast)
+def qr_pivoted(x):  # pragma: no cover - compiled
+    """Householder QR with column pivoting, ``x Π = Q R`` (``x``: ``d × m``): returns ``Q``
+    (``d × d``, orthogonal), ``R`` (``d × m``, upper triangular, ``|R_ii|`` non-increasing) and
+    the permutation (``Π = I[:, perm]``). Column norms are downdated and recomputed whenever
+    cancellation makes the downdate unreliable (LAPACK's ``dgeqp3`` rule). Columns are held as
+    rows of ``xᵀ`` and ``Qᵀ`` so that every inner loop runs along contiguous memory."""
+    d, m = x.shape
+    rt = np.ascontiguousarray(x.T).copy()  # rt[c] is column c of R
+    qt = np.eye(d)  # qt[i] is column i of Q
+    perm = np.arange(m)
+    norms = np.empty(m)
+    for c in range(m):
+        s = 0.0
+        for i in range(d):
+            s += rt[c, i] * rt[c, i]
+        norms[c] = s
+    exact = norms.copy()
+    v = np.empty(d)
+    w = np.empty(d)
+    for j in range(min(d, m)):
+        p = j
+        for c in range(j + 1, m):
+            if norms[c] > norms[p]:
+                p = c
+        if p != j:
+            for i in range(d):
+                rt[j, i], rt[p, i] = rt[p, i], rt[j, i]
+            perm[j], perm[p] = perm[p], perm[j]
+            norms[j], norms[p] = norms[p], norms[j]
+            exact[j], exact[p] = exact[p], exact[j]
+        s = 0.0
+        for i in range(j, d):
+            s += rt[j, i] * rt[j, i]
+        norm = math.sqrt(s)
+        if norm == 0.0:
+            break
+        alpha = -norm if rt[j, j] >= 0.0 else norm
+        for i in range(j, d):
+            v[i] = rt[j, i]
+        v[j] -= alpha
+        vv = s - rt[j, j] * rt[j, j] + v[j] * v[j]
+        for c in range(j, m):
+            s = 0.0
+            for i in range(j, d):
+                s += v[i] * rt[c, i]
+            f = 2.0 * s / vv
+            for i in range(j, d):
+                rt[c, i] -= f * v[i]
+        for i in range(d):  # Q ← Q H_j (rows j.. of Qᵀ), along contiguous rows of Qᵀ
+            w[i] = 0.0
+        for k in range(j, d):
+            vk = v[k]
+            for i in range(d):
+                w[i] += qt[k, i] * vk
+        for k in range(j, d):
+            fk = 2.0 * v[k] / vv
+            for i in range(d):
+                qt[k, i] -= fk * w[i]
+        for i in range(j + 1, d):
+            rt[j, i] = 0.0
+        for c in range(j + 1, m):  # downdate the remaining columns' norms below row j
+            norms[c] -= rt[c, j] * rt[c, j]
+            if norms[c] <= 1e-8 * exact[c]:
+                s = 0.0
+                for i in range(j + 1, d):
+                    s += rt[c, i] * rt[c, i]
+                norms[c] = s
+                exact[c] = s
+    return np.ascontiguousarray(qt.T), np.ascontiguousarray(rt.T), perm
+
+
+@nb.njit(**_fast)
+def _full_rank_lstsq(a, b):  # pragma: no cover - compiled
+    """``argmin ‖a w − b‖`` for ``a`` (``m × k``, ``m ≥ k``) of full column rank: Householder
+    reflections applied to ``a`` and ``b`` as they are made (no ``Q`` formed), then ``R w = Qᵀb``."""
+    m, k = a.shape
+    r = a.copy()
+    c = b.copy()
+    v = np.empty(m)
+    for j in range(k):
+        norm = 0.0
+        for i in range(j, m):
+            norm += r[i, j] * r[i, j]
+        norm = math.sqrt(norm)
+        if norm == 0.0:
+            continue
+        alpha = -norm if r[j, j] >= 0.0 else norm
+        for i in range(j, m):
+            v[i] = r[i, j]
+        v[j] -= alpha
+        vv = 0.0
+        for i in range(j, m):
+            vv += v[i] * v[i]
+        if vv == 0.0:
+            continue
+        for col in range(j, k):
+            s = 0.0
+            for i in range(j, m):
+                s += v[i] * r[i, col]
+            f = 2.0 * s / vv
+            for i in range(j, m):
+                r[i, col] -= f * v[i]
+        s = 0.0
+        for i in range(j, m):
+            s += v[i] * c[i]
+        f = 2.0 * s / vv
+        for i in range(j, m):
+            c[i] -= f * v[i]
+    w = np.zeros(k)
+    for i in range(k - 1, -1, -1):
+        s = c[i]
+        for j in range(i + 1, k):
+            s -= r[i, j] * w[j]
+        w[i] = s / r[i, i]
+    return w
+
+
+@nb.njit(**_opts)
+def _level_step(C, e, z, Z, cut):  # pragma: no cover - compiled
+    """One level's least-squares, least-norm step on ``C Z``: ``(y, rank, Q₂)`` with ``y`` in
+    ``Z``'s coordinates and ``Q₂`` an orthonormal basis of the null space of ``C Z``."""
+    m = C.shape[0]
+    d = Z.shape[1]
+    CZ = _matmul(np.ascontiguousarray(C), np.ascontiguousarray(Z))
+    if m == 0 or d == 0:
+        return np.zeros(d), 0, np.eye(d)
+    r = e - _matvec(C, z)
+    q, R, perm = qr_pivoted(np.ascontiguousarray(CZ.T))
+    rank = 0
+    for i in range(min(d, m)):
+        if abs(R[i, i]) > cut:
+            rank += 1
+        else:
+            break
+    y = np.zeros(d)
+    if rank:
+        a = np.empty((m, rank))  # R₁ᵀ
+        rp = np.empty(m)
+        for i in range(m):
+            rp[i] = r[perm[i]]
+            for j in range(rank):
+                a[i, j] = R[j, i]
+        w = _full_rank_lstsq(a, rp)
+        for i in range(d):
+            s = 0.0
+            for j in range(rank):
+                s += q[i, j] * w[j]
+            y[i] = s
+    return y, rank, np.ascontiguousarray(q[:, rank:])
+
+
+@nb.njit(**_opts)
+def _leaves(A, x, lo, hi, tol):  # pragma: no cover - compiled
+    """Whether some row of ``A x`` leaves ``[lo, hi]`` by more than ``tol (1 + |A x|)``."""
+    for i in range(A.shape[0]):
+        s = 0.0
+        for j in range(A.shape[1]):
+            s += A[i, j] * x[j]
+        t = tol * (1.0 + abs(s))
+        if s > hi[i] + t or s < lo[i] - t:
+            return True
+    return False
+
+
+@nb.njit("Tuple((f8[::1], f8[:, ::1], f8[:, ::1], i8, i8))(f8[:, :], f8[:], i8[:], f8[:], i8[:], f8[:, :], f8[:],"
+         " f8[:, :], f8[:, :], f8[:], f8[:], i8, f8, f8, i8[:], f8[:])", **_opts)
+def lex_levels(C, e, offsets, scales, mode, P, z, Z, A, lo, hi, first, rcond, tol, ranks, residuals):
+    # pragma: no cover - compiled
+    """The cascade's least-squares steps from level ``first`` on, until a bound blocks one.
+
+    ``C``, ``e``: every level's rows stacked (level ``k``: rows ``offsets[k]:offsets[k+1]``);
+    ``scales[k]``: the level's own scale (its rank cut is ``rcond · scales[k]``); ``mode[k]``: 0 a
+    least-squares step unless a bound blocks it, 1 always blocked (a QP: the level has inequality
+    rows of its own), 2 never blocked (the hard rows); ``P``: the effort's Hessian;
+    ``z``, ``Z``: the answer so far and the free directions (``n × d``); ``A``, ``lo``, ``hi``: the
+    kept inequalities; ``tol``: their slack. Writes ``ranks[k]`` and ``residuals[k] = ‖C_k z −
+    e_k‖`` for the levels it takes. Returns ``(z, Z, Z_next, level, status)``: ``level`` −1 when
+    every level and the effort ``min ½ zᵀPz`` were taken (``z`` is then the answer); otherwise the
+    blocked level (``len(scales)`` for the effort), with ``z``, ``Z`` before its step and
+    ``Z_next = Z Q₂`` after it."""
+    n_levels = scales.shape[0]
+    n = z.shape[0]
+    if (offsets.shape[0] != n_levels + 1 or mode.shape[0] != n_levels or ranks.shape[0] != n_levels
+            or residuals.shape[0] != n_levels or C.shape[0] != e.shape[0] or C.shape[1] != n or Z.shape[0] != n
+            or P.shape[0] != n or P.shape[1] != n or A.shape[1] != n or lo.shape[0] != A.shape[0]
+            or hi.shape[0] != A.shape[0] or offsets[n_levels] != C.shape[0]):
+        return z.copy(), np.ascontiguousarray(Z), np.ascontiguousarray(Z), -1, BAD_SHAPE
+    z = z.copy()
+    Z = np.ascontiguousarray(Z)
+    for k in range(first, n_levels):
+        Ck = np.ascontiguousarray(C[offsets[k]:offsets[k + 1]])
+        ek = np.ascontiguousarray(e[offsets[k]:offsets[k + 1]])
+        y, rank, Q2 = _level_step(Ck, ek, z, Z, rcond * scales[k])
+        Zn = _matmul(Z, Q2)
+        step = _matvec(Z, y)
+        trial = z + step
+        if mode[k] == 1 or (mode[k] == 0 and _leaves(A, trial, lo, hi, tol)):
+            ranks[k] = rank
+            return z, Z, Zn, k, OK
+        z = trial
+        Z = Zn
+        ranks[k] = rank
+        res = _matvec(Ck, z) - ek
+        residuals[k] = math.sqrt(_norm2(res))
+    d = Z.shape[1]
+    if d:
+        PZ = _matmul(np.ascontiguousarray(P), Z)
+        H = _matmul(np.ascontiguousarray(Z.T), PZ)
+        g = _matvec(np.ascontiguousarray(PZ.T), z)
+        rH, status = cholesky(H)
+        if status != OK:
+            return z, Z, Z, n_levels, status
+        y = -cho_solve_vector(rH, g)
+        trial = z + _matvec(Z, y)
+        if _leaves(A, trial, lo, hi, tol):
+            return z, Z, Z, n_levels, OK
+        z = trial
+    if not finite(z):
+        return z, Z, Z, -1, NOT_FINITE
+    return z, Z, Z, -1, OK

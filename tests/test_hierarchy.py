@@ -1,6 +1,7 @@
-"""Strict priorities: the lexicographic closed form, DAQP's hierarchical solve and the per-level
-cascade agree; each level is optimal given the levels above (checked independently, level by
-level); a lower level never worsens a higher one; with weights only, the weighted QP."""
+"""Strict priorities: the null-space cascade (hierarchy.solve; without bounds, hierarchy.closed_form)
+is lexicographically optimal — each level's cost equals that of an independent reference
+(tests/lexref.py) level by level, with bounds that bind, on any backend; a lower level never
+worsens a higher one; with weights only, the weighted QP."""
 
 import numpy as np
 import pytest
@@ -8,13 +9,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gaussqp
+import lexref  # the independent reference (tests/lexref.py)
 from gaussqp import hierarchy, qp, solvers
 from gaussqp.hierarchy import Level
 
-#: Agreement of the cascade with the exact hierarchy: it keeps each level's optimal value within
-#: hierarchy.CASCADE_KEEP (1e-7 relative), which ill-conditioned random levels amplify ~100×.
-CASCADE_TOL = 1e-5
-BOUNDED_TOL = 1e-3
+#: Level costs of the library's cascade against the independent reference (tests/lexref.py,
+#: clarabel on each level, slabs of 1e-9): measured to ~1e-9 relative on random and Talos levels.
+LEVEL_TOL = 1e-6
 
 
 def null_space(A, tol=1e-10):
@@ -59,30 +60,30 @@ def random_hierarchy(draw):
 
 @settings(max_examples=60, deadline=None)
 @given(problem=random_hierarchy())
-def test_closed_form_daqp_and_cascade_agree_on_random_hierarchies(problem):
+def test_cascade_is_the_nested_pseudo_inverse_without_bounds(problem):
+    """No inequality: the closed form is the nested pseudo-inverse (numpy lstsq in explicit null
+    spaces), and the QP path on every level backend returns the same z."""
     n, levels = problem
     z_cf, _ = hierarchy.closed_form(levels, None, None, n)
     independent_check(levels, z_cf, 1e-8)
-    P = 2.0 * np.eye(n)
-    res = hierarchy.daqp_hierarchical(P, None, None, None, None, None, levels)
-    assert res.found, res.status
-    np.testing.assert_allclose(res.z, z_cf, atol=1e-6 * (1 + np.linalg.norm(z_cf)))
-    casc = hierarchy.cascade(solvers.backend("quadprog"), P, None, None, None, None, None, levels)
-    assert casc.found, casc.status
-    if well_conditioned(levels):  # the cascade's stated accuracy holds (see hierarchy.cascade)
-        np.testing.assert_allclose(casc.z, z_cf, atol=CASCADE_TOL * (1 + np.linalg.norm(z_cf)))
+    for name in ("daqp-native", "quadprog"):
+        res = hierarchy.solve(solvers.backend(name), 2.0 * np.eye(n), None, None, None, None, None, levels)
+        assert res.found, res.status
+        np.testing.assert_allclose(res.z, z_cf, atol=1e-12 * (1 + np.linalg.norm(z_cf)))
+        assert not any(r.qp for r in res.levels)  # nothing blocks a least-squares step
 
 
-def well_conditioned(levels) -> bool:
-    """Whether every level's smallest non-zero singular value leaves the cascade's proximal bias,
-    ``(ε/(σ² + ε))^passes`` with ``ε = CASCADE_EPS (1 + ‖C‖²)``, below the compared tolerance."""
-    for lv in levels:
-        sv = np.linalg.svd(lv.C, compute_uv=False)
-        sv = sv[sv > 1e-10 * sv[0]]
-        eps = hierarchy.CASCADE_EPS * (1 + sv[0] ** 2)
-        if (eps / (sv[-1] ** 2 + eps)) ** hierarchy.CASCADE_PASSES > 1e-7:
-            return False
-    return True
+def as_reference(levels):
+    return [{"C": lv.C, "e": lv.e} | ({} if lv.G is None else {"G": lv.G, "lo": lv.lo, "hi": lv.hi}) for lv in levels]
+
+
+def assert_lexicographic(costs, ref_costs, tol=LEVEL_TOL):
+    """Level by level, no cost above the reference's (beyond tol); once one is strictly better
+    the lower ones no longer compare (it would mean the reference missed, reported as such)."""
+    for k, (got, best) in enumerate(zip(costs, ref_costs)):
+        assert got <= best + tol * (1 + best), f"level {k}: cost {got:.9g}, reference {best:.9g}"
+        if got < best - tol * (1 + best):
+            pytest.fail(f"level {k}: cost {got:.9g} below the reference's {best:.9g}: the reference is not optimal")
 
 
 def binding_box(n, levels):
@@ -94,35 +95,31 @@ def binding_box(n, levels):
 
 @settings(max_examples=40, deadline=None)
 @given(problem=random_hierarchy())
-def test_with_bounds_daqp_and_cascade_agree(problem):
-    """Box bounds that bind: DAQP's hierarchy stays in the box, and it and the cascade (on
-    quadprog, the controller's fallback) reach the same value on every level, to the cascade's
-    accuracy on such problems (BOUNDED_TOL: its kept slabs let a lower level gain ~1e-4 at a
-    degenerate vertex of the box)."""
+def test_with_bounds_every_level_is_the_reference_optimum(problem):
+    """Box bounds that bind: on DAQP and on quadprog the cascade stays in the box, every level's
+    cost is the independent reference's, every QP level is certified."""
     n, levels = problem
     P, G, lo, hi = binding_box(n, levels)
-    res = hierarchy.solve(solvers.backend("daqp-native"), P, None, None, G, lo, hi, levels)
-    casc = hierarchy.cascade(solvers.backend("quadprog"), P, None, None, G, lo, hi, levels)
-    assert res.found, res.status
-    assert np.all(res.z <= hi + 1e-7) and np.all(res.z >= lo - 1e-7)
-    if not (casc.found and well_conditioned(levels)):
-        return
-    assert np.all(casc.z <= hi + 1e-7) and np.all(casc.z >= lo - 1e-7)
-    for lv in levels:  # lexicographic: equal so far, level by level
-        r1, r2 = np.linalg.norm(lv.C @ res.z - lv.e), np.linalg.norm(lv.C @ casc.z - lv.e)
-        assert abs(r1 - r2) <= BOUNDED_TOL * (1 + r1), lv.priority
+    _, ref_costs = lexref.lexicographic(n, None, None, G, lo, hi, as_reference(levels))
+    for name in ("daqp-native", "quadprog"):
+        res = hierarchy.solve(solvers.backend(name), P, None, None, G, lo, hi, levels)
+        assert res.found, res.status
+        assert np.all(res.z <= hi + 1e-9) and np.all(res.z >= lo - 1e-9)
+        assert_lexicographic(lexref.level_costs(res.z, as_reference(levels)), ref_costs)
+        assert all(r.stationarity <= hierarchy.KKT_TOL for r in res.levels)
 
 
-def test_daqp_hierarchy_matches_the_published_toy():
-    """toolchain.md: x0 + x1 = 1; then x0 = 2; then x1 = 2 (conflicting) gives (2, −1)."""
+def test_the_published_toy():
+    """toolchain.md (DAQP's example): x0 + x1 = 1; then x0 = 2; then x1 = 2 (conflicting) gives (2, −1)."""
     levels = [Level(0, np.array([[1.0, 1.0]]), np.array([1.0]), ["a"]),
               Level(1, np.array([[1.0, 0.0]]), np.array([2.0]), ["b"]),
               Level(2, np.array([[0.0, 1.0]]), np.array([2.0]), ["c"])]
     z, ranks = hierarchy.closed_form(levels, None, None, 2)
     np.testing.assert_allclose(z, [2.0, -1.0], atol=1e-12)
     assert ranks == [1, 1, 0]
-    res = hierarchy.daqp_hierarchical(2 * np.eye(2), None, None, None, None, None, levels)
-    np.testing.assert_allclose(res.z, [2.0, -1.0], atol=1e-9)
+    box = np.eye(2), np.full(2, -5.0), np.full(2, 5.0)
+    res = hierarchy.solve(solvers.backend("daqp-native"), 2 * np.eye(2), None, None, *box, levels)
+    np.testing.assert_allclose(res.z, [2.0, -1.0], atol=1e-12)
 
 
 def test_weights_only_is_the_weighted_qp(rng):
@@ -159,47 +156,24 @@ def talos_controller(talos, priorities: bool, solver="auto", reach=(1.2, -0.9, 1
 
 
 @pytest.mark.parametrize("solver", ["daqp-native", "quadprog"])
-def test_talos_hierarchy_agrees_across_solvers_and_levels_are_optimal(talos, solver):
-    """Balance above an out-of-reach hand above posture, with torque bounds and both wrench cones:
-    DAQP's hierarchy and the cascade (quadprog) return the same command, and it is
-    level-by-level optimal (the closed form of the same levels is infeasible here: the hand pulls
-    the centre of pressure out of the soles)."""
+def test_talos_hierarchy_is_the_reference_optimum_on_any_backend(talos, solver):
+    """Balance above an out-of-reach hand above posture, with torque bounds and both wrench cones
+    (the closed form of the same levels is infeasible here: the hand pulls the centre of pressure
+    out of the soles): every level's cost is the independent reference's, on DAQP and quadprog."""
     rng = np.random.default_rng(3)
     q = talos.configuration(talos.q_rest)
     v = rng.normal(0, 0.05, talos.nv)
-    reference = talos_controller(talos, True, "daqp-native").compute(q, v, 0.0)
-    assert reference.path == "daqp-native", reference.path
     ctrl = talos_controller(talos, True, solver)
     cmd = ctrl.compute(q, v, 0.0)
-    assert cmd.path.startswith(solver), cmd.path
-    # the same lexicographic optimum: every level's residual (the cascade keeps each level's
-    # value to CASCADE_KEEP, so the commands themselves differ by up to ~1e-3 relative)
-    for name in ("com", "hand", "posture"):
-        assert abs(cmd.residuals[name] - reference.residuals[name]) <= BOUNDED_TOL * (1 + reference.residuals[name])
+    assert cmd.path == solver, cmd.path
+    assert [r.tasks for r in cmd.levels] == [["com"], ["hand"], ["posture"]] and any(r.qp for r in cmd.levels)
     assert cmd.residuals["com"] < 1e-6  # balance is met exactly: the hand cannot spoil it
-    assert np.all(np.abs(cmd.u) <= talos.u_max * (1 + 1e-7))
+    assert np.all(np.abs(cmd.u) <= talos.u_max * (1 + 1e-9))
     problem = ctrl.problem(q, v, 0.0)
-    z = np.linalg.solve(problem.L, cmd.u - problem.u1) if problem.L is not None else cmd.u - problem.u1
-    # independent check, level by level, inside the feasible set: no z in the bounded optimal set
-    # of the levels above does better on a level (small QPs with quadprog)
-    fixed_C, fixed_t = [], []
-    for lv in problem.levels:
-        best = _best_level_value(problem, lv, fixed_C, fixed_t)
-        assert np.linalg.norm(lv.C @ z - lv.e) <= best + 1e-5 * (1 + best), lv.tasks
-        fixed_C.append(lv.C)
-        fixed_t.append(lv.C @ z)
-
-
-def _best_level_value(problem, lv, fixed_C, fixed_t):
-    E = np.vstack(fixed_C) if fixed_C else None
-    e = np.concatenate(fixed_t) if fixed_t else None
-    if E is not None:
-        E, e = qp.consistent_equalities(E, e)
-    n = problem.P.shape[0]
-    H = 2 * (lv.C.T @ lv.C + 1e-10 * np.eye(n))
-    res = solvers.run(solvers.backend("clarabel"), H, -2 * lv.C.T @ lv.e, E, e, problem.G, problem.lo, problem.hi)
-    assert res.found, res.status
-    return np.linalg.norm(lv.C @ res.z - lv.e)
+    z = np.linalg.solve(problem.L, cmd.u - problem.u1)
+    levels = as_reference(problem.levels)
+    _, ref_costs = lexref.lexicographic(z.size, problem.E, problem.e, problem.G, problem.lo, problem.hi, levels)
+    assert_lexicographic(lexref.level_costs(z, levels), ref_costs)
 
 
 def test_a_lower_level_never_worsens_a_higher_one(talos):
