@@ -153,7 +153,7 @@ class Controller:
         self._fallback = None if self._backend is None else solvers.backend(solvers.fallback_for(self._backend.name))
         self._hard = [t.hard for t in self.tasks]
         #: Equalities with reaction forces — the robot's loop closures, then the contacts; their
-        #: forces are eliminated from the problem (qp.project_closures) and stacked in this order.
+        #: forces are eliminated from the problem (qp.build) and stacked in this order.
         self.contacts = ContactSet(robot, contacts)
         for task in self.tasks:
             target = getattr(task, "contact", None)

@@ -48,7 +48,8 @@ from scipy.optimize import nnls
 from . import kernels
 from .errors import DefinitionError
 from .linalg import RCOND
-from .solvers import DAQP_NATIVE, MAX_ITER, SETTINGS, TIME_LIMIT_S, Backend, BackendResult, run
+from .solvers import DAQP_NATIVE, SETTINGS, Backend, BackendResult, run
+from .solvers import backend as make_backend
 
 #: Slack (relative to ``1 + |bound|``) within which an inequality counts as met by a
 #: least-squares step, or as active in a certificate.
@@ -103,6 +104,9 @@ class Solution(BackendResult):
 
     levels: list[LevelReport] = field(default_factory=list)
     hard_rank: int = 0  #: rank of the hard equality rows ``E``
+
+
+_QUADPROG = make_backend("quadprog")  #: where DAQP gives up on a strictly convex pass
 
 
 class LevelFailure(Exception):
@@ -253,11 +257,18 @@ def _level_qp(backend, lv: Level, CZ, r, Z, z, A, A_lo, A_hi):
     Aq = np.vstack(rows) if rows else np.zeros((0, dim + m))
     lq = np.concatenate(low) if low else np.zeros(0)
     uq = np.concatenate(up) if up else np.zeros(0)
-    scale = max(float(np.max(np.diag(H), initial=0.0)), 1e-300)
-    x, its = _psd_qp(backend, H / scale, f / scale, Aq, lq, uq)
-    if x is None:
+    # scaling x = S x': the task block to a unit largest diagonal, each slack to a unit diagonal —
+    # the proximal term then weighs the slacks against their own curvature (they and the task
+    # rows differ by orders of magnitude: unscaled, DAQP's proximal loop crept for 1000+ iterations)
+    diag = np.diag(H)
+    top = float(np.max(diag[:dim], initial=0.0))  # (0: a level of inequality rows only)
+    S = np.concatenate([np.full(dim, 1.0 / np.sqrt(top) if top > 0.0 else 1.0), 1.0 / np.sqrt(diag[dim:])])
+    Hs, fs, As = S[:, None] * H * S[None, :], S * f, Aq * S[None, :]
+    xs, its = _psd_qp(backend, Hs, fs, As, lq, uq)
+    if xs is None:
         raise LevelFailure(f"level {lv.priority} ({', '.join(lv.tasks)}): the backend found no answer ({its})")
-    stat, strong = kkt_certificate(H / scale, f / scale, Aq, lq, uq, x)
+    x = S * xs
+    stat, strong = kkt_certificate(Hs, fs, As, lq, uq, xs)
     if not stat <= KKT_TOL:
         raise LevelFailure(f"level {lv.priority} ({', '.join(lv.tasks)}): the backend's answer is not the level's "
                            f"optimum (KKT stationarity {stat:.2e} > {KKT_TOL:g})")
@@ -265,21 +276,34 @@ def _level_qp(backend, lv: Level, CZ, r, Z, z, A, A_lo, A_hi):
 
 
 def _psd_qp(backend, H, f, A, lo, hi):
-    """A convex QP with a semi-definite ``H`` (scaled to ``max diag H = 1``): DAQP with its own
-    proximal-point loop, or proximal passes on another backend. Returns ``(x, iterations)`` or
-    ``(None, status)``."""
-    if backend is None or backend.name in (DAQP_NATIVE, "daqp"):
-        return _daqp(H, f, A, lo, hi, PROX_EPS)
+    """A convex QP with a semi-definite ``H`` (scaled to a unit diagonal): on DAQP its own
+    proximal-point loop, and should that fail (cycling, its iteration cap), proximal passes of
+    strictly convex solves (DAQP, quadprog for a pass DAQP gives up on); on another backend,
+    proximal passes. Returns ``(x, iterations)`` or ``(None, status)``."""
+    daqp = backend is None or backend.name in (DAQP_NATIVE, "daqp")
+    if daqp:
+        x, its = _daqp(H, f, A, lo, hi, PROX_EPS)
+        if x is not None:
+            return x, its
     x = np.zeros(H.shape[0])
     eye = PROX_EPS * np.eye(H.shape[0])
     total = 0
     for _ in range(PROX_PASSES):
-        res = run(backend, H + eye, f - PROX_EPS * x, None, None, A, lo, hi)
-        if not res.found or res.z is None:
-            return None, res.status
-        total += res.iterations or 0
-        step = _norm(res.z - x)
-        x = res.z
+        if daqp:  # (a strictly convex pass: DAQP, and quadprog where DAQP gives up on it)
+            z, its = _daqp(H + eye, f - PROX_EPS * x, A, lo, hi, 0.0)
+            if z is None:
+                res = run(_QUADPROG, H + eye, f - PROX_EPS * x, None, None, A, lo, hi)
+                if not res.found or res.z is None:
+                    return None, f"{its}, then quadprog: {res.status}"
+                z, its = res.z, res.iterations or 0
+        else:
+            res = run(backend, H + eye, f - PROX_EPS * x, None, None, A, lo, hi)
+            if not res.found or res.z is None:
+                return None, res.status
+            z, its = res.z, res.iterations or 0
+        total += int(its)
+        step = _norm(z - x)
+        x = z
         if step <= 1e-12 * (1.0 + _norm(x)):
             break
     return x, total

@@ -587,3 +587,70 @@ def lex_levels(C, e, offsets, scales, mode, P, z, Z, A, lo, hi, first, rcond, to
     if not finite(z):
         return z, Z, Z, -1, NOT_FINITE
     return z, Z, Z, -1, OK
+
+
+# -- the condensation of one tick (gaussqp.qp.build) ---------------------------------------------
+@nb.njit("Tuple((f8[:, ::1], f8[::1], f8[::1], f8[:, ::1], f8[:, ::1], f8[::1], f8[::1], i8))(f8[:, ::1], f8[:],"
+         " f8[:, :], f8[:, :], f8[:], f8[:, :], f8[:, :], f8[:], f8)", **_opts)
+def condense(r, rhs0, DL, Jc, gamma, Aq, Af, b, pivot_rcond):  # pragma: no cover - compiled
+    """The condensed maps of one tick and every task's rows on ``z`` (:mod:`gaussqp.qp`).
+
+    With ``M = R Rᵀ`` (``r``), ``q̈ = q̈0 + Y z``: ``Y = M⁻¹ D L`` (``DL``), ``q̈0 = M⁻¹ (F + D u1)``
+    (``rhs0``). Closures / contacts ``J_c q̈ = γ`` (independent rows) are projected:
+    ``W = M⁻¹ J_cᵀ``, ``S = J_c W`` (Cholesky; status ``NOT_PD`` unless clearly definite — every
+    squared pivot ≥ ``pivot_rcond · max diag S`` — the caller then reduces the rows first),
+    ``λ0 = S⁻¹(γ − J_c q̈0)``, ``Λ = −S⁻¹ J_c Y``, and ``q̈0 += W λ0``, ``Y += W Λ``. Task rows
+    ``A_q q̈ + A_f f = b`` (``f = λ0 + Λ z``) become ``C = A_q Y + A_f Λ``, ``e = b − A_q q̈0 − A_f λ0``.
+    Returns ``(Y, q̈0, λ0, Λ, C, e, size, status)``; ``size[i]`` is the size row ``i`` of ``C``
+    would have without cancellation, ``‖A_q[i]‖ ‖Y‖_F + ‖A_f[i]‖ ‖Λ‖_F`` (rank decisions' scale)."""
+    n = r.shape[0]
+    m = DL.shape[1]
+    nc = Jc.shape[0]
+    T = b.shape[0]
+    if (r.shape[1] != n or rhs0.shape[0] != n or DL.shape[0] != n or Jc.shape[1] != n or gamma.shape[0] != nc
+            or Aq.shape[0] != T or Aq.shape[1] != n or Af.shape[0] != T or Af.shape[1] != nc):
+        return (np.zeros((0, 0)), np.zeros(0), np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0)), np.zeros(0),
+                np.zeros(0), BAD_SHAPE)
+    Y = cho_solve(r, DL)
+    qdd0 = cho_solve_vector(r, rhs0)
+    lam0 = np.zeros(nc)
+    Lam = np.zeros((nc, m))
+    if nc:
+        Jcc = np.ascontiguousarray(Jc)
+        W = cho_solve(r, np.ascontiguousarray(Jcc.T))
+        S = np.dot(Jcc, W)
+        rs, status = cholesky(S)
+        if status != OK:
+            return Y, qdd0, lam0, Lam, np.zeros((0, 0)), np.zeros(0), np.zeros(0), NOT_PD
+        top = 0.0
+        low = np.inf
+        for i in range(nc):
+            top = max(top, S[i, i])
+            low = min(low, rs[i, i] * rs[i, i])
+        if low < pivot_rcond * top:
+            return Y, qdd0, lam0, Lam, np.zeros((0, 0)), np.zeros(0), np.zeros(0), NOT_PD
+        lam0 = cho_solve_vector(rs, gamma - np.dot(Jcc, qdd0))
+        Lam = -cho_solve(rs, np.dot(Jcc, Y))
+        qdd0 = qdd0 + np.dot(W, lam0)
+        Y = Y + np.dot(W, Lam)
+    Aqc = np.ascontiguousarray(Aq)
+    C = np.dot(Aqc, Y)
+    e = b - np.dot(Aqc, qdd0)
+    if nc:
+        Afc = np.ascontiguousarray(Af)
+        C = C + np.dot(Afc, Lam)
+        e = e - np.dot(Afc, lam0)
+    y_size = math.sqrt(_norm2(Y))
+    lam_size = math.sqrt(_norm2(Lam))
+    size = np.empty(T)
+    for i in range(T):
+        sq = 0.0
+        for j in range(n):
+            sq += Aq[i, j] * Aq[i, j]
+        sf = 0.0
+        for j in range(nc):
+            sf += Af[i, j] * Af[i, j]
+        size[i] = math.sqrt(sq) * y_size + math.sqrt(sf) * lam_size
+    if not (finite(Y.ravel()) and finite(qdd0) and finite(C.ravel()) and finite(e)):
+        return Y, qdd0, lam0, Lam, C, e, size, NOT_FINITE
+    return Y, qdd0, lam0, Lam, C, e, size, OK

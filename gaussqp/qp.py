@@ -13,7 +13,7 @@ then sees only ``z``::
     subject to  B z = r  (B = A_hard Y, r = b_hard − A_hard q̈0),   lo − G x0 ≤ (G_q Y + G_u L) z ≤ hi − G x0
 
 Closed chains and rigid contacts (``J_c q̈ = −J̇_c q̇`` with forces ``J_cᵀλ`` in the dynamics)
-are eliminated before that — the constrained dynamics projected (:func:`project_closures`) — so
+are eliminated before that — the constrained dynamics projected (:func:`build`) — so
 ``q̈0`` and ``Y`` already obey them and the forces are an affine function of ``z``.
 
 Its Hessian ``2(I + Σ w CᵀC)`` is positive definite for every SPD ``N`` — no regularisation is
@@ -28,8 +28,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import kernels
 from .constraints import ClosureEquation, Rows
-from .errors import ScenarioError, SolverError
+from .errors import ModelError, NonFiniteError, ScenarioError, SolverError
 from .linalg import RCOND, SPDSolver, all_finite, clearly_definite, pinv_solve
 from .tasks import TaskEquation
 
@@ -37,6 +38,9 @@ from .tasks import TaskEquation
 FEASIBILITY_TOL = 1e-7
 #: Relative singular-value cut-off below which a closure row is dropped as redundant.
 CLOSURE_RCOND = 1e-9
+#: ``J_c M⁻¹ J_cᵀ`` counts as clearly definite (no reduction of the closure rows) when every
+#: squared pivot of its Cholesky factor is at least this share of its largest diagonal entry.
+CLOSURE_PIVOT = 1e-6
 #: Weight given to hard tasks by ``on_infeasible="relax"`` (relative to the ‖z‖² effort term).
 RELAX_WEIGHT = 1e6
 
@@ -79,32 +83,13 @@ class CondensedQP:
         return self.basis @ (self.lam0 + self.Lam @ z)
 
 
-def project_closures(M_solver: SPDSolver, closures: list[ClosureEquation], qdd0: np.ndarray, Y: np.ndarray):
-    """Eliminate closure forces: the constrained dynamics projected (no force variables).
-
-    With ``M q̈ = D u + F + J_cᵀ λ`` and ``J_c q̈ = γ`` (``γ = −J̇_c q̇``), the rows of ``J_c`` are
-    first reduced to an orthonormal basis of their span (an SVD: a planar loop's zero row goes;
-    skipped when ``J_c M⁻¹ J_cᵀ`` is clearly definite, :func:`~gaussqp.linalg.clearly_definite`),
-    then ``λ' = S⁻¹(γ' − J' q̈)`` with ``S = J' M⁻¹ J'ᵀ`` makes ``q̈ = q̈0 + Y z`` satisfy the
-    closure for every ``z``: ``q̈0 ← q̈0 + W λ0``, ``Y ← Y + W Λ`` with ``W = M⁻¹J'ᵀ``.
-    Returns ``(qdd0, Y, lam0, Lam, basis)``.
-    """
-    Jc = closures[0].J if len(closures) == 1 else np.vstack([c.J for c in closures])
-    gamma = closures[0].gamma if len(closures) == 1 else np.concatenate([c.gamma for c in closures])
-    W = M_solver.solve(Jc.T)
-    S = clearly_definite(Jc @ W)
-    if S is not None:  # independent rows (two soles, a loop in space): no reduction, basis = I
-        lam0 = S.solve(gamma - Jc @ qdd0)
-        Lam = -S.solve(Jc @ Y)
-        return qdd0 + W @ lam0, Y + W @ Lam, lam0, Lam, np.eye(Jc.shape[0])
+def independent_closure_rows(Jc: np.ndarray, gamma: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Closure rows reduced to an orthonormal basis of their span, ``(basis, basisᵀ J_c, basisᵀ γ)``
+    (an SVD cut at :data:`CLOSURE_RCOND`: a planar loop's zero row goes) — for the rare stack
+    whose ``J_c M⁻¹ J_cᵀ`` is not clearly definite; physical forces are then ``f = basis λ'``."""
     U, sv, _ = np.linalg.svd(Jc, full_matrices=False)
     basis = U[:, : int(np.sum(sv > CLOSURE_RCOND * sv[0]))] if sv.size and sv[0] > 0 else U[:, :0]
-    Jr, gr = basis.T @ Jc, basis.T @ gamma
-    W = M_solver.solve(Jr.T)
-    S = SPDSolver(Jr @ W, "closure Delassus matrix J M⁻¹ Jᵀ")
-    lam0 = S.solve(gr - Jr @ qdd0)
-    Lam = -S.solve(Jr @ Y)
-    return qdd0 + W @ lam0, Y + W @ Lam, lam0, Lam, basis
+    return basis, basis.T @ Jc, basis.T @ gamma
 
 
 def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: list[tuple[float, TaskEquation]],
@@ -116,62 +101,96 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
 
     ``M_solver`` factors ``M``; ``F = −(C + G)``; ``L``, ``u1``, ``D`` as in
     :func:`gaussqp.closed_form.solve` (``None`` = identity / zero / identity); ``closures``
-    (loop closures, contacts) are eliminated by :func:`project_closures`. A task equation acts
-    on ``q̈`` or, with ``on_forces``, on the stacked closure forces ``f`` (a desired normal force,
-    a wrench regularisation): either way it becomes rows ``C z ≈ e`` (:func:`task_rows`).
-    ``hard`` rows reach the backends as :func:`consistent_equalities` (full row rank, the
-    least-squares-consistent right-hand side); ``soft`` ``(w, eq)`` pairs add ``w ‖C z − e‖²`` to
-    the objective; ``levels`` (``(priority, [(task name, weight, eq), …])``, in order) make the
-    problem a strict hierarchy (:mod:`gaussqp.hierarchy`) whose last level is the effort ``‖z‖²``;
-    ``level_rows`` (``(priority, rows)``) are inequalities placed at those levels.
+    (loop closures, contacts) are eliminated — the constrained dynamics projected,
+    ``λ = S⁻¹(γ − J_c q̈)`` with ``S = J_c M⁻¹ J_cᵀ``, so that ``q̈ = q̈0 + Y z`` meets them for
+    every ``z`` and the forces are affine in ``z`` (rows first reduced to an orthonormal basis of
+    their span, :func:`independent_closure_rows`, when ``S`` is not clearly definite). A task
+    equation acts on ``q̈`` or, with ``on_forces``, on the stacked closure forces ``f`` (a desired
+    normal force, a wrench regularisation): either way it becomes rows ``C z ≈ e``. The arithmetic
+    — dynamics, projection, every task's rows — is one compiled pass,
+    :func:`gaussqp.kernels.condense`. ``hard`` rows reach the backends as
+    :func:`consistent_equalities` (full row rank, the least-squares-consistent right-hand side);
+    ``soft`` ``(w, eq)`` pairs add ``w ‖C z − e‖²`` to the objective; ``levels`` (``(priority,
+    [(task name, weight, eq), …])``, in order) make the problem a strict hierarchy
+    (:mod:`gaussqp.hierarchy`) whose last level is the effort ``‖z‖²``; ``level_rows``
+    (``(priority, rows)``) are inequalities placed at those levels.
     """
     n = F.size
     m = n if D is None else D.shape[1]
     u1 = np.zeros(m) if u1 is None else u1
     DL = (np.eye(n) if D is None else D) if L is None else (L if D is None else D @ L)
-    Y = M_solver.solve(DL)
-    qdd0 = M_solver.solve(F + (u1 if D is None else D @ u1))
-    lam0 = Lam = basis = None
+    rhs0 = F + (u1 if D is None else D @ u1)
+    members = hard + [eq for _, eq in soft] + [eq for _, group in (levels or []) for _, _, eq in group]
     if closures:
-        qdd0, Y, lam0, Lam, basis = project_closures(M_solver, closures, qdd0, Y)
-    maps = (Y, qdd0, basis, Lam, lam0)
+        Jc = closures[0].J if len(closures) == 1 else np.vstack([c.J for c in closures])
+        gamma = closures[0].gamma if len(closures) == 1 else np.concatenate([c.gamma for c in closures])
+    else:
+        Jc, gamma = np.zeros((0, n)), np.zeros(0)
+    nc = Jc.shape[0]
+    if any(eq.on_forces for eq in members) and not nc:
+        raise ScenarioError("a contact-force task needs a contact (or closure) on the controller")
+    Aq = np.zeros((0, n)) if not members else np.vstack([np.zeros((eq.b.size, n)) if eq.on_forces else eq.A
+                                                         for eq in members])
+    Af = np.zeros((Aq.shape[0], nc)) if not any(eq.on_forces for eq in members) else np.vstack(
+        [eq.A if eq.on_forces else np.zeros((eq.b.size, nc)) for eq in members])
+    b = np.concatenate([eq.b for eq in members]) if members else np.zeros(0)
+    r = M_solver.lower()
+    basis = np.eye(nc)
+    Y, qdd0, lam0, Lam, C_all, e_all, size, status = kernels.condense(r, rhs0, DL, Jc, gamma, Aq, Af, b,
+                                                                      CLOSURE_PIVOT)
+    if status == kernels.NOT_PD:  # dependent closure rows (a planar loop): reduce them, once more
+        basis, Jr, gr = independent_closure_rows(Jc, gamma)
+        Y, qdd0, lam0, Lam, C_all, e_all, size, status = kernels.condense(r, rhs0, DL, Jr, gr, Aq, Af @ basis, b, 0.0)
+        if status == kernels.NOT_PD:
+            raise ModelError("the closure Delassus matrix J M⁻¹ Jᵀ is not positive definite")
+    if status != kernels.OK:
+        raise NonFiniteError("the condensed problem has non-finite entries (a task's rows, a contact's or "
+                             "closure's Jacobian or drift, or the dynamics)")
+    parts, row = [], 0
+    for eq in members:  # (C, e, the size C would have without cancellation: its rank decisions' scale)
+        k = eq.b.size
+        own = size[row:row + k]
+        parts.append((C_all[row:row + k], e_all[row:row + k], math.sqrt(float(own @ own))))
+        row += k
+    hard_parts, soft_parts = parts[:len(hard)], parts[len(hard):len(hard) + len(soft)]
+    level_parts = iter(parts[len(hard) + len(soft):])
     H = np.eye(Y.shape[1])
     c = np.zeros(Y.shape[1])
-    for w, eq in soft:
-        C, r, _ = task_rows(eq, *maps)
+    for (w, _), (C, e_k, _) in zip(soft, soft_parts):
         H += w * (C.T @ C)
-        c -= w * (C.T @ r)
+        c -= w * (C.T @ e_k)
     E: np.ndarray | None = None
     e: np.ndarray | None = None
-    E_scale: float | None = None
     if hard:
-        parts = [task_rows(eq, *maps) for eq in hard]
-        E_scale = float(np.sqrt(sum(p[2] ** 2 for p in parts)))
-        E, e = consistent_equalities(np.vstack([p[0] for p in parts]), np.concatenate([p[1] for p in parts]), rcond,
-                                     E_scale)
+        E_scale = float(np.sqrt(sum(p[2] ** 2 for p in hard_parts)))
+        E, e = consistent_equalities(np.vstack([p[0] for p in hard_parts]), np.concatenate([p[1] for p in hard_parts]),
+                                     rcond, E_scale)
+    lam0_b, Lam_b = (lam0, Lam) if nc else (None, None)
+    basis_b = basis if nc else None
     hierarchy = None
     if levels is not None:
         from .hierarchy import Level
 
         hierarchy = []
         n_z = Y.shape[1]
-        for priority, members in levels:
-            weighted = [(np.sqrt(w), task_rows(eq, *maps)) for _, w, eq in members]
+        for priority, group in levels:
+            weighted = [(np.sqrt(w), next(level_parts)) for _, w, _ in group]
             level = Level(priority,
                           np.vstack([s * C for s, (C, _, _) in weighted]) if weighted else np.zeros((0, n_z)),
-                          np.concatenate([s * r for s, (_, r, _) in weighted]) if weighted else np.zeros(0),
-                          [name for name, _, _ in members],
+                          np.concatenate([s * r_k for s, (_, r_k, _) in weighted]) if weighted else np.zeros(0),
+                          [name for name, _, _ in group],
                           float(np.sqrt(sum((s * k) ** 2 for s, (_, _, k) in weighted))) if weighted else None)
-            mine = [r for k, r in (level_rows or []) if k == priority]
+            mine = [r_ for k, r_ in (level_rows or []) if k == priority]
             if mine:
-                level.G, level.lo, level.hi, _ = rows_in_z(mine, Y, qdd0, L, m, u1, basis, Lam, lam0)
-                level.tasks = level.tasks + [r.labels[0] for r in mine]
+                level.G, level.lo, level.hi, _ = rows_in_z(mine, Y, qdd0, L, m, u1, basis_b, Lam_b, lam0_b)
+                level.tasks = level.tasks + [r_.labels[0] for r_ in mine]
             hierarchy.append(level)
     if rows:
-        G, lo, hi, offset = rows_in_z(rows, Y, qdd0, L, m, u1, basis, Lam, lam0)
-        return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows, lam0, Lam, basis,
-                           offset, np.concatenate([r.lo for r in rows]), np.concatenate([r.hi for r in rows]), hierarchy)
-    return CondensedQP(2.0 * H, 2.0 * c, E, e, None, None, None, L, u1, qdd0, Y, rows, lam0, Lam, basis,
+        G, lo, hi, offset = rows_in_z(rows, Y, qdd0, L, m, u1, basis_b, Lam_b, lam0_b)
+        return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows, lam0_b, Lam_b, basis_b,
+                           offset, np.concatenate([r_.lo for r_ in rows]), np.concatenate([r_.hi for r_ in rows]),
+                           hierarchy)
+    return CondensedQP(2.0 * H, 2.0 * c, E, e, None, None, None, L, u1, qdd0, Y, rows, lam0_b, Lam_b, basis_b,
                        levels=hierarchy)
 
 
@@ -199,22 +218,6 @@ def rows_in_z(rows: list[Rows], Y, qdd0, L, m: int, u1, basis, Lam, lam0):
     offset = np.concatenate(offsets)
     return (np.vstack(blocks), np.concatenate([r.lo for r in rows]) - offset,
             np.concatenate([r.hi for r in rows]) - offset, offset)
-
-
-def task_rows(eq: TaskEquation, Y, qdd0, basis, Lam, lam0) -> tuple[np.ndarray, np.ndarray, float]:
-    """A task's rows on ``z``: ``C = A Y``, ``e = b − A q̈0`` on accelerations; on forces
-    (``f = basis (λ0 + Λ z)``) ``C = A basis Λ``, ``e = b − A basis λ0``; and the size ``C``
-    would have without cancellation (``‖A‖_F ‖Y‖_F``), the scale of its rank decisions."""
-    if not eq.on_forces:
-        return eq.A @ Y, eq.b - eq.A @ qdd0, _frobenius(eq.A) * _frobenius(Y)
-    if basis is None:
-        raise ScenarioError("a contact-force task needs a contact (or closure) on the controller")
-    S = eq.A @ basis
-    return S @ Lam, eq.b - S @ lam0, _frobenius(S) * _frobenius(Lam)
-
-
-def _frobenius(a: np.ndarray) -> float:
-    return math.sqrt(float(np.sum(a * a)))
 
 
 def consistent_equalities(E: np.ndarray, e: np.ndarray, rcond: float = RCOND,

@@ -1,7 +1,8 @@
 """Independent reference solver for strict-priority (lexicographic) least squares with inequalities.
 
 This module deliberately uses nothing from ``gaussqp``: it is the yardstick the library is checked against.
-It only needs numpy, scipy.sparse (to hand matrices to clarabel) and the interior-point conic solver ``clarabel``.
+It only needs numpy, scipy.sparse (to hand matrices to clarabel), the interior-point conic solver ``clarabel`` and,
+for ``check_levels``, the active-set QP solver ``quadprog``.
 
 Problem
 -------
@@ -50,6 +51,18 @@ Numerics (none of this changes the QPs above)
   Only when every attempt fails is a RuntimeError raised, naming the level and the statuses.
 * Infeasibility certificates are held to 1e-14: with 1e-9 wide slabs clarabel's default 1e-8 accepts false
   ones (a genuinely infeasible problem then ends in another non-Solved status, still a RuntimeError).
+
+Checking a candidate (``check_levels``)
+---------------------------------------
+The slabs and clarabel's ~1e-9 relative infeasibility let ``lexicographic`` trade ~1e-9 at one level for more at
+the next on sensitive problems, so its per-level costs are not a sharp yardstick there.  ``check_levels`` takes a
+candidate z (another solver's answer) and, for each level k, returns f_k at an *exactly feasible* point of the set
+the candidate claims to be optimal on (the levels above held exactly at the candidate's values, their inequality
+rows relaxed only by the candidate's own violations): an upper bound on that level's optimum, which a
+lexicographically optimal candidate must match.  Each level is a QP in the null space of the held equalities,
+solved by quadprog (an active-set method), its active constraints polished to machine precision, and the answer
+scaled back towards the candidate if any row is still off by more than CHECK_FEAS_RTOL.  No slabs, no interior
+point.  ``last_check`` / ``last_check_info`` say how each level went.
 """
 
 from __future__ import annotations
@@ -336,13 +349,19 @@ along them: the candidate is optimal there without a QP, best[k] = f_k(z) exactl
 
 last_check_info: list[dict] = []
 """Per level of the last ``check_levels`` call: the reported point ``z`` (exactly feasible), ``dim`` (free
-directions), ``t`` (the scale-back factor of step 4, 1.0 when none was needed), ``drift`` (largest relative change
-of E z and C_j z, j < k, between the candidate and the point: rounding in N) and ``widened`` (largest relative
-amount a hard row had to be widened to contain the candidate: 0 for a candidate exactly feasible)."""
+directions), ``t`` (the scale-back factor: 1.0 when the QP answer was feasible as it was, 0.0 when the point is the
+candidate), ``drift`` (largest change of E z and C_j z, j < k, from the candidate to the point, over
+1 + |C_j| |z|: rounding in N) and ``widened`` (largest amount, over 1 + |bound|, by which a hard row had to be widened
+to contain the candidate: 0 for a candidate that is exactly feasible)."""
 
 
 def _null_space(M, n):
-    """Orthonormal basis (n, d) of the null space of M by SVD, rank cut at CHECK_RANK_RTOL * largest singular value."""
+    """Orthonormal basis (n, d) of the null space of M by SVD of its unit-normalised rows, rank cut at CHECK_RANK_RTOL *
+    the largest singular value."""
+    if M.shape[0] == 0:
+        return np.eye(n)
+    nrm = np.linalg.norm(M, axis=1)
+    M = M[nrm > 0] / nrm[nrm > 0, None]  # unit rows: the rank decision does not depend on the rows' weights
     if M.shape[0] == 0:
         return np.eye(n)
     _, s, Vt = np.linalg.svd(M, full_matrices=True)
@@ -384,24 +403,48 @@ def _scale_back(rows, z, step):
 
 
 def _quadprog(H, a, Cq, bq):
-    """quadprog with Tikhonov delta I, then CHECK_PROX_PASSES proximal passes; returns x (raises on failure)."""
+    """quadprog with Tikhonov delta I, then CHECK_PROX_PASSES proximal passes, then a polish; returns x.
+
+    Raises ValueError when the first solve fails.  The polish: with delta ~1e-10 the Hessian's condition number is
+    ~1e10 and quadprog's own answer misses its active constraints by up to ~1e-11 (absolute, unit normals); the
+    answer is projected (minimum-norm correction) onto its active set (quadprog's ``iact``, plus any constraint it
+    left violated) so that those hold to machine precision, as an active-set answer should.  The projection is
+    kept only if it lowers the worst violation.
+    """
+    # quadprog tests some quantities against absolute thresholds: on a Hessian ~1e7 (costs ~1e6) it stops at points
+    # far from stationary, without an error.  Dividing the cost by its largest diagonal entry changes nothing else.
     dmax = float(np.max(np.diag(H))) if H.size else 0.0
-    delta = max(CHECK_TIKHONOV * dmax, 1e-300)
+    scale = dmax if dmax > 0.0 else 1.0
+    delta = max(CHECK_TIKHONOV * dmax, 1e-300) / scale
+    H, a = H / scale, a / scale
     Hd = H + 2.0 * delta * np.eye(H.shape[0])  # + delta ||x - x_prev||^2
     kwargs = {} if Cq.shape[1] == 0 else {"C": Cq, "b": bq}
     x = np.zeros(H.shape[0])
+    active = np.zeros(0, dtype=int)
     for p in range(1 + CHECK_PROX_PASSES):
         try:
-            xn = np.asarray(quadprog.solve_qp(Hd, a + 2.0 * delta * x, **kwargs)[0], dtype=float)
+            sol = quadprog.solve_qp(Hd, a + 2.0 * delta * x, **kwargs)
         except ValueError:
             if p == 0:
                 raise
             break  # keep the previous pass
+        xn = np.asarray(sol[0], dtype=float)
         if not np.all(np.isfinite(xn)):
             if p == 0:
                 raise ValueError("quadprog returned a non-finite point")
             break
         x = xn
+        iact = np.asarray(sol[5], dtype=int)
+        active = iact[iact > 0] - 1
+    if Cq.shape[1] == 0:
+        return x
+    res = Cq.T @ x - bq
+    W = np.union1d(active, np.flatnonzero(res < 0.0))
+    if W.size:
+        CW = Cq[:, W]
+        xp = x + np.linalg.lstsq(CW.T, bq[W] - CW.T @ x, rcond=None)[0]
+        if np.all(np.isfinite(xp)) and np.min(Cq.T @ xp - bq) > np.min(res):
+            x = xp
     return x
 
 
@@ -533,11 +576,9 @@ def check_levels(z, n, E, e, G, lo, hi, levels) -> list[float]:
                 zp = z + N @ (t * y)
                 if _max_excess(rows, zp) > 1.0:
                     t, zp = 0.0, z.copy()
-        if d > 0 and status == "trivial":
-            zp = z.copy()
         bk = f_cand[k] if np.array_equal(zp, z) else level_costs(zp, [levels[k]])[0]
         best.append(float(bk))
-        drift = max((float(np.max(np.abs(Mq @ (zp - z)) / (1.0 + np.abs(Mq @ z)))) for Mq in eqs if Mq.shape[0]),
+        drift = max((float(np.max(np.abs(Mq @ (zp - z)) / (1.0 + np.abs(Mq) @ np.abs(z)))) for Mq in eqs if Mq.shape[0]),
                     default=0.0)
         last_check.append(status)
         last_check_info.append({"z": zp, "dim": d, "t": t, "drift": drift, "widened": widened})

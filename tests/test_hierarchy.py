@@ -3,14 +3,14 @@ is lexicographically optimal — each level's cost equals that of an independent
 (tests/lexref.py) level by level, with bounds that bind, on any backend; a lower level never
 worsens a higher one; with weights only, the weighted QP."""
 
+import lexref  # the independent reference (tests/lexref.py)
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import gaussqp
-import lexref  # the independent reference (tests/lexref.py)
-from gaussqp import hierarchy, qp, solvers
+from gaussqp import hierarchy, solvers
 from gaussqp.hierarchy import Level
 
 #: Level costs of the library's cascade against the independent reference (tests/lexref.py,
@@ -159,7 +159,8 @@ def talos_controller(talos, priorities: bool, solver="auto", reach=(1.2, -0.9, 1
 def test_talos_hierarchy_is_the_reference_optimum_on_any_backend(talos, solver):
     """Balance above an out-of-reach hand above posture, with torque bounds and both wrench cones
     (the closed form of the same levels is infeasible here: the hand pulls the centre of pressure
-    out of the soles): every level's cost is the independent reference's, on DAQP and quadprog."""
+    out of the soles): no level's cost above the independent reference's exactly feasible bound
+    (``lexref.check_levels``), on DAQP and quadprog."""
     rng = np.random.default_rng(3)
     q = talos.configuration(talos.q_rest)
     v = rng.normal(0, 0.05, talos.nv)
@@ -172,8 +173,10 @@ def test_talos_hierarchy_is_the_reference_optimum_on_any_backend(talos, solver):
     problem = ctrl.problem(q, v, 0.0)
     z = np.linalg.solve(problem.L, cmd.u - problem.u1)
     levels = as_reference(problem.levels)
-    _, ref_costs = lexref.lexicographic(z.size, problem.E, problem.e, problem.G, problem.lo, problem.hi, levels)
-    assert_lexicographic(lexref.level_costs(z, levels), ref_costs)
+    best = lexref.check_levels(z, z.size, problem.E, problem.e, problem.G, problem.lo, problem.hi, levels)
+    assert "fallback" not in lexref.last_check
+    for k, (got, bound) in enumerate(zip(lexref.level_costs(z, levels), best)):
+        assert got <= bound + 1e-8 * (1 + bound), f"level {k}: {got:.12g} > reference {bound:.12g}"
 
 
 def test_a_lower_level_never_worsens_a_higher_one(talos):

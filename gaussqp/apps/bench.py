@@ -23,7 +23,7 @@ import pinocchio as pin
 
 from ..constraints import TorqueBounds
 from ..controller import Controller
-from ..errors import GaussQPError
+from ..errors import GaussQPError, ScenarioError
 from ..joint_laws import GravityCompensation
 from ..robot import Robot, load_robot
 from ..sim import simulate
@@ -240,21 +240,30 @@ def plot_solvers(rows: list[dict], path) -> None:
 
 
 # -- whole-body ----------------------------------------------------------------------------------
-WHOLE_BODY = {"weighted": "talos_com_sway", "priorities": "talos_com_sway_priorities"}
+#: variant → (scenario, what it adds): two soles weighted and prioritised; one sole with the bounds
+#: binding (the step's single support); 3 and 4 strict levels (the unreachable reach)
+WHOLE_BODY = {"weighted": "talos_com_sway", "priorities": "talos_com_sway_priorities", "step": "talos_shift_and_step",
+              "reach-3-levels": "talos_reach_priorities", "reach-4-levels": "talos_reach_torso_priorities"}
 
 
-def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
-    """The Talos CoM-sway scenario, weighted and with strict priorities (levels: CoM, posture,
-    then the effort): one closed-loop run each (CoM RMS, min normal force, QP failures), then the
-    tick timed on ``n_states`` states of that run, interleaved state by state with its parts
-    (model update, problem build, solve = tick − build) and with the Pinocchio floor on the same
-    state — ``computeAllTerms`` plus, for each sole, its frame Jacobian and classical
-    acceleration at ``q̈ = 0``."""
+def bench_whole_body(n_states: int = 200, repeats: int = 3, variants: tuple[str, ...] | None = None) -> list[dict]:
+    """Talos scenarios (:data:`WHOLE_BODY`): one closed-loop run each (CoM RMS, min normal force,
+    QP failures), then the tick timed on ``n_states`` states of that run, interleaved state by
+    state with its parts (model update, problem build, solve = tick − build) and with the
+    Pinocchio floor on the same state — ``computeAllTerms`` plus, for each sole, its frame
+    Jacobian and classical acceleration at ``q̈ = 0``. ``qp_share``: the share of those states
+    whose answer needed a QP (a bound blocked the closed form, or some priority level's
+    least-squares step)."""
     from ..sim import contact_report
     from .scenario import load_scenario
 
+    unknown = sorted(set(variants or ()) - set(WHOLE_BODY))
+    if unknown:
+        raise ScenarioError(f"unknown whole-body variant(s) {unknown}; choose from {list(WHOLE_BODY)}")
     rows = []
     for variant, name in WHOLE_BODY.items():
+        if variants is not None and variant not in variants:
+            continue
         scenario = load_scenario(name)
         run = scenario.run()  # a tick no backend answers raises and stops the benchmark: failures are 0 here
         ctrl, robot = scenario.controller, scenario.controller.robot
@@ -263,6 +272,8 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
         half = len(err) // 2
         report = contact_report(run, scenario.plant)
         states = _spread_states(run, n_states)
+        commands = [ctrl.compute(*s) for s in states]
+        needed_qp = [c.path != "closed-form" and (not c.levels or any(r.qp for r in c.levels)) for c in commands]
         model, data = robot.model, robot.model.createData()
         feet = [model.getFrameId(c.frame) for c in ctrl.contacts.contacts]
         tick, floor, update, build = _interleaved(states, repeats, [
@@ -276,6 +287,7 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
             "floor_us_median": floor_med, "ratio": tick_med / floor_med,
             "update_us_median": statistics.median(update), "build_us_median": statistics.median(build),
             "solve_us_median": max(tick_med - statistics.median(build), 0.0),
+            "qp_share": float(np.mean(needed_qp)),
             "com_rms_m": float(np.sqrt(err.mean())), "com_rms_second_half_m": float(np.sqrt(err[half:].mean())),
             "min_normal_force_n": min(s["min_normal_force_n"] for s in report["soles"].values()),
             "max_slip_m": max(s["max_slip_m"] for s in report["soles"].values()),
@@ -289,17 +301,20 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3) -> list[dict]:
 
 def format_whole_body(rows: list[dict]) -> str:
     """The whole-body rows as an aligned text table with a legend of the columns."""
-    lines = [f"{'variant':<11} {'tick µs med/p90':>16} {'floor µs':>9} {'ratio':>6} {'update':>7} {'build':>7} "
-             f"{'solve':>7} {'CoM RMS mm (2nd half)':>22} {'min fn N':>9} {'QP size (var/eq/in)':>20} {'fails':>5}"]
+    lines = [f"{'variant':<15} {'tick µs med/p90':>16} {'floor µs':>9} {'ratio':>6} {'update':>7} {'build':>7} "
+             f"{'solve':>7} {'QP share':>8} {'levels':>6} {'CoM RMS mm (2nd half)':>22} {'min fn N':>9} "
+             f"{'QP size (var/eq/in)':>20} {'fails':>5}"]
     for r in rows:
-        lines.append(f"{r['variant']:<11} {r['tick_us_median']:>7.0f} / {r['tick_us_p90']:<6.0f} "
+        lines.append(f"{r['variant']:<15} {r['tick_us_median']:>7.0f} / {r['tick_us_p90']:<6.0f} "
                      f"{r['floor_us_median']:>9.1f} {r['ratio']:>6.1f} {r['update_us_median']:>7.0f} "
-                     f"{r['build_us_median']:>7.0f} {r['solve_us_median']:>7.0f} "
+                     f"{r['build_us_median']:>7.0f} {r['solve_us_median']:>7.0f} {100 * r['qp_share']:>7.0f}% "
+                     f"{r['levels'] or '-':>6} "
                      f"{1e3 * r['com_rms_m']:>12.3f} ({1e3 * r['com_rms_second_half_m']:.3f})"
                      f" {r['min_normal_force_n']:>9.1f} "
                      f"{r['n_variables']:>8d}/{r['n_equalities']}/{r['n_inequalities']:<6d} {r['qp_failures']:>5d}")
     lines.append("(µs per control tick; update/build/solve: its parts; floor: computeAllTerms + each sole's "
-                 "Jacobian and classical acceleration on the same state; priorities: levels CoM, posture, effort)")
+                 "Jacobian and classical acceleration on the same state; QP share: states whose answer needed a QP; "
+                 "levels: priority levels with the effort)")
     return "\n".join(lines)
 
 

@@ -116,7 +116,8 @@ def _bench(args: argparse.Namespace) -> int:
         _write_json(args.json, report)
         return 0
     elif args.what == "whole-body":
-        rows = bench.bench_whole_body(n_states=min(args.states, 200), repeats=args.repeats)
+        rows = bench.bench_whole_body(n_states=min(args.states, 200), repeats=args.repeats,
+                                      variants=tuple(args.variant) if args.variant else None)
         print(bench.format_whole_body(rows))
     else:
         rows = bench.bench_solvers(n_states=min(args.states, 200), repeats=args.repeats)
@@ -307,14 +308,18 @@ def build_parser() -> argparse.ArgumentParser:
                          description="tick: µs per control tick per metric against the Pinocchio floor on the same "
                          "states, and the simulation's real-time factor. solvers: every QP backend, auto and the "
                          "closed form on three problems (µs per tick, QP share, iterations, accuracy, failures). "
-                         "whole-body: the Talos CoM-sway scenario, weighted and with strict priorities: µs per "
-                         "tick and its parts against the Pinocchio floor, QP size, CoM RMS, min normal force. sweep: "
+                         "whole-body: Talos scenarios — the CoM sway weighted and with strict priorities, the step "
+                         "(one sole, bounds binding), the reach with 3 and 4 levels: µs per tick and its parts against "
+                         "the Pinocchio floor, the share of ticks needing a QP, QP size, CoM RMS, min normal force. sweep: "
                          "12 simulations in a plain loop and on Dask with 1 and 2 workers.")
     ben.add_argument("what", choices=["tick", "solvers", "whole-body", "sweep"],
-                     help="tick = control-tick cost; solvers = QP backends; whole-body = Talos CoM sway, "
-                     "weighted and strict priorities; sweep = the sweep's per-run overhead against a plain "
+                     help="tick = control-tick cost; solvers = QP backends; whole-body = Talos scenarios, "
+                     "weighted and strict priorities (--variant to pick); sweep = the sweep's per-run overhead against a plain "
                      "loop, and its speed-up from 1 to 2 workers")
     ben.add_argument("--plot", metavar="PNG", help="solvers: also write a bar chart")
+    ben.add_argument("--variant", action="append", metavar="NAME",
+                     help="whole-body: only this variant (repeatable; default all: weighted, priorities, step, "
+                     "reach-3-levels, reach-4-levels)")
     ben.add_argument("--json", metavar="PATH", help="write the rows as JSON")
     ben.add_argument("--states", type=_count, default=400, help="states sampled from a closed-loop run")
     ben.add_argument("--repeats", type=_count, default=3, help="timing passes over the states (median reported)")

@@ -2,7 +2,7 @@
 
 A closure keeps the origins of two frames together: ``p_a(q) = p_b(q)``; at acceleration level
 ``J_c q̈ = −J̇_c q̇`` with ``J_c = J_a − J_b`` (translational, world-aligned), and the mechanism
-adds the reaction ``J_cᵀ λ`` to the dynamics. The QP eliminates ``λ`` (:func:`gaussqp.qp.project_closures`).
+adds the reaction ``J_cᵀ λ`` to the dynamics. The QP eliminates ``λ`` (:func:`gaussqp.qp.build`).
 """
 
 from __future__ import annotations
