@@ -51,12 +51,14 @@ from .linalg import RCOND
 from .solvers import DAQP_NATIVE, SETTINGS, Backend, BackendResult, run
 from .solvers import backend as make_backend
 
-#: Slack (relative to ``1 + |bound|``) within which an inequality counts as met by a
-#: least-squares step, or as active in a certificate.
+#: Slack (relative to ``1 + |value|``) within which an inequality counts as met by a
+#: level's least-squares step (else the level is a QP).
 ACTIVE_TOL = 1e-9
 #: A level's QP answer is accepted when its KKT stationarity residual is at most this, relative
-#: to the size of the gradient's terms (:func:`kkt_certificate`).
-KKT_TOL = 1e-7
+#: to the size of the gradient's terms (:func:`kkt_certificate`); rows within
+#: ``CERTIFICATE_ACTIVE_TOL (1 + |value|)`` of a bound may carry a multiplier there (a tenth of
+#: the controller's feasibility tolerance, :data:`gaussqp.qp.FEASIBILITY_TOL`).
+KKT_TOL, CERTIFICATE_ACTIVE_TOL = 1e-7, 1e-8
 #: Proximal weight of a level's semi-definite QP, relative to its Hessian's largest diagonal
 #: entry; at most this many passes (backends other than DAQP, whose own loop iterates); and the
 #: stationarity at which DAQP's loop stops (its ``eta_prox``, on the same scale).
@@ -66,6 +68,14 @@ KEEP_TOL = 1e-9
 #: A bound whose multiplier exceeds this share of the level's gradient scale is pinned (kept as an
 #: equality below: it is active on the level's whole optimal set); rank cut of the pinned rows.
 PIN_TOL, PIN_RCOND = 1e-6, 1e-9
+#: A kept row whose coefficient on the free directions is below this share of its own norm is a
+#: constant settled above (over the free directions it moves by less than its rounding once
+#: normalised: kept, it made DAQP and quadprog call feasible levels infeasible); the answer is
+#: still checked against it (:func:`gaussqp.qp.rejection`).
+SETTLED_RCOND = 1e-6
+#: Two active rows whose unit normals are this close to opposite (``cos ≤ −1 + FACING_TOL``, ~1.4
+#: mrad) hold their direction fixed (:func:`_implicit_equalities`).
+FACING_TOL = 1e-6
 
 
 @dataclass
@@ -107,6 +117,7 @@ class Solution(BackendResult):
 
 
 _QUADPROG = make_backend("quadprog")  #: where DAQP gives up on a strictly convex pass
+_CLARABEL = make_backend("clarabel")  #: the last attempt on a level DAQP and quadprog could not settle
 
 
 class LevelFailure(Exception):
@@ -170,11 +181,16 @@ def _cascade(backend, P, E, e, G, lo, hi, levels: list[Level], rcond: float) -> 
                                "Hessian that is not positive definite)")
         if k < 0:
             break
+        implied = _implicit_equalities(A, A_lo, A_hi, z, Z)
+        if implied.shape[0]:  # rows the bounds themselves hold fixed: out of the free directions, here and below
+            Z_next = Z_next @ _null_space_of_unit_rows(implied @ (Z.T @ Z_next)) if Z_next.shape[1] else Z_next
+            Z = Z @ _null_space_of_unit_rows(implied)
         if k == len(blocks):  # the effort, ½ zᵀPz over what is left, blocked by a bound: strictly convex QP
-            H, f = Z.T @ P @ Z, Z.T @ (P @ z)
-            y, its = _strict_qp(backend, H, f, *_on_null_space(A, A_lo, A_hi, z, Z))
-            z = z + Z @ y
-            iterations += its
+            if Z.shape[1]:
+                H, f = Z.T @ P @ Z, Z.T @ (P @ z)
+                y, its = _strict_qp(backend, H, f, *_on_null_space(A, A_lo, A_hi, z, Z))
+                z = z + Z @ y
+                iterations += its
             break
         lv = levels[k - hard]
         y, its, stat, pinned = _level_qp(backend, lv, lv.C @ Z, lv.e - lv.C @ z, Z, z, A, A_lo, A_hi)
@@ -199,19 +215,41 @@ def _cascade(backend, P, E, e, G, lo, hi, levels: list[Level], rcond: float) -> 
 
 def _on_null_space(A, lo, hi, z, Z):
     """Rows ``lo ≤ A(z + Z y) ≤ hi`` as rows on ``y``: ``(A Z, lo − A z, hi − A z)``, without the
-    rows left with no coefficient (``‖a Z‖ ≤ PIN_RCOND ‖a‖``: constants the levels above settled —
+    rows left with next to no coefficient (``‖a Z‖ ≤ SETTLED_RCOND ‖a‖``: constants the levels above settled —
     a backend that normalises rows would blow their rounding up), and with a bound that
-    ``y = 0`` meets or misses by rounding only (within :data:`ACTIVE_TOL`) moved onto it — a
-    backend must not call the answer of the levels above infeasible, or a degenerate vertex
+    ``y = 0`` misses within the tolerance a certified level may leave
+    (:data:`CERTIFICATE_ACTIVE_TOL`) relaxed onto it, and one within rounding of it moved onto it —
+    a backend must not call the answer of the levels above infeasible, or a degenerate vertex
     inconsistent, for a last-digit difference."""
     Az = A @ z
     AZ = A @ Z
-    keep = np.sum(AZ * AZ, axis=1) > PIN_RCOND**2 * np.sum(A * A, axis=1)
-    tol = ACTIVE_TOL * (1.0 + np.abs(Az))
+    keep = np.sum(AZ * AZ, axis=1) > SETTLED_RCOND**2 * np.sum(A * A, axis=1)
+    scale = 1.0 + np.abs(Az)
     low, up = lo - Az, hi - Az
-    low = np.where(np.abs(low) <= tol, 0.0, low)
-    up = np.where(np.abs(up) <= tol, 0.0, up)
+    out = CERTIFICATE_ACTIVE_TOL * scale  # relaxed onto y = 0 (never tightened) ...
+    low = np.where((low > 0.0) & (low <= out), 0.0, low)
+    up = np.where((up < 0.0) & (up >= -out), 0.0, up)
+    last = 1e-12 * scale  # ... and a last-digit gap closed either way (a degenerate vertex stays consistent)
+    low = np.where(np.abs(low) <= last, 0.0, low)
+    up = np.where(np.abs(up) <= last, 0.0, up)
     return AZ[keep], low[keep], up[keep]
+
+
+def _implicit_equalities(A, lo, hi, z, Z) -> np.ndarray:
+    """Directions (rows, in ``Z``'s coordinates) that the bounds hold fixed on the whole feasible
+    set: two rows active at ``z`` whose half-spaces face each other (``a·y ≤ 0`` and ``a·y ≥ 0``,
+    unit normals with ``cos ≤ −1 + FACING_TOL``). Left free, they make a degenerate vertex (or a
+    wedge a few mrad wide) on which DAQP and quadprog were seen to fail; kept as equalities they
+    are exact (or give up that wedge: the answer stays feasible, and the level certified on the rest)."""
+    if not A.shape[0] or not Z.shape[1]:
+        return np.zeros((0, Z.shape[1]))
+    AZ, low, up = _on_null_space(A, lo, hi, z, Z)
+    norms = np.sqrt(np.sum(AZ * AZ, axis=1))
+    normals = np.vstack([AZ[up == 0.0] / norms[up == 0.0, None], -AZ[low == 0.0] / norms[low == 0.0, None]])
+    if normals.shape[0] < 2:
+        return np.zeros((0, Z.shape[1]))
+    facing = np.triu(normals @ normals.T < -1.0 + FACING_TOL, 1)
+    return normals[np.unique(np.nonzero(facing)[0])]
 
 
 def _null_space_of_unit_rows(F: np.ndarray) -> np.ndarray:
@@ -264,42 +302,60 @@ def _level_qp(backend, lv: Level, CZ, r, Z, z, A, A_lo, A_hi):
     top = float(np.max(diag[:dim], initial=0.0))  # (0: a level of inequality rows only)
     S = np.concatenate([np.full(dim, 1.0 / np.sqrt(top) if top > 0.0 else 1.0), 1.0 / np.sqrt(diag[dim:])])
     Hs, fs, As = S[:, None] * H * S[None, :], S * f, Aq * S[None, :]
-    xs, its = _psd_qp(backend, Hs, fs, As, lq, uq)
-    if xs is None:
-        raise LevelFailure(f"level {lv.priority} ({', '.join(lv.tasks)}): the backend found no answer ({its})")
-    x = S * xs
-    stat, strong = kkt_certificate(Hs, fs, As, lq, uq, xs)
-    if not stat <= KKT_TOL:
-        raise LevelFailure(f"level {lv.priority} ({', '.join(lv.tasks)}): the backend's answer is not the level's "
-                           f"optimum (KKT stationarity {stat:.2e} > {KKT_TOL:g})")
-    return x[:dim], int(its), stat, AZ[strong[:AZ.shape[0]]]
+    x0 = np.zeros(dim + m)
+    if m:  # the slacks at what the level's rows miss by where it stands
+        assert lv.G is not None and lv.lo is not None and lv.hi is not None  # m > 0
+        g0 = lv.G @ z
+        x0[dim:] = np.maximum(np.maximum(g0 - lv.hi, lv.lo - g0), 0.0) / S[dim:]
+    stat, strong = kkt_certificate(Hs, fs, As, lq, uq, x0)
+    if stat <= KKT_TOL:  # where it stands is already the level's optimum (a degenerate vertex, often)
+        return np.zeros(dim), 0, stat, AZ[strong[:AZ.shape[0]]]
+    notes = []
+    for attempt in _attempts(backend):
+        xs, its = attempt(Hs, fs, As, lq, uq)
+        if xs is None:
+            notes.append(f"no answer ({its})")
+            continue
+        stat, strong = kkt_certificate(Hs, fs, As, lq, uq, xs)
+        if stat <= KKT_TOL:
+            return (S * xs)[:dim], int(its), stat, AZ[strong[:AZ.shape[0]]]
+        notes.append(f"an answer that is not the level's optimum (KKT stationarity {stat:.2e} > {KKT_TOL:g})")
+    raise LevelFailure(f"level {lv.priority} ({', '.join(lv.tasks)}): " + "; then ".join(notes))
 
 
-def _psd_qp(backend, H, f, A, lo, hi):
-    """A convex QP with a semi-definite ``H`` (scaled to a unit diagonal): on DAQP its own
-    proximal-point loop, and should that fail (cycling, its iteration cap), proximal passes of
-    strictly convex solves (DAQP, quadprog for a pass DAQP gives up on); on another backend,
-    proximal passes. Returns ``(x, iterations)`` or ``(None, status)``."""
-    daqp = backend is None or backend.name in (DAQP_NATIVE, "daqp")
-    if daqp:
-        x, its = _daqp(H, f, A, lo, hi, PROX_EPS)
-        if x is not None:
-            return x, its
+def _attempts(backend):
+    """The solves a level's QP is given in turn, each answer certified before it counts: on DAQP
+    its own proximal loop, then proximal passes of strictly convex solves (DAQP, quadprog for a
+    pass DAQP gives up on), then Clarabel; on another backend, proximal passes on it."""
+    if backend is None or backend.name in (DAQP_NATIVE, "daqp"):
+        return (lambda H, f, A, lo, hi: _daqp(H, f, A, lo, hi, PROX_EPS),
+                lambda H, f, A, lo, hi: _proximal_passes(None, H, f, A, lo, hi),
+                lambda H, f, A, lo, hi: _interior_point(H, f, A, lo, hi))
+    return (lambda H, f, A, lo, hi: _proximal_passes(backend, H, f, A, lo, hi),)
+
+
+def _interior_point(H, f, A, lo, hi):
+    """The last attempt on a level DAQP could not settle: Clarabel's interior-point method, which
+    takes the semi-definite ``H`` as it is and does not mind degenerate vertices (its answer is
+    certified like any other)."""
+    res = run(_CLARABEL, H, f, None, None, A, lo, hi)
+    return (res.z, res.iterations or 0) if res.found and res.z is not None else (None, f"clarabel: {res.status}")
+
+
+def _proximal_passes(backend, H, f, A, lo, hi):
+    """A convex QP with a semi-definite ``H`` (scaled to a unit diagonal) by proximal-point passes
+    ``min ½xᵀHx + fᵀx + ½ε‖x − x_prev‖²`` until the step stalls (at most :data:`PROX_PASSES`):
+    on ``backend``, or (``None``) on DAQP with quadprog for a pass DAQP gives up on. Returns
+    ``(x, iterations)`` or ``(None, status)``."""
     x = np.zeros(H.shape[0])
     eye = PROX_EPS * np.eye(H.shape[0])
     total = 0
     for _ in range(PROX_PASSES):
-        if daqp:  # (a strictly convex pass: DAQP, and quadprog where DAQP gives up on it)
-            z, its = _daqp(H + eye, f - PROX_EPS * x, A, lo, hi, 0.0)
-            if z is None:
-                res = run(_QUADPROG, H + eye, f - PROX_EPS * x, None, None, A, lo, hi)
-                if not res.found or res.z is None:
-                    return None, f"{its}, then quadprog: {res.status}"
-                z, its = res.z, res.iterations or 0
-        else:
-            res = run(backend, H + eye, f - PROX_EPS * x, None, None, A, lo, hi)
+        z, its = _daqp(H + eye, f - PROX_EPS * x, A, lo, hi, 0.0) if backend is None else (None, "")
+        if z is None:
+            res = run(backend or _QUADPROG, H + eye, f - PROX_EPS * x, None, None, A, lo, hi)
             if not res.found or res.z is None:
-                return None, res.status
+                return None, f"{its}{', then ' if its else ''}{(backend or _QUADPROG).name}: {res.status}"
             z, its = res.z, res.iterations or 0
         total += int(its)
         step = _norm(z - x)
@@ -310,15 +366,30 @@ def _psd_qp(backend, H, f, A, lo, hi):
 
 
 def _strict_qp(backend, H, f, A, lo, hi):
-    """The effort level's strictly convex QP; raises :class:`LevelFailure`."""
-    if backend is None or backend.name in (DAQP_NATIVE, "daqp"):
-        x, its = _daqp(H, f, A, lo, hi, 0.0)
-    else:
-        res = run(backend, H, f, None, None, A, lo, hi)
-        x, its = (res.z, res.iterations or 0) if res.found else (None, res.status)
-    if x is None:
-        raise LevelFailure(f"effort level: the backend found no answer ({its})")
-    return x, int(its)
+    """The effort level's strictly convex QP, each answer certified (:func:`kkt_certificate`): where
+    it stands if that is already optimal; else on DAQP, then quadprog (DAQP 0.11 called a feasible
+    one with two nearly parallel active rows infeasible at its tightened primal tolerance), then
+    Clarabel; on another backend, that backend. Raises
+    :class:`LevelFailure`."""
+    stat, _ = kkt_certificate(H, f, A, lo, hi, np.zeros(H.shape[0]))
+    if stat <= KKT_TOL:  # where it stands is already the least effort (a degenerate vertex, often)
+        return np.zeros(H.shape[0]), 0
+    daqp = backend is None or backend.name in (DAQP_NATIVE, "daqp")
+    notes = []
+    for solver in ((None, _QUADPROG, _CLARABEL) if daqp else (backend,)):
+        if solver is None:
+            x, its = _daqp(H, f, A, lo, hi, 0.0)
+        else:
+            res = run(solver, H, f, None, None, A, lo, hi)
+            x, its = (res.z, res.iterations or 0) if res.found else (None, f"{solver.name}: {res.status}")
+        if x is None:
+            notes.append(f"no answer ({its})")
+            continue
+        stat, _ = kkt_certificate(H, f, A, lo, hi, x)
+        if stat <= KKT_TOL:
+            return x, int(its)
+        notes.append(f"an answer that is not its optimum (KKT stationarity {stat:.2e} > {KKT_TOL:g})")
+    raise LevelFailure("effort level: " + "; then ".join(notes))
 
 
 def _daqp(H, f, A, lo, hi, eps_prox: float):
@@ -339,7 +410,7 @@ def kkt_certificate(H, f, A, lo, hi, x) -> tuple[float, np.ndarray]:
     """Relative KKT stationarity of ``x`` for ``min ½xᵀHx + fᵀx, lo ≤ A x ≤ hi``, and which rows
     carry a clearly positive multiplier.
 
-    The rows active at ``x`` (within :data:`ACTIVE_TOL`) get multipliers of the right sign by
+    The rows active at ``x`` (within :data:`CERTIFICATE_ACTIVE_TOL`) get multipliers of the right sign by
     non-negative least squares, ``μ = argmin_{μ ≥ 0} ‖H x + f + B μ‖`` (``B``: ``+a_i`` at an upper
     bound, ``−a_i`` at a lower one); the stationarity is ``‖H x + f + B μ‖ / (‖H x‖ + ‖f‖ + ‖B μ‖ +
     tiny)``, ``inf`` if ``x`` leaves a bound. Zero means ``x`` is a KKT point, hence optimal (convex
@@ -347,9 +418,9 @@ def kkt_certificate(H, f, A, lo, hi, x) -> tuple[float, np.ndarray]:
     """
     g = H @ x + f
     ax = A @ x
-    tol = ACTIVE_TOL * (1.0 + np.abs(ax))
+    tol = CERTIFICATE_ACTIVE_TOL * (1.0 + np.abs(ax))
     pinned = np.zeros(A.shape[0], dtype=bool)
-    if np.any(ax > hi + 1e3 * tol) or np.any(ax < lo - 1e3 * tol):
+    if np.any(ax > hi + tol) or np.any(ax < lo - tol):
         return math.inf, pinned
     at_hi, at_lo = ax >= hi - tol, ax <= lo + tol
     B = np.hstack([A[at_hi].T, -A[at_lo].T])

@@ -97,6 +97,9 @@ class SimulationResult:
 #: stops at its iteration cap without reaching its 1e-9 tolerance (nearly unloaded contacts): 1e-5 m/s
 #: over a 1 ms step is 1e-8 m of penetration.
 ADMM_ACCEPT = 1e-5
+#: ADMM's iteration cap per plant step: it usually converges in tens; near sliding, at a sole's
+#: edge (the strict-priority reaches), 2000 were seen to end just short of ADMM_ACCEPT.
+ADMM_MAX_ITER = 10000
 #: Baumgarte gains (1/s², 1/s) of the plant's loop closures: drift is pulled back, critically damped.
 BAUMGARTE_KP, BAUMGARTE_KD = 400.0, 40.0
 
@@ -166,7 +169,7 @@ class _FrictionalPlant:
         self._settings = pin.ADMMSolverSettings()
         self._settings.absolute_feasibility_tol = 1e-9
         self._settings.absolute_complementarity_tol = 1e-9
-        self._settings.max_iterations = 2000
+        self._settings.max_iterations = ADMM_MAX_ITER
         self._forces = np.zeros(3 * len(self.contacts))
 
     @property

@@ -248,10 +248,11 @@ WHOLE_BODY = {"weighted": "talos_com_sway", "priorities": "talos_com_sway_priori
 
 def bench_whole_body(n_states: int = 200, repeats: int = 3, variants: tuple[str, ...] | None = None) -> list[dict]:
     """Talos scenarios (:data:`WHOLE_BODY`): one closed-loop run each (CoM RMS, min normal force,
-    QP failures), then the tick timed on ``n_states`` states of that run, interleaved state by
-    state with its parts (model update, problem build, solve = tick − build) and with the
-    Pinocchio floor on the same state — ``computeAllTerms`` plus, for each sole, its frame
-    Jacobian and classical acceleration at ``q̈ = 0``. ``qp_share``: the share of those states
+    QP failures), then the tick timed on ``n_states`` states of that run, replayed in time order
+    with the contact events (:func:`_replayed`), interleaved state by state with its parts (model
+    update, problem build, solve = tick − build) and with the Pinocchio floor on the same state —
+    ``computeAllTerms`` plus, for each sole, its frame Jacobian and classical acceleration at
+    ``q̈ = 0``. ``qp_share``: the share of those states
     whose answer needed a QP (a bound blocked the closed form, or some priority level's
     least-squares step)."""
     from ..sim import contact_report
@@ -266,20 +267,12 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3, variants: tuple[str,
             continue
         scenario = load_scenario(name)
         run = scenario.run()  # a tick no backend answers raises and stops the benchmark: failures are 0 here
-        ctrl, robot = scenario.controller, scenario.controller.robot
         com = run.task_position["com"] - run.task_target["com"]
         err = np.sum(com**2, axis=1)
         half = len(err) // 2
         report = contact_report(run, scenario.plant)
         states = _spread_states(run, n_states)
-        commands = [ctrl.compute(*s) for s in states]
-        needed_qp = [c.path != "closed-form" and (not c.levels or any(r.qp for r in c.levels)) for c in commands]
-        model, data = robot.model, robot.model.createData()
-        feet = [model.getFrameId(c.frame) for c in ctrl.contacts.contacts]
-        tick, floor, update, build = _interleaved(states, repeats, [
-            ctrl.compute, lambda q, v, t, model=model, data=data, feet=feet: _floor(model, data, q, v, feet),
-            lambda q, v, t, robot=robot: robot.update(q, v), ctrl.problem])
-        problem = ctrl.problem(*states[-1])
+        tick, floor, update, build, needed_qp, problem = _replayed(name, states, repeats)
         n_eq = (0 if problem.E is None else problem.E.shape[0]) + sum(lv.C.shape[0] for lv in problem.levels or [])
         tick_med, floor_med = statistics.median(tick), statistics.median(floor)
         rows.append({
@@ -297,6 +290,49 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3, variants: tuple[str,
             "levels": None if problem.levels is None else len(problem.levels) + 1,
             "sim_realtime_factor": run.realtime_factor, "samples": len(tick)})
     return rows
+
+
+def _replayed(name: str, states, repeats: int):
+    """The whole-body timing: per pass a fresh controller of scenario ``name`` walks the states in
+    time order with the scenario's contact events applied as their times pass (so a state in
+    single support is solved with one sole, as in the run); on each state, one after the other:
+    the tick, the Pinocchio floor (``computeAllTerms`` + each sole's Jacobian and classical
+    acceleration), the model update and the problem build (µs lists), plus whether the tick's
+    answer needed a QP (first pass) and the problem of the last state."""
+    from .scenario import load_scenario
+
+    clock = time.perf_counter_ns
+    tick: list[float] = []
+    floor: list[float] = []
+    update: list[float] = []
+    build: list[float] = []
+    needed_qp: list[bool] = []
+    problem = None
+    for rep in range(repeats):
+        scenario = load_scenario(name)
+        ctrl, robot = scenario.controller, scenario.controller.robot
+        pending = sorted(scenario.sim_options.get("events") or [], key=lambda ev: ev[0])
+        model, data = robot.model, robot.model.createData()
+        for q, v, t in states:
+            while pending and pending[0][0] <= t:
+                pending.pop(0)[1](ctrl, t)
+            feet = [model.getFrameId(c.frame) for c in ctrl.contacts.contacts]
+            t0 = clock()
+            cmd = ctrl.compute(q, v, t)
+            t1 = clock()
+            _floor(model, data, q, v, feet)
+            t2 = clock()
+            robot.update(q, v)
+            t3 = clock()
+            problem = ctrl.problem(q, v, t)
+            t4 = clock()
+            tick.append((t1 - t0) / 1e3)
+            floor.append((t2 - t1) / 1e3)
+            update.append((t3 - t2) / 1e3)
+            build.append((t4 - t3) / 1e3)
+            if rep == 0:
+                needed_qp.append(cmd.path != "closed-form" and (not cmd.levels or any(r.qp for r in cmd.levels)))
+    return tick, floor, update, build, needed_qp, problem
 
 
 def format_whole_body(rows: list[dict]) -> str:
