@@ -366,7 +366,7 @@ def finite(x):  # pragma: no cover - compiled
 
 
 # -- strict priorities: the null-space cascade's least-squares steps (gaussqp.hierarchy) -------
-@nb.njit(**_fast)
+@nb.njit("Tuple((f8[:, ::1], f8[:, ::1], i8[::1]))(f8[:, ::1])", **_fast)
 def qr_pivoted(x):  # pragma: no cover - compiled
     """Householder QR with column pivoting, ``x Π = Q R`` (``x``: ``d × m``): returns ``Q``
     (``d × d``, orthogonal), ``R`` (``d × m``, upper triangular, ``|R_ii|`` non-increasing) and
