@@ -296,7 +296,7 @@ class Controller:
             z, rank = qpmod.equality_optimum(problem, self.rcond)
             u, qdd = problem.answer(z)
             f = problem.forces(z)
-            if self._backend is None or not rows or qpmod.satisfies(rows, qdd, u, f):
+            if self._backend is None or not rows or qpmod.meets_rows(problem, z):
                 residuals = self._residuals(eqs, qdd, f)
                 self._check_exact(eqs, residuals, rank, t)
                 return self._command(u, qdd, residuals, eqs, rank, start, "closed-form", forces=f)

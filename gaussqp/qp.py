@@ -135,11 +135,12 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
         [eq.A if eq.on_forces else np.zeros((eq.b.size, nc)) for eq in members])
     b = np.concatenate([eq.b for eq in members]) if members else np.zeros(0)
     r = M_solver.lower()
-    basis = np.eye(nc)
+    basis, reduced = np.eye(nc), False
     Y, qdd0, lam0, Lam, C_all, e_all, size, status = kernels.condense(r, rhs0, DL, Jc, gamma, Aq, Af, b,
                                                                       CLOSURE_PIVOT)
     if status == kernels.NOT_PD:  # dependent closure rows (a planar loop): reduce them, once more
         basis, Jr, gr = independent_closure_rows(Jc, gamma)
+        reduced = True
         Y, qdd0, lam0, Lam, C_all, e_all, size, status = kernels.condense(r, rhs0, DL, Jr, gr, Aq, Af @ basis, b, 0.0)
         if status == kernels.NOT_PD:
             raise ModelError("the closure Delassus matrix J M⁻¹ Jᵀ is not positive definite")
@@ -167,6 +168,7 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
                                      rcond, E_scale)
     lam0_b, Lam_b = (lam0, Lam) if nc else (None, None)
     basis_b = basis if nc else None
+    forces = None if not nc else ((basis @ Lam, basis @ lam0) if reduced else (Lam, lam0))  # f = f0 + F z
     hierarchy = None
     if levels is not None:
         from .hierarchy import Level
@@ -182,11 +184,11 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
                           float(np.sqrt(sum((s * k) ** 2 for s, (_, _, k) in weighted))) if weighted else None)
             mine = [r_ for k, r_ in (level_rows or []) if k == priority]
             if mine:
-                level.G, level.lo, level.hi, _ = rows_in_z(mine, Y, qdd0, L, m, u1, basis_b, Lam_b, lam0_b)
+                level.G, level.lo, level.hi, _ = rows_in_z(mine, Y, qdd0, L, m, u1, forces)
                 level.tasks = level.tasks + [r_.labels[0] for r_ in mine]
             hierarchy.append(level)
     if rows:
-        G, lo, hi, offset = rows_in_z(rows, Y, qdd0, L, m, u1, basis_b, Lam_b, lam0_b)
+        G, lo, hi, offset = rows_in_z(rows, Y, qdd0, L, m, u1, forces)
         return CondensedQP(2.0 * H, 2.0 * c, E, e, G, lo, hi, L, u1, qdd0, Y, rows, lam0_b, Lam_b, basis_b,
                            offset, np.concatenate([r_.lo for r_ in rows]), np.concatenate([r_.hi for r_ in rows]),
                            hierarchy)
@@ -194,9 +196,10 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
                        levels=hierarchy)
 
 
-def rows_in_z(rows: list[Rows], Y, qdd0, L, m: int, u1, basis, Lam, lam0):
+def rows_in_z(rows: list[Rows], Y, qdd0, L, m: int, u1, forces: tuple[np.ndarray, np.ndarray] | None):
     """Rows ``lo ≤ G_q q̈ + G_u u + G_f f ≤ hi`` on ``z``: ``(G, lo − o, hi − o, o)`` with the offset
-    ``o`` their value at ``z = 0``."""
+    ``o`` their value at ``z = 0``; ``forces = (F, f0)`` maps ``z`` to the stacked forces,
+    ``f = f0 + F z`` (``None`` without contacts)."""
     blocks, offsets = [], []
     for r in rows:
         Gz = np.zeros((r.lo.size, Y.shape[1]))
@@ -209,14 +212,14 @@ def rows_in_z(rows: list[Rows], Y, qdd0, L, m: int, u1, basis, Lam, lam0):
             Gz += Lm if isinstance(r.G_u, str) else r.G_u @ Lm
             offset += u1 if isinstance(r.G_u, str) else r.G_u @ u1
         if r.G_f is not None:
-            if basis is None:
+            if forces is None:
                 raise ScenarioError(f"rows {r.labels[0]!r} act on contact forces, but there is no contact")
-            Gz += r.G_f @ basis @ Lam
-            offset += r.G_f @ basis @ lam0
+            Gz += r.G_f @ forces[0]
+            offset += r.G_f @ forces[1]
         blocks.append(Gz)
         offsets.append(offset)
-    offset = np.concatenate(offsets)
-    return (np.vstack(blocks), np.concatenate([r.lo for r in rows]) - offset,
+    offset = offsets[0] if len(offsets) == 1 else np.concatenate(offsets)
+    return (blocks[0] if len(blocks) == 1 else np.vstack(blocks), np.concatenate([r.lo for r in rows]) - offset,
             np.concatenate([r.hi for r in rows]) - offset, offset)
 
 
@@ -313,6 +316,17 @@ def _check(r: Rows, qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None) -> tup
     """Row values and which of them leave ``[lo, hi]`` by more than the tolerance."""
     val = r.evaluate(qdd, u, f)
     return val, np.maximum(val - r.hi, r.lo - val) > FEASIBILITY_TOL * (1.0 + np.abs(val))
+
+
+def meets_rows(qp: CondensedQP, z: np.ndarray) -> bool:
+    """Whether ``z`` meets every inequality row of ``qp`` within :data:`FEASIBILITY_TOL` — the
+    rows' values ``G z + o`` in their own units (one product: the rows are already on ``z``)."""
+    if qp.G is None:
+        return True
+    assert qp.G_offset is not None and qp.row_lo is not None and qp.row_hi is not None  # set with G
+    val = qp.G @ z + qp.G_offset
+    with np.errstate(invalid="ignore"):
+        return not bool(np.any(np.maximum(val - qp.row_hi, qp.row_lo - val) > FEASIBILITY_TOL * (1.0 + np.abs(val))))
 
 
 def satisfies(rows: list[Rows], qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None = None) -> bool:

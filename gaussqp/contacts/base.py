@@ -74,15 +74,25 @@ class Contact(ABC):
     def force_rows(self, offset: int, n_forces: int, activity: float = 1.0) -> Rows:
         """The cone and ``activity · f_min ≤ λ_n ≤ activity · f_max`` on this contact's block of the
         stacked forces (``offset`` … ``offset + size``)."""
-        K, labels = self._cone_cached()
-        normal = np.zeros(self.size)
-        normal[2] = 1.0
-        G = np.zeros((K.shape[0] + 1, n_forces))
-        G[0, offset:offset + self.size] = normal
-        G[1:, offset:offset + self.size] = K
-        lo = np.concatenate([[activity * self.f_min], np.full(K.shape[0], -np.inf)])
-        hi = np.concatenate([[activity * self.f_max], np.zeros(K.shape[0])])
-        return Rows(None, None, lo, hi, [f"normal force of contact {self.name!r} [N]"] + labels, G_f=G)
+        G, labels, lo, hi = self._rows_cached(offset, n_forces)
+        lo, hi = lo.copy(), hi.copy()
+        lo[0], hi[0] = activity * self.f_min, activity * self.f_max
+        return Rows(None, None, lo, hi, labels, G_f=G)
+
+    def _rows_cached(self, offset: int, n_forces: int):
+        """The constant part of :meth:`force_rows` for this place in the stacked forces (``G`` is
+        shared between ticks: nothing downstream writes into it)."""
+        key = (offset, n_forces)
+        if getattr(self, "_rows_key", None) != key:
+            K, labels = self._cone_cached()
+            G = np.zeros((K.shape[0] + 1, n_forces))
+            G[0, offset + 2] = 1.0  # the normal force, third component of λ
+            G[1:, offset:offset + self.size] = K
+            lo = np.concatenate([[0.0], np.full(K.shape[0], -np.inf)])
+            hi = np.concatenate([[0.0], np.zeros(K.shape[0])])
+            self._rows_key = key
+            self._rows = (G, [f"normal force of contact {self.name!r} [N]"] + labels, lo, hi)
+        return self._rows
 
     def _cone_cached(self):
         if not hasattr(self, "_cone"):

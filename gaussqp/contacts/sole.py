@@ -62,6 +62,7 @@ class SoleContact(Contact):
         robot.update(robot.q_rest, np.zeros(robot.nv))
         forward = robot.frame_placement(self._fid).rotation[:, 0]
         self.axes = contact_axes(self.normal, forward)
+        self._rotation = np.kron(np.eye(2), self.axes.T)
 
     def corners(self) -> np.ndarray:
         """The four corners in the sole frame (4 × 3)."""
@@ -71,11 +72,8 @@ class SoleContact(Contact):
     def equation(self, state: RobotState) -> ClosureEquation:
         """``J q̈ = −J̇ q̇`` for the sole's 6-D velocity (linear rows, then angular, in the sole's axes)."""
         robot = state.robot
-        R = self.axes.T
-        J = robot.frame_jacobian(self._fid)
-        drift = robot.frame_drift(self._fid)
-        Jc = np.vstack([R @ J[:3], R @ J[3:]])
-        return ClosureEquation(Jc, -np.concatenate([R @ drift[:3], R @ drift[3:]]), self.name)
+        R = self._rotation  # blockdiag(axesᵀ, axesᵀ): linear and angular rows in the contact axes
+        return ClosureEquation(R @ robot.frame_jacobian(self._fid), -(R @ robot.frame_drift(self._fid)), self.name)
 
     def cone(self):
         """The 16-face contact wrench cone of a rectangular sole (Caron, Pham & Nakamura 2015)."""
