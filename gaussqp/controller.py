@@ -315,13 +315,16 @@ class Controller:
         finds nothing wrong with it. Returns the result, the path that produced it and, per
         backend that failed, what went wrong."""
         notes: list[str] = []
-        for backend in (self._backend, self._fallback):
+        # a prioritised stack on DAQP already falls back level by level (hierarchy.solve)
+        chain = ((self._backend,) if problem.levels is not None and self._backend is not None
+                 and self._backend.name == solvers.DAQP_NATIVE else (self._backend, self._fallback))
+        for backend in chain:
             assert backend is not None  # the QP path runs only with a backend
             if problem.levels is None:
                 res = solvers.run(backend, problem.P, problem.c, problem.E, problem.e, problem.G, problem.lo, problem.hi)
             else:
                 res = hierarchy.solve(backend, problem.P, problem.E, problem.e, problem.G, problem.lo, problem.hi,
-                                      problem.levels, self.rcond)
+                                      problem.levels, self.rcond, problem.G_offset)
             reason = qpmod.rejection(problem, res.z) if res.found else res.status
             if reason is None:
                 path = backend.name if not notes else f"{backend.name} (after {notes[0]})"
@@ -331,11 +334,13 @@ class Controller:
 
     def _infeasible(self, state, eqs, L, u1, rows, closures, problem, notes, t, start) -> Command:
         """No backend answered: relax the hard tasks, or explain (InfeasibleProblemError / SolverError)."""
-        found = []
-        if not self._level_constraints:  # (with inequalities in the levels there is no closed form)
-            z, _ = qpmod.equality_optimum(problem, self.rcond)
-            u_eq, qdd_eq = problem.answer(z)
-            found = qpmod.violations(rows, qdd_eq, u_eq, problem.forces(z))
+        if self._level_constraints:  # the unbounded answer: the levels' task rows, without their inequalities
+            tasks_only = [hierarchy.Level(lv.priority, lv.C, lv.e, lv.tasks, lv.scale) for lv in problem.levels]
+            z = hierarchy.closed_form(tasks_only, problem.E, problem.e, problem.P.shape[0], self.rcond)[0]
+        else:
+            z = qpmod.equality_optimum(problem, self.rcond)[0]
+        u_eq, qdd_eq = problem.answer(z)
+        found = qpmod.violations(rows, qdd_eq, u_eq, problem.forces(z))
         culprits: dict[str, list[str]] = {}
         hard_eqs = [e for e, h in zip(eqs, self._hard) if h]
         for task, eq, is_hard in zip(self.tasks, eqs, self._hard):

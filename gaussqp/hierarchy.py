@@ -51,14 +51,17 @@ from .linalg import RCOND
 from .solvers import DAQP_NATIVE, SETTINGS, Backend, BackendResult, run
 from .solvers import backend as make_backend
 
-#: Slack (relative to ``1 + |value|``) within which an inequality counts as met by a
-#: level's least-squares step (else the level is a QP).
-ACTIVE_TOL = 1e-9
+#: Slack (relative to ``1 + |value|``) within which an inequality counts as met by a level's
+#: least-squares step (else the level is a QP), and within which a level below may start from a
+#: point that misses it — the controller's own test of an answer (:data:`gaussqp.qp.FEASIBILITY_TOL`).
+ACTIVE_TOL = 1e-7
 #: A level's QP answer is accepted when its KKT stationarity residual is at most this, relative
 #: to the size of the gradient's terms (:func:`kkt_certificate`); rows within
-#: ``CERTIFICATE_ACTIVE_TOL (1 + |value|)`` of a bound may carry a multiplier there (a tenth of
-#: the controller's feasibility tolerance, :data:`gaussqp.qp.FEASIBILITY_TOL`).
-KKT_TOL, CERTIFICATE_ACTIVE_TOL = 1e-7, 1e-8
+#: ``CERTIFICATE_ACTIVE_TOL (1 + |value|)`` of a bound may carry a multiplier there (the
+#: controller's feasibility tolerance, :data:`gaussqp.qp.FEASIBILITY_TOL`). Measured on the
+#: tests' Talos stacks: ≤ 1e-9, mostly ~1e-15; a level with inequality rows of its own on a
+#: hostile state (bounds at a level, 0.3 rad off the posture) needed 3e-7.
+KKT_TOL, CERTIFICATE_ACTIVE_TOL = 1e-6, 1e-7
 #: Proximal weight of a level's semi-definite QP, relative to its Hessian's largest diagonal
 #: entry; at most this many passes (backends other than DAQP, whose own loop iterates); and the
 #: stationarity at which DAQP's loop stops (its ``eta_prox``, on the same scale).
@@ -116,8 +119,9 @@ class Solution(BackendResult):
     hard_rank: int = 0  #: rank of the hard equality rows ``E``
 
 
-_QUADPROG = make_backend("quadprog")  #: where DAQP gives up on a strictly convex pass
-_CLARABEL = make_backend("clarabel")  #: the last attempt on a level DAQP and quadprog could not settle
+#: where DAQP gives up on a pass or a level (interior point: a time and iteration cap, and no
+#: trouble with degenerate vertices)
+_CLARABEL = make_backend("clarabel")
 
 
 class LevelFailure(Exception):
@@ -133,27 +137,29 @@ def closed_form(levels: list[Level], E: np.ndarray | None, e: np.ndarray | None,
     if any(lv.G is not None for lv in levels):
         raise DefinitionError("the lexicographic closed form has no inequality below the top level; "
                               "the controller solves such a stack as a QP (hierarchy.solve)")
-    sol = _cascade(None, 2.0 * np.eye(n), E, e, None, None, None, levels, rcond)
+    sol = _cascade(None, 2.0 * np.eye(n), E, e, None, None, None, levels, rcond, None)
     assert sol.z is not None  # no inequality: every level is a least-squares step
     hard = [] if E is None or not E.shape[0] else [sol.hard_rank]
     return sol.z, hard + [lv.rank for lv in sol.levels]
 
 
 def solve(backend: Backend | None, P: np.ndarray, E, e, G, lo, hi, levels: list[Level],
-          rcond: float = RCOND) -> Solution:
+          rcond: float = RCOND, G_offset: np.ndarray | None = None) -> Solution:
     """The prioritised problem by the null-space cascade (module docstring); level QPs on
-    ``backend`` (DAQP natively when ``None``). A level without a certified answer, or a
-    backend's exception, is a failed :class:`Solution` naming the level — never an answer."""
+    ``backend`` (DAQP natively when ``None``). ``G_offset``: the rows' values at ``z = 0`` (their
+    tolerances are relative to their values in their own units, as the controller's answer
+    check). A level without a certified answer, or a backend's exception, is a failed
+    :class:`Solution` naming the level — never an answer."""
     try:
         with np.errstate(all="ignore"):
-            return _cascade(backend, P, E, e, G, lo, hi, levels, rcond)
+            return _cascade(backend, P, E, e, G, lo, hi, levels, rcond, G_offset)
     except LevelFailure as failure:
         return Solution(None, False, str(failure), None)
     except Exception as exc:  # noqa: BLE001 - a backend's own exception types
         return Solution(None, False, f"{type(exc).__name__}: {exc}", None)
 
 
-def _cascade(backend, P, E, e, G, lo, hi, levels: list[Level], rcond: float) -> Solution:
+def _cascade(backend, P, E, e, G, lo, hi, levels: list[Level], rcond: float, G_offset) -> Solution:
     n = P.shape[0]
     hard = E is not None and E.shape[0] > 0
     blocks = ([E] if hard else []) + [lv.C for lv in levels]
@@ -168,32 +174,33 @@ def _cascade(backend, P, E, e, G, lo, hi, levels: list[Level], rcond: float) -> 
     A = np.zeros((0, n)) if G is None else np.ascontiguousarray(G)
     A_lo = np.zeros(0) if G is None else lo
     A_hi = np.zeros(0) if G is None else hi
+    A_o = np.zeros(A.shape[0]) if G_offset is None else G_offset
     ranks = np.zeros(len(blocks), dtype=np.int64)
     residuals = np.zeros(len(blocks))
     z, Z = np.zeros(n), np.eye(n)
     qp_reports: dict[int, LevelReport] = {}
     iterations, k = 0, 0
     while True:
-        z, Z, Z_next, k, status = kernels.lex_levels(C_all, e_all, offsets, scales, mode, P, z, Z, A, A_lo, A_hi, k,
-                                                     rcond, ACTIVE_TOL, ranks, residuals)
+        z, Z, Z_next, k, status = kernels.lex_levels(C_all, e_all, offsets, scales, mode, P, z, Z, A, A_lo, A_hi, A_o,
+                                                     k, rcond, ACTIVE_TOL, ranks, residuals)
         if status != kernels.OK:
             raise LevelFailure(f"the cascade's arithmetic failed (status {status}: non-finite rows, or an effort "
                                "Hessian that is not positive definite)")
         if k < 0:
             break
-        implied = _implicit_equalities(A, A_lo, A_hi, z, Z)
+        implied = _implicit_equalities(A, A_lo, A_hi, A_o, z, Z)
         if implied.shape[0]:  # rows the bounds themselves hold fixed: out of the free directions, here and below
             Z_next = Z_next @ _null_space_of_unit_rows(implied @ (Z.T @ Z_next)) if Z_next.shape[1] else Z_next
             Z = Z @ _null_space_of_unit_rows(implied)
         if k == len(blocks):  # the effort, ½ zᵀPz over what is left, blocked by a bound: strictly convex QP
             if Z.shape[1]:
                 H, f = Z.T @ P @ Z, Z.T @ (P @ z)
-                y, its = _strict_qp(backend, H, f, *_on_null_space(A, A_lo, A_hi, z, Z))
+                y, its = _strict_qp(backend, H, f, *_on_null_space(A, A_lo, A_hi, A_o, z, Z))
                 z = z + Z @ y
                 iterations += its
             break
         lv = levels[k - hard]
-        y, its, stat, pinned = _level_qp(backend, lv, lv.C @ Z, lv.e - lv.C @ z, Z, z, A, A_lo, A_hi)
+        y, its, stat, pinned = _level_qp(backend, lv, lv.C @ Z, lv.e - lv.C @ z, Z, z, A, A_lo, A_hi, A_o)
         z = z + Z @ y
         iterations += its
         qp_reports[k] = LevelReport(lv.priority, lv.tasks, _norm(lv.C @ z - lv.e), _violation(lv, z), int(ranks[k]),
@@ -206,6 +213,7 @@ def _cascade(backend, P, E, e, G, lo, hi, levels: list[Level], rcond: float) -> 
             widen = np.maximum(np.maximum(g - lv.hi, lv.lo - g), 0.0) + KEEP_TOL * (1.0 + np.abs(g))
             A = np.vstack([A, lv.G])
             A_lo, A_hi = np.concatenate([A_lo, lv.lo - widen]), np.concatenate([A_hi, lv.hi + widen])
+            A_o = np.concatenate([A_o, np.zeros(lv.G.shape[0])])
         Z, k = Z_next, k + 1
     reports = [qp_reports.get(i + hard) or LevelReport(lv.priority, lv.tasks, float(residuals[i + hard]), 0.0,
                                                        int(ranks[i + hard]), False, 0.0, 0)
@@ -213,20 +221,20 @@ def _cascade(backend, P, E, e, G, lo, hi, levels: list[Level], rcond: float) -> 
     return Solution(z, True, "optimal (every level certified)", iterations, reports, int(ranks[0]) if hard else 0)
 
 
-def _on_null_space(A, lo, hi, z, Z):
+def _on_null_space(A, lo, hi, o, z, Z):
     """Rows ``lo ≤ A(z + Z y) ≤ hi`` as rows on ``y``: ``(A Z, lo − A z, hi − A z)``, without the
     rows left with next to no coefficient (``‖a Z‖ ≤ SETTLED_RCOND ‖a‖``: constants the levels above settled —
     a backend that normalises rows would blow their rounding up), and with a bound that
-    ``y = 0`` misses within the tolerance a certified level may leave
-    (:data:`CERTIFICATE_ACTIVE_TOL`) relaxed onto it, and one within rounding of it moved onto it —
+    ``y = 0`` misses within the tolerance an accepted level may leave (:data:`ACTIVE_TOL`) relaxed
+    onto it, and one within rounding of it moved onto it —
     a backend must not call the answer of the levels above infeasible, or a degenerate vertex
     inconsistent, for a last-digit difference."""
     Az = A @ z
     AZ = A @ Z
     keep = np.sum(AZ * AZ, axis=1) > SETTLED_RCOND**2 * np.sum(A * A, axis=1)
-    scale = 1.0 + np.abs(Az)
+    scale = 1.0 + np.abs(Az + o)  # (the rows' values in their own units)
     low, up = lo - Az, hi - Az
-    out = CERTIFICATE_ACTIVE_TOL * scale  # relaxed onto y = 0 (never tightened) ...
+    out = ACTIVE_TOL * scale  # relaxed onto y = 0 (never tightened) ...
     low = np.where((low > 0.0) & (low <= out), 0.0, low)
     up = np.where((up < 0.0) & (up >= -out), 0.0, up)
     last = 1e-12 * scale  # ... and a last-digit gap closed either way (a degenerate vertex stays consistent)
@@ -235,7 +243,7 @@ def _on_null_space(A, lo, hi, z, Z):
     return AZ[keep], low[keep], up[keep]
 
 
-def _implicit_equalities(A, lo, hi, z, Z) -> np.ndarray:
+def _implicit_equalities(A, lo, hi, o, z, Z) -> np.ndarray:
     """Directions (rows, in ``Z``'s coordinates) that the bounds hold fixed on the whole feasible
     set: two rows active at ``z`` whose half-spaces face each other (``a·y ≤ 0`` and ``a·y ≥ 0``,
     unit normals with ``cos ≤ −1 + FACING_TOL``). Left free, they make a degenerate vertex (or a
@@ -243,7 +251,7 @@ def _implicit_equalities(A, lo, hi, z, Z) -> np.ndarray:
     are exact (or give up that wedge: the answer stays feasible, and the level certified on the rest)."""
     if not A.shape[0] or not Z.shape[1]:
         return np.zeros((0, Z.shape[1]))
-    AZ, low, up = _on_null_space(A, lo, hi, z, Z)
+    AZ, low, up = _on_null_space(A, lo, hi, o, z, Z)
     norms = np.sqrt(np.sum(AZ * AZ, axis=1))
     normals = np.vstack([AZ[up == 0.0] / norms[up == 0.0, None], -AZ[low == 0.0] / norms[low == 0.0, None]])
     if normals.shape[0] < 2:
@@ -264,7 +272,7 @@ def _null_space_of_unit_rows(F: np.ndarray) -> np.ndarray:
     return Q[:, rank:]
 
 
-def _level_qp(backend, lv: Level, CZ, r, Z, z, A, A_lo, A_hi):
+def _level_qp(backend, lv: Level, CZ, r, Z, z, A, A_lo, A_hi, A_o):
     """Level ``k`` as a QP in ``x = (y, s)``: ``min ‖CZ y − r‖² + Σ (s_i/‖g_i‖)²`` under the kept
     inequalities and, for the level's own rows, ``lo − s ≤ G(z + Z y) ≤ hi + s``, ``s ≥ 0``.
 
@@ -281,7 +289,7 @@ def _level_qp(backend, lv: Level, CZ, r, Z, z, A, A_lo, A_hi):
     rows, low, up = [], [], []
     AZ = np.zeros((0, dim))
     if A.shape[0]:
-        AZ, A_low, A_up = _on_null_space(A, A_lo, A_hi, z, Z)
+        AZ, A_low, A_up = _on_null_space(A, A_lo, A_hi, A_o, z, Z)
         rows.append(np.hstack([AZ, np.zeros((AZ.shape[0], m))]))
         low.append(A_low)
         up.append(A_up)
@@ -325,8 +333,10 @@ def _level_qp(backend, lv: Level, CZ, r, Z, z, A, A_lo, A_hi):
 
 def _attempts(backend):
     """The solves a level's QP is given in turn, each answer certified before it counts: on DAQP
-    its own proximal loop, then proximal passes of strictly convex solves (DAQP, quadprog for a
-    pass DAQP gives up on), then Clarabel; on another backend, proximal passes on it."""
+    its own proximal loop, then proximal passes of strictly convex solves (DAQP, Clarabel for a
+    pass DAQP gives up on), then Clarabel on the level itself; on another backend, proximal passes
+    on it. (Not quadprog: it has no iteration cap, and a degenerate pass was seen to keep it for
+    minutes.)"""
     if backend is None or backend.name in (DAQP_NATIVE, "daqp"):
         return (lambda H, f, A, lo, hi: _daqp(H, f, A, lo, hi, PROX_EPS),
                 lambda H, f, A, lo, hi: _proximal_passes(None, H, f, A, lo, hi),
@@ -345,7 +355,7 @@ def _interior_point(H, f, A, lo, hi):
 def _proximal_passes(backend, H, f, A, lo, hi):
     """A convex QP with a semi-definite ``H`` (scaled to a unit diagonal) by proximal-point passes
     ``min ½xᵀHx + fᵀx + ½ε‖x − x_prev‖²`` until the step stalls (at most :data:`PROX_PASSES`):
-    on ``backend``, or (``None``) on DAQP with quadprog for a pass DAQP gives up on. Returns
+    on ``backend``, or (``None``) on DAQP with Clarabel for a pass DAQP gives up on. Returns
     ``(x, iterations)`` or ``(None, status)``."""
     x = np.zeros(H.shape[0])
     eye = PROX_EPS * np.eye(H.shape[0])
@@ -353,9 +363,9 @@ def _proximal_passes(backend, H, f, A, lo, hi):
     for _ in range(PROX_PASSES):
         z, its = _daqp(H + eye, f - PROX_EPS * x, A, lo, hi, 0.0) if backend is None else (None, "")
         if z is None:
-            res = run(backend or _QUADPROG, H + eye, f - PROX_EPS * x, None, None, A, lo, hi)
+            res = run(backend or _CLARABEL, H + eye, f - PROX_EPS * x, None, None, A, lo, hi)
             if not res.found or res.z is None:
-                return None, f"{its}{', then ' if its else ''}{(backend or _QUADPROG).name}: {res.status}"
+                return None, f"{its}{', then ' if its else ''}{(backend or _CLARABEL).name}: {res.status}"
             z, its = res.z, res.iterations or 0
         total += int(its)
         step = _norm(z - x)
@@ -367,16 +377,16 @@ def _proximal_passes(backend, H, f, A, lo, hi):
 
 def _strict_qp(backend, H, f, A, lo, hi):
     """The effort level's strictly convex QP, each answer certified (:func:`kkt_certificate`): where
-    it stands if that is already optimal; else on DAQP, then quadprog (DAQP 0.11 called a feasible
-    one with two nearly parallel active rows infeasible at its tightened primal tolerance), then
-    Clarabel; on another backend, that backend. Raises
+    it stands if that is already optimal; else on DAQP, then Clarabel (DAQP 0.11 called a feasible
+    one with two nearly parallel active rows infeasible at its tightened primal tolerance); on
+    another backend, that backend. Raises
     :class:`LevelFailure`."""
     stat, _ = kkt_certificate(H, f, A, lo, hi, np.zeros(H.shape[0]))
     if stat <= KKT_TOL:  # where it stands is already the least effort (a degenerate vertex, often)
         return np.zeros(H.shape[0]), 0
     daqp = backend is None or backend.name in (DAQP_NATIVE, "daqp")
     notes = []
-    for solver in ((None, _QUADPROG, _CLARABEL) if daqp else (backend,)):
+    for solver in ((None, _CLARABEL) if daqp else (backend,)):
         if solver is None:
             x, its = _daqp(H, f, A, lo, hi, 0.0)
         else:

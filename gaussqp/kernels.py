@@ -519,21 +519,22 @@ def _level_step(C, e, z, Z, cut):  # pragma: no cover - compiled
 
 
 @nb.njit(**_opts)
-def _leaves(A, x, lo, hi, tol):  # pragma: no cover - compiled
-    """Whether some row of ``A x`` leaves ``[lo, hi]`` by more than ``tol (1 + |A x|)``."""
+def _leaves(A, x, lo, hi, o, tol):  # pragma: no cover - compiled
+    """Whether some row of ``A x`` leaves ``[lo, hi]`` by more than ``tol (1 + |A x + o|)`` (``o``:
+    the rows' offsets, so that the tolerance is relative to their values in their own units)."""
     for i in range(A.shape[0]):
         s = 0.0
         for j in range(A.shape[1]):
             s += A[i, j] * x[j]
-        t = tol * (1.0 + abs(s))
+        t = tol * (1.0 + abs(s + o[i]))
         if s > hi[i] + t or s < lo[i] - t:
             return True
     return False
 
 
 @nb.njit("Tuple((f8[::1], f8[:, ::1], f8[:, ::1], i8, i8))(f8[:, :], f8[:], i8[:], f8[:], i8[:], f8[:, :], f8[:],"
-         " f8[:, :], f8[:, :], f8[:], f8[:], i8, f8, f8, i8[:], f8[:])", **_opts)
-def lex_levels(C, e, offsets, scales, mode, P, z, Z, A, lo, hi, first, rcond, tol, ranks, residuals):
+         " f8[:, :], f8[:, :], f8[:], f8[:], f8[:], i8, f8, f8, i8[:], f8[:])", **_opts)
+def lex_levels(C, e, offsets, scales, mode, P, z, Z, A, lo, hi, o, first, rcond, tol, ranks, residuals):
     # pragma: no cover - compiled
     """The cascade's least-squares steps from level ``first`` on, until a bound blocks one.
 
@@ -542,7 +543,8 @@ def lex_levels(C, e, offsets, scales, mode, P, z, Z, A, lo, hi, first, rcond, to
     least-squares step unless a bound blocks it, 1 always blocked (a QP: the level has inequality
     rows of its own), 2 never blocked (the hard rows); ``P``: the effort's Hessian;
     ``z``, ``Z``: the answer so far and the free directions (``n × d``); ``A``, ``lo``, ``hi``: the
-    kept inequalities; ``tol``: their slack. Writes ``ranks[k]`` and ``residuals[k] = ‖C_k z −
+    kept inequalities, ``o`` their offsets (a row's value is ``A z + o``); ``tol``: their slack,
+    relative to ``1 + |value|``. Writes ``ranks[k]`` and ``residuals[k] = ‖C_k z −
     e_k‖`` for the levels it takes. Returns ``(z, Z, Z_next, level, status)``: ``level`` −1 when
     every level and the effort ``min ½ zᵀPz`` were taken (``z`` is then the answer); otherwise the
     blocked level (``len(scales)`` for the effort), with ``z``, ``Z`` before its step and
@@ -552,7 +554,7 @@ def lex_levels(C, e, offsets, scales, mode, P, z, Z, A, lo, hi, first, rcond, to
     if (offsets.shape[0] != n_levels + 1 or mode.shape[0] != n_levels or ranks.shape[0] != n_levels
             or residuals.shape[0] != n_levels or C.shape[0] != e.shape[0] or C.shape[1] != n or Z.shape[0] != n
             or P.shape[0] != n or P.shape[1] != n or A.shape[1] != n or lo.shape[0] != A.shape[0]
-            or hi.shape[0] != A.shape[0] or offsets[n_levels] != C.shape[0]):
+            or hi.shape[0] != A.shape[0] or o.shape[0] != A.shape[0] or offsets[n_levels] != C.shape[0]):
         return z.copy(), np.ascontiguousarray(Z), np.ascontiguousarray(Z), -1, BAD_SHAPE
     z = z.copy()
     Z = np.ascontiguousarray(Z)
@@ -563,7 +565,7 @@ def lex_levels(C, e, offsets, scales, mode, P, z, Z, A, lo, hi, first, rcond, to
         Zn = _matmul(Z, Q2)
         step = _matvec(Z, y)
         trial = z + step
-        if mode[k] == 1 or (mode[k] == 0 and _leaves(A, trial, lo, hi, tol)):
+        if mode[k] == 1 or (mode[k] == 0 and _leaves(A, trial, lo, hi, o, tol)):
             ranks[k] = rank
             return z, Z, Zn, k, OK
         z = trial
@@ -581,7 +583,7 @@ def lex_levels(C, e, offsets, scales, mode, P, z, Z, A, lo, hi, first, rcond, to
             return z, Z, Z, n_levels, status
         y = -cho_solve_vector(rH, g)
         trial = z + _matvec(Z, y)
-        if _leaves(A, trial, lo, hi, tol):
+        if _leaves(A, trial, lo, hi, o, tol):
             return z, Z, Z, n_levels, OK
         z = trial
     if not finite(z):
