@@ -200,7 +200,12 @@ def _cascade(backend, P, E, e, G, lo, hi, levels: list[Level], rcond: float, G_o
                 iterations += its
             break
         lv = levels[k - hard]
-        y, its, stat, pinned = _level_qp(backend, lv, lv.C @ Z, lv.e - lv.C @ z, Z, z, A, A_lo, A_hi, A_o)
+        CZ = lv.C @ Z
+        if lv.G is None and _frobenius(CZ) <= rcond * scales[k]:
+            # once the bounds' own fixes are out, nothing is left for this level to move: it stays
+            y, its, stat, pinned = np.zeros(Z.shape[1]), 0, 0.0, np.zeros((0, Z.shape[1]))
+        else:
+            y, its, stat, pinned = _level_qp(backend, lv, CZ, lv.e - lv.C @ z, Z, z, A, A_lo, A_hi, A_o)
         z = z + Z @ y
         iterations += its
         qp_reports[k] = LevelReport(lv.priority, lv.tasks, _norm(lv.C @ z - lv.e), _violation(lv, z), int(ranks[k]),

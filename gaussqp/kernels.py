@@ -519,15 +519,19 @@ def _level_step(C, e, z, Z, cut):  # pragma: no cover - compiled
 
 
 @nb.njit(**_opts)
-def _leaves(A, x, lo, hi, o, tol):  # pragma: no cover - compiled
-    """Whether some row of ``A x`` leaves ``[lo, hi]`` by more than ``tol (1 + |A x + o|)`` (``o``:
-    the rows' offsets, so that the tolerance is relative to their values in their own units)."""
+def _leaves(A, x, x0, lo, hi, o, tol):  # pragma: no cover - compiled
+    """Whether some row of ``A x`` leaves ``[lo, hi]`` — widened to take in ``A x0``, where the step
+    starts (an accepted answer of the levels above, within its tolerance) — by more than
+    ``tol (1 + |A x + o|)`` (``o``: the rows' offsets: the tolerance is relative to their values
+    in their own units)."""
     for i in range(A.shape[0]):
         s = 0.0
+        s0 = 0.0
         for j in range(A.shape[1]):
             s += A[i, j] * x[j]
+            s0 += A[i, j] * x0[j]
         t = tol * (1.0 + abs(s + o[i]))
-        if s > hi[i] + t or s < lo[i] - t:
+        if s > max(hi[i], s0) + t or s < min(lo[i], s0) - t:
             return True
     return False
 
@@ -565,7 +569,7 @@ def lex_levels(C, e, offsets, scales, mode, P, z, Z, A, lo, hi, o, first, rcond,
         Zn = _matmul(Z, Q2)
         step = _matvec(Z, y)
         trial = z + step
-        if mode[k] == 1 or (mode[k] == 0 and _leaves(A, trial, lo, hi, o, tol)):
+        if mode[k] == 1 or (mode[k] == 0 and _leaves(A, trial, z, lo, hi, o, tol)):
             ranks[k] = rank
             return z, Z, Zn, k, OK
         z = trial
@@ -583,7 +587,7 @@ def lex_levels(C, e, offsets, scales, mode, P, z, Z, A, lo, hi, o, first, rcond,
             return z, Z, Z, n_levels, status
         y = -cho_solve_vector(rH, g)
         trial = z + _matvec(Z, y)
-        if _leaves(A, trial, lo, hi, o, tol):
+        if _leaves(A, trial, z, lo, hi, o, tol):
             return z, Z, Z, n_levels, OK
         z = trial
     if not finite(z):
