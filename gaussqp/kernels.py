@@ -520,18 +520,21 @@ def _level_step(C, e, z, Z, cut):  # pragma: no cover - compiled
 
 @nb.njit(**_opts)
 def _leaves(A, x, x0, lo, hi, o, tol):  # pragma: no cover - compiled
-    """Whether some row of ``A x`` leaves ``[lo, hi]`` — widened to take in ``A x0``, where the step
-    starts (an accepted answer of the levels above, within its tolerance) — by more than
-    ``tol (1 + |A x + o|)`` (``o``: the rows' offsets: the tolerance is relative to their values
-    in their own units)."""
+    """Whether some row of ``A x`` leaves ``[lo, hi]`` by more than ``tol (1 + |A x + o|)`` (``o``:
+    the rows' offsets: the tolerance is relative to their values in their own units). A bound
+    that ``A x0``, where the step starts, misses by no more than that tolerance (an answer the
+    levels above left within it) is widened to take it in: staying put never counts as leaving."""
     for i in range(A.shape[0]):
         s = 0.0
         s0 = 0.0
         for j in range(A.shape[1]):
             s += A[i, j] * x[j]
             s0 += A[i, j] * x0[j]
+        t0 = tol * (1.0 + abs(s0 + o[i]))
+        up = s0 if hi[i] < s0 <= hi[i] + t0 else hi[i]
+        down = s0 if lo[i] - t0 <= s0 < lo[i] else lo[i]
         t = tol * (1.0 + abs(s + o[i]))
-        if s > max(hi[i], s0) + t or s < min(lo[i], s0) - t:
+        if s > up + t or s < down - t:
             return True
     return False
 
