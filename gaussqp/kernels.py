@@ -366,6 +366,22 @@ def finite(x):  # pragma: no cover - compiled
 
 
 # -- strict priorities: the null-space cascade's least-squares steps (gaussqp.hierarchy) -------
+@nb.njit(**_fast)
+def _reflector(x, j, v):  # pragma: no cover - compiled
+    """The Householder vector ``v[j:]`` that maps ``x[j:]`` onto ``∓‖x[j:]‖ e_j`` (sign against
+    ``x[j]``, no cancellation); returns ``vᵀv``, 0 when ``x[j:]`` is zero (nothing to reflect)."""
+    s = 0.0
+    for i in range(j, x.shape[0]):
+        s += x[i] * x[i]
+    if s == 0.0:
+        return 0.0
+    alpha = -math.sqrt(s) if x[j] >= 0.0 else math.sqrt(s)
+    for i in range(j, x.shape[0]):
+        v[i] = x[i]
+    v[j] -= alpha
+    return s - x[j] * x[j] + v[j] * v[j]
+
+
 @nb.njit("Tuple((f8[:, ::1], f8[:, ::1], i8[::1]))(f8[:, ::1])", **_fast)
 def qr_pivoted(x):  # pragma: no cover - compiled
     """Householder QR with column pivoting, ``x Π = Q R`` (``x``: ``d × m``): returns ``Q``
@@ -397,17 +413,9 @@ def qr_pivoted(x):  # pragma: no cover - compiled
             perm[j], perm[p] = perm[p], perm[j]
             norms[j], norms[p] = norms[p], norms[j]
             exact[j], exact[p] = exact[p], exact[j]
-        s = 0.0
-        for i in range(j, d):
-            s += rt[j, i] * rt[j, i]
-        norm = math.sqrt(s)
-        if norm == 0.0:
+        vv = _reflector(rt[j], j, v)
+        if vv == 0.0:
             break
-        alpha = -norm if rt[j, j] >= 0.0 else norm
-        for i in range(j, d):
-            v[i] = rt[j, i]
-        v[j] -= alpha
-        vv = s - rt[j, j] * rt[j, j] + v[j] * v[j]
         for c in range(j, m):
             s = 0.0
             for i in range(j, d):
@@ -447,19 +455,7 @@ def _full_rank_lstsq(a, b):  # pragma: no cover - compiled
     c = b.copy()
     v = np.empty(m)
     for j in range(k):
-        norm = 0.0
-        for i in range(j, m):
-            norm += r[i, j] * r[i, j]
-        norm = math.sqrt(norm)
-        if norm == 0.0:
-            continue
-        alpha = -norm if r[j, j] >= 0.0 else norm
-        for i in range(j, m):
-            v[i] = r[i, j]
-        v[j] -= alpha
-        vv = 0.0
-        for i in range(j, m):
-            vv += v[i] * v[i]
+        vv = _reflector(r[:, j], j, v)
         if vv == 0.0:
             continue
         for col in range(j, k):
