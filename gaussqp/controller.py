@@ -89,9 +89,11 @@ class Controller:
         name (``"daqp"``, ``"quadprog"``, ``"proxqp"``, ``"osqp"``, ``"clarabel"`` through
         qpsolvers; ``"proxsuite"`` native and warm-started; ``"daqp-native"``), which always
         solves the QP. ``qp_backend`` is the one ``"auto"`` falls back to. A prioritised stack
-        goes to DAQP's hierarchical solve for DAQP, to the per-level cascade for the others.
+        goes to the certified null-space cascade (:func:`gaussqp.hierarchy.solve`), its level QPs on the
+        chosen backend (DAQP by default); each level is reported on :attr:`Command.levels`.
         Every answer is checked (:func:`gaussqp.qp.rejection`); a failed one goes to a fallback
-        backend (quadprog; DAQP for quadprog).
+        backend (quadprog; DAQP for quadprog) — except a prioritised stack on DAQP, which falls
+        back level by level inside the cascade (DAQP's passes, Clarabel).
     on_infeasible: ``"raise"`` an :class:`~gaussqp.InfeasibleProblemError` naming the
         conflicting tasks and bounds, or ``"relax"`` the hard tasks into soft ones of weight
         :data:`~gaussqp.qp.RELAX_WEIGHT` (into a first level of a prioritised stack) and return

@@ -236,7 +236,7 @@ def test_inequalities_can_sit_at_a_level(panda):
 @given(problem=random_hierarchy())
 def test_lower_levels_never_worsen_higher_ones_with_bounds(problem):
     """Each level's residual is the same whether or not the levels below it are in the stack
-    (DAQP's hierarchy, with binding box bounds)."""
+    (the cascade on DAQP, with binding box bounds)."""
     n, levels = problem
     P, G, lo, hi = binding_box(n, levels)
     full = hierarchy.solve(solvers.backend("daqp-native"), P, None, None, G, lo, hi, levels)

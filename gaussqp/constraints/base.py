@@ -39,9 +39,8 @@ class Constraint(ABC):
 
     ``priority`` — ``None`` (the default): the rows are hard, above every level. An integer ``k``
     puts them at level ``k`` of a strict hierarchy (:mod:`gaussqp.hierarchy`): their violation is
-    minimised there, after the levels above and before those below (DAQP's hierarchical solve;
-    the lexicographic closed form and the cascade have no inequality below the top). Set it with
-    :meth:`at_level`.
+    minimised there (each row's violation in units of its norm), after the levels above and before
+    those below (the cascade's level QP, with a slack per row). Set it with :meth:`at_level`.
     """
 
     name = "constraint"
