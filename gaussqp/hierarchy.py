@@ -188,14 +188,16 @@ def _cascade(backend, P, E, e, G, lo, hi, levels: list[Level], rcond: float, G_o
                                "Hessian that is not positive definite)")
         if k < 0:
             break
-        implied = _implicit_equalities(A, A_lo, A_hi, A_o, z, Z)
+        kept = _on_null_space(A, A_lo, A_hi, A_o, z, Z)  # the kept rows on the free directions
+        implied = _implicit_equalities(*kept)
         if implied.shape[0]:  # rows the bounds themselves hold fixed: out of the free directions, here and below
             Z_next = Z_next @ _null_space_of_unit_rows(implied @ (Z.T @ Z_next)) if Z_next.shape[1] else Z_next
             Z = Z @ _null_space_of_unit_rows(implied)
+            kept = _on_null_space(A, A_lo, A_hi, A_o, z, Z)
         if k == len(blocks):  # the effort, ½ zᵀPz over what is left, blocked by a bound: strictly convex QP
             if Z.shape[1]:
                 H, f = Z.T @ P @ Z, Z.T @ (P @ z)
-                y, its = _strict_qp(backend, H, f, *_on_null_space(A, A_lo, A_hi, A_o, z, Z))
+                y, its = _strict_qp(backend, H, f, *kept)
                 z = z + Z @ y
                 iterations += its
             break
@@ -205,7 +207,7 @@ def _cascade(backend, P, E, e, G, lo, hi, levels: list[Level], rcond: float, G_o
             # once the bounds' own fixes are out, nothing is left for this level to move: it stays
             y, its, stat, pinned = np.zeros(Z.shape[1]), 0, 0.0, np.zeros((0, Z.shape[1]))
         else:
-            y, its, stat, pinned = _level_qp(backend, lv, CZ, lv.e - lv.C @ z, Z, z, A, A_lo, A_hi, A_o)
+            y, its, stat, pinned = _level_qp(backend, lv, CZ, lv.e - lv.C @ z, Z, z, kept)
         z = z + Z @ y
         iterations += its
         qp_reports[k] = LevelReport(lv.priority, lv.tasks, _norm(lv.C @ z - lv.e), _violation(lv, z), int(ranks[k]),
@@ -248,19 +250,19 @@ def _on_null_space(A, lo, hi, o, z, Z):
     return AZ[keep], low[keep], up[keep]
 
 
-def _implicit_equalities(A, lo, hi, o, z, Z) -> np.ndarray:
+def _implicit_equalities(AZ, low, up) -> np.ndarray:
     """Directions (rows, in ``Z``'s coordinates) that the bounds hold fixed on the whole feasible
-    set: two rows active at ``z`` whose half-spaces face each other (``a·y ≤ 0`` and ``a·y ≥ 0``,
+    set, from the kept rows on ``y`` (:func:`_on_null_space`): two rows active where the level
+    stands whose half-spaces face each other (``a·y ≤ 0`` and ``a·y ≥ 0``,
     unit normals with ``cos ≤ −1 + FACING_TOL``). Left free, they make a degenerate vertex (or a
     wedge a few mrad wide) on which DAQP and quadprog were seen to fail; kept as equalities they
     are exact (or give up that wedge: the answer stays feasible, and the level certified on the rest)."""
-    if not A.shape[0] or not Z.shape[1]:
-        return np.zeros((0, Z.shape[1]))
-    AZ, low, up = _on_null_space(A, lo, hi, o, z, Z)
+    if not AZ.shape[0] or not AZ.shape[1]:
+        return np.zeros((0, AZ.shape[1]))
     norms = np.sqrt(np.sum(AZ * AZ, axis=1))
     normals = np.vstack([AZ[up == 0.0] / norms[up == 0.0, None], -AZ[low == 0.0] / norms[low == 0.0, None]])
     if normals.shape[0] < 2:
-        return np.zeros((0, Z.shape[1]))
+        return np.zeros((0, AZ.shape[1]))
     facing = np.triu(normals @ normals.T < -1.0 + FACING_TOL, 1)
     return normals[np.unique(np.nonzero(facing)[0])]
 
@@ -277,7 +279,7 @@ def _null_space_of_unit_rows(F: np.ndarray) -> np.ndarray:
     return Q[:, rank:]
 
 
-def _level_qp(backend, lv: Level, CZ, r, Z, z, A, A_lo, A_hi, A_o):
+def _level_qp(backend, lv: Level, CZ, r, Z, z, kept):
     """Level ``k`` as a QP in ``x = (y, s)``: ``min ‖CZ y − r‖² + Σ (s_i/‖g_i‖)²`` under the kept
     inequalities and, for the level's own rows, ``lo − s ≤ G(z + Z y) ≤ hi + s``, ``s ≥ 0``.
 
@@ -292,9 +294,8 @@ def _level_qp(backend, lv: Level, CZ, r, Z, z, A, A_lo, A_hi, A_o):
     f = np.zeros(dim + m)
     f[:dim] = -2.0 * (CZ.T @ r)
     rows, low, up = [], [], []
-    AZ = np.zeros((0, dim))
-    if A.shape[0]:
-        AZ, A_low, A_up = _on_null_space(A, A_lo, A_hi, A_o, z, Z)
+    AZ, A_low, A_up = kept
+    if AZ.shape[0]:
         rows.append(np.hstack([AZ, np.zeros((AZ.shape[0], m))]))
         low.append(A_low)
         up.append(A_up)
