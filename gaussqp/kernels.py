@@ -382,6 +382,17 @@ def _reflector(x, j, v):  # pragma: no cover - compiled
     return s - x[j] * x[j] + v[j] * v[j]
 
 
+@nb.njit(**_fast)
+def _reflect(v, vv, j, x):  # pragma: no cover - compiled
+    """``x ← (I − 2 v vᵀ / vᵀv) x`` on entries ``j…`` (``v`` from :func:`_reflector`)."""
+    s = 0.0
+    for i in range(j, x.shape[0]):
+        s += v[i] * x[i]
+    f = 2.0 * s / vv
+    for i in range(j, x.shape[0]):
+        x[i] -= f * v[i]
+
+
 @nb.njit("Tuple((f8[:, ::1], f8[:, ::1], i8[::1]))(f8[:, ::1])", **_fast)
 def qr_pivoted(x):  # pragma: no cover - compiled
     """Householder QR with column pivoting, ``x Π = Q R`` (``x``: ``d × m``): returns ``Q``
@@ -417,12 +428,7 @@ def qr_pivoted(x):  # pragma: no cover - compiled
         if vv == 0.0:
             break
         for c in range(j, m):
-            s = 0.0
-            for i in range(j, d):
-                s += v[i] * rt[c, i]
-            f = 2.0 * s / vv
-            for i in range(j, d):
-                rt[c, i] -= f * v[i]
+            _reflect(v, vv, j, rt[c])
         for i in range(d):  # Q ← Q H_j (rows j.. of Qᵀ), along contiguous rows of Qᵀ
             w[i] = 0.0
         for k in range(j, d):
@@ -459,18 +465,8 @@ def _full_rank_lstsq(a, b):  # pragma: no cover - compiled
         if vv == 0.0:
             continue
         for col in range(j, k):
-            s = 0.0
-            for i in range(j, m):
-                s += v[i] * r[i, col]
-            f = 2.0 * s / vv
-            for i in range(j, m):
-                r[i, col] -= f * v[i]
-        s = 0.0
-        for i in range(j, m):
-            s += v[i] * c[i]
-        f = 2.0 * s / vv
-        for i in range(j, m):
-            c[i] -= f * v[i]
+            _reflect(v, vv, j, r[:, col])
+        _reflect(v, vv, j, c)
     w = np.zeros(k)
     for i in range(k - 1, -1, -1):
         s = c[i]
