@@ -274,7 +274,7 @@ def test_shift_and_step(tmp_path):
     assert foot.max() == pytest.approx(0.05, abs=2e-3)
     assert result.rms_errors["com"] < 1e-3
     # strict priorities without chatter: the largest one-tick torque change outside the contact
-    # events (each a 0.2 s ramp) — measured 0.40 N·m with the certified cascade; a non-lexicographic
+    # events (each a 0.2 s ramp) — measured 0.39 N·m with the certified cascade; a non-lexicographic
     # level (DAQP's hierarchy accepted on any positive exit flag) made 388 jumps above 2 N·m, up to 29
     jump = np.abs(np.diff(result.u, axis=0)).max(axis=1)
     t = result.t[1:]
