@@ -113,3 +113,11 @@ def test_a_non_editable_install_finds_its_robots_and_scenarios(tmp_path):
                          env=env)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.split() == ["figure_eight", "4"]
+
+
+def test_bench_whole_body_refuses_an_unknown_variant_before_running():
+    from gaussqp.apps import bench
+    from gaussqp.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match="reach-4-levels"):
+        bench.bench_whole_body(variants=("walk",))

@@ -162,3 +162,46 @@ def test_sizes_that_do_not_fit_are_errors_never_reads_past_an_array():
                              np.zeros(3)).size == 0
     with pytest.raises(ShapeError):
         SPDSolver(np.eye(3)).solve(np.ones(4))
+
+
+@settings(max_examples=60, deadline=None)
+@given(d=st.integers(1, 12), m=st.integers(1, 12), deficient=st.integers(0, 4), seed=st.integers(0, 2**31))
+def test_pivoted_qr_reveals_the_rank_lapack_finds(d, m, deficient, seed):
+    """The cascade's column-pivoted QR (kernels.qr_pivoted): x Π = Q R with Q orthogonal and R
+    upper triangular with non-increasing |R_ii|; the count of |R_ii| above a relative cut is the
+    rank LAPACK's SVD gives; its first columns span x's range (checked by projection)."""
+    rng = np.random.default_rng(seed)
+    r = max(1, min(d, m) - deficient)
+    x = rng.standard_normal((d, r)) @ rng.standard_normal((r, m)) * 10.0 ** rng.uniform(-3, 3)
+    q, R, perm = kernels.qr_pivoted(np.ascontiguousarray(x))
+    scale = np.abs(x).max()
+    np.testing.assert_allclose(q @ R, x[:, perm], atol=1e-12 * scale)
+    np.testing.assert_allclose(q.T @ q, np.eye(d), atol=1e-12)
+    assert np.all(np.abs(np.tril(R, -1)) == 0.0)
+    diag = np.abs(np.diag(R))
+    assert np.all(diag[1:] <= diag[:-1] * (1 + 1e-12) + 1e-14 * scale)
+    sv = np.linalg.svd(x, compute_uv=False)
+    rank = int(np.sum(diag > 1e-10 * sv[0]))
+    assert rank == int(np.sum(sv > 1e-10 * sv[0])) == r
+    basis = q[:, :rank]
+    np.testing.assert_allclose(basis @ (basis.T @ x), x, atol=1e-10 * scale)
+
+
+def test_the_least_squares_step_of_a_level_matches_lapack():
+    """kernels.lex_levels on one level and no bound: the least-norm least-squares step and the
+    null space left, against numpy's lstsq and SVD."""
+    rng = np.random.default_rng(5)
+    n = 8
+    C = rng.standard_normal((5, 3)) @ rng.standard_normal((3, n))  # rank 3
+    e = rng.standard_normal(5)
+    ranks, residuals = np.zeros(1, dtype=np.int64), np.zeros(1)
+    z, Z, _, level, status = kernels.lex_levels(C, e, np.array([0, 5]), np.array([np.linalg.norm(C)]),
+                                                np.zeros(1, dtype=np.int64), 2.0 * np.eye(n), np.zeros(n), np.eye(n),
+                                                np.zeros((0, n)), np.zeros(0), np.zeros(0), np.zeros(0), 0, 1e-10,
+                                                1e-7, ranks, residuals)
+    assert status == kernels.OK and level == -1 and ranks[0] == 3
+    # (then the effort ½‖z‖² over what is left moves nothing: z is already the least-norm answer)
+    np.testing.assert_allclose(z, np.linalg.lstsq(C, e, rcond=None)[0], atol=1e-10)
+    assert Z.shape == (n, 5)
+    np.testing.assert_allclose(C @ Z, 0.0, atol=1e-12)
+    assert residuals[0] == pytest.approx(np.linalg.norm(C @ z - e))
