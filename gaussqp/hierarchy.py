@@ -19,17 +19,24 @@ no level above constrains. Level ``k``:
    ``C_k`` would have without cancellation), not what is left of it.
 2. The least-squares, least-norm step ``y = Q₁ (R₁ᵀ)⁺ Πᵀ(e_k − C_k z_k)`` is taken when it keeps
    every inequality (then it is the level's optimum: the same minimum as without inequalities).
+   A step is blocked only by a bound it newly leaves; where it starts — the answer of the levels
+   above, accepted within :data:`ACTIVE_TOL` — counts as inside.
    Otherwise — or when the level has inequality rows of its own — the level is the convex QP
-   ``min_y ‖C_k Z_k y − r_k‖² (+ violation)`` under the inequalities, solved by the backend: DAQP
-   natively with its proximal-point outer loop (the Hessian ``2 (CZ)ᵀ CZ`` is only
-   semi-definite), any other backend by proximal-point passes ``‖·‖² + ε‖y − y_prev‖²``.
+   ``min_y ‖C_k Z_k y − r_k‖² (+ violation)`` under the inequalities. First, directions that two
+   active bounds facing each other hold fixed are taken out (:func:`_implicit_equalities`); a
+   level with nothing left to move then stays, and one already optimal where it stands is
+   taken as it is. Else the backend solves it: on DAQP, its proximal-point loop (the Hessian
+   ``2 (CZ)ᵀ CZ`` is only semi-definite), then proximal passes ``‖·‖² + ε‖y − y_prev‖²`` of
+   strictly convex solves, then Clarabel; any other backend by proximal passes.
    Every such answer must pass :func:`kkt_certificate` — its KKT conditions, with multipliers
    found by non-negative least squares on the rows active at the answer, independent of what the
-   backend claims — or the level fails (never returned as success).
+   backend claims — or the next attempt is made, and the level fails when none passes (never
+   returned as success).
 3. The optimal residual ``w_k* = C_k z − e_k`` (and violation) of a level is unique (its cost is
    strictly convex in them), so the optimal set of level ``k`` is exactly ``{C_k z = e_k + w_k*}``
-   within the feasible set: ``Z_{k+1} = Z_k Q₂`` (the null space of ``C_k Z_k``), and a level's own
-   inequality rows join the hard ones, widened by their optimal violation.
+   within the feasible set: ``Z_{k+1} = Z_k Q₂`` (the null space of ``C_k Z_k``); bounds with a
+   clearly positive multiplier are active on that whole set and leave ``Z_{k+1}`` too; and a
+   level's own inequality rows join the hard ones, widened by their optimal violation.
 
 Without inequalities this is the nested pseudo-inverse ``z_k = z_{k−1} + Z (C_k Z)⁺(e_k − C_k
 z_{k−1})`` (Siciliano & Slotine 1991) — :func:`closed_form` is this same function with no
@@ -57,8 +64,8 @@ from .solvers import backend as make_backend
 ACTIVE_TOL = 1e-7
 #: A level's QP answer is accepted when its KKT stationarity residual is at most this, relative
 #: to the size of the gradient's terms (:func:`kkt_certificate`); rows within
-#: ``CERTIFICATE_ACTIVE_TOL (1 + |value|)`` of a bound may carry a multiplier there (the
-#: controller's feasibility tolerance, :data:`gaussqp.qp.FEASIBILITY_TOL`). Measured on the
+#: ``CERTIFICATE_ACTIVE_TOL (1 + |a·x|)`` of a bound may carry a multiplier there (the size of
+#: the controller's feasibility tolerance, :data:`gaussqp.qp.FEASIBILITY_TOL`). Measured on the
 #: tests' Talos stacks: ≤ 1e-9, mostly ~1e-15; a level with inequality rows of its own on a
 #: hostile state (bounds at a level, 0.3 rad off the posture) needed 3e-7.
 KKT_TOL, CERTIFICATE_ACTIVE_TOL = 1e-6, 1e-7
