@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -58,7 +59,7 @@ def problems(draw, rank_deficient=False, actuated=False):
     return M, F, A, b, N, u1, D
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(problems())
 def test_full_rank_matches_kkt(p):
     M, F, A, b, N, u1, D = p
@@ -68,7 +69,7 @@ def test_full_rank_matches_kkt(p):
     np.testing.assert_allclose(A @ np.linalg.solve(M, u + F), b, rtol=1e-8, atol=1e-8)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(problems(actuated=True))
 def test_actuation_matrix_matches_kkt(p):
     M, F, A, b, N, u1, D = p
@@ -77,7 +78,7 @@ def test_actuation_matrix_matches_kkt(p):
     np.testing.assert_allclose(A @ np.linalg.solve(M, D @ u + F), b, rtol=1e-8, atol=1e-8)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(problems(rank_deficient=True))
 def test_rank_deficient_matches_kkt_least_squares(p):
     M, F, A, b, N, u1, D = p

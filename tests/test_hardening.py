@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -104,17 +105,30 @@ def test_when_every_backend_fails_a_feasible_problem_it_says_so(panda):
 
 
 @pytest.mark.parametrize("solver", ALL_SOLVERS)
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=examples(12), deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), log_speed=st.floats(-1.0, 9.0), relax=st.booleans())
 def test_every_returned_answer_is_finite_and_within_its_bounds(panda, solver, seed, log_speed, relax):
-    """Random states up to |q̇| ~ 1e9 rad/s: an answer within the bounds, or a GaussQPError."""
+    """Random states up to |q̇| ~ 1e9 rad/s: an answer within the bounds, or a GaussQPError — and
+    an answer wherever one exists. With ``relax`` every state up to |q̇| ~ 1e4 rad/s must be
+    answered (measured: 30 of 30 random states at 1e2, 1e3 and 1e4 on every backend; at 1e5 only
+    12 of 30 on Clarabel, OSQP, ProxQP and proxsuite — the numerical envelope, where the Coriolis
+    terms are 1e9 times the bounds). Without it, an error below 1e4 must be an
+    InfeasibleProblemError, and the problem really infeasible: the relaxed answer
+    leaves the hand a residual (measured ≥ 0.55 m/s² over 118 infeasible states below 1e7; a
+    spurious error would leave ~0, the relaxed tasks weighing RELAX_WEIGHT)."""
     rng = np.random.default_rng(seed)
     ctrl = binding_controller(panda, solver=solver, on_infeasible="relax" if relax else "raise")
     q = panda.q_rest + rng.uniform(-0.8, 0.8, 7)
     v = rng.normal(0.0, 1.0, 7) * 10.0**log_speed
     try:
         cmd = ctrl.compute(q, v, 0.0)
-    except gaussqp.GaussQPError:
+    except gaussqp.GaussQPError as exc:
+        if log_speed > 4.0:
+            return  # beyond the envelope: an error is all that is promised
+        assert not relax, f"relax gave no answer at |q̇| ~ 1e{log_speed:.2f} rad/s: {exc}"[:400]
+        assert isinstance(exc, gaussqp.InfeasibleProblemError), exc
+        relaxed = binding_controller(panda, solver=solver, on_infeasible="relax").compute(q, v, 0.0)
+        assert relaxed.relaxed and relaxed.residuals["panda_hand"] > 0.1, relaxed.residuals
         return
     assert finite_command(cmd)
     assert np.all(np.abs(cmd.u) <= panda.u_max * (1 + 1e-6) + 1e-9), (cmd.path, cmd.u)
@@ -208,7 +222,7 @@ def test_bad_input_is_a_gaussqp_error(panda, case):
         BAD_CALLS[case](panda, ctrl)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(value=st.one_of(st.none(), st.booleans(), st.text(max_size=5), st.complex_numbers(),
                        st.lists(st.floats(allow_nan=True), max_size=9), st.floats(allow_nan=True)))
 def test_any_state_is_an_answer_or_a_gaussqp_error(panda, value):
@@ -297,19 +311,51 @@ def talos_controllers():
     return talos, out
 
 
-@settings(max_examples=25, deadline=None)
+def hostile_talos_state(talos, seed, log_speed, spread=None):
+    """A random configuration (joints and base perturbed by ``spread`` rad, drawn in [0, 1] when
+    None) and velocity ``~ 10^log_speed``."""
+    import pinocchio as pin
+
+    rng = np.random.default_rng(seed)
+    spread = rng.uniform(0.0, 1.0) if spread is None else spread
+    q = pin.integrate(talos.model, talos.q_rest, rng.normal(0, spread, talos.nv))
+    return q, rng.normal(0, 1, talos.nv) * 10.0**log_speed
+
+
+@settings(max_examples=examples(25), deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), log_speed=st.floats(-2.0, 6.0), spread=st.floats(0.0, 1.0),
        which=st.integers(0, 1))
 def test_whole_body_answers_are_finite_and_bounded_or_errors(talos_controllers, seed, log_speed, spread, which):
-    import pinocchio as pin
-
+    """Hostile states: an answer within the bounds, or a GaussQPError — and, up to |q̇| ~ 0.3 rad/s,
+    an answer (relax: only the contacts and the bounds must hold; measured on the weighted stack:
+    100 of 100 random states at |q̇| ~ 0.01, 0.1 and 0.3 rad/s, 35 of 40 at 3 rad/s, 0 of 18 at
+    100 rad/s, where the contacts' drift needs more torque than the bounds allow)."""
     talos, controllers = talos_controllers
-    rng = np.random.default_rng(seed)
-    q = pin.integrate(talos.model, talos.q_rest, rng.normal(0, spread, talos.nv))
-    v = rng.normal(0, 1, talos.nv) * 10.0**log_speed
+    q, v = hostile_talos_state(talos, seed, log_speed, spread)
     try:
         cmd = controllers[which].compute(q, v, 0.0)
-    except gaussqp.GaussQPError:
+    except gaussqp.GaussQPError as exc:
+        assert log_speed > -0.5 or which == 1, f"no answer at |q̇| ~ 1e{log_speed:.2f} rad/s: {exc}"[:400]
         return
     assert finite_command(cmd)
     assert np.all(np.abs(cmd.u) <= talos.u_max * (1 + 1e-7))
+
+
+@pytest.mark.parametrize("seed,log_speed", [(153, -2.0), (186, -0.5)])
+def test_prioritised_relax_answers_wherever_the_weighted_relax_does(talos_controllers, seed, log_speed):
+    """The two controllers share their contacts (cones, f_min) and torque bounds; relaxed, only
+    those must hold. Where the weighted stack finds a point meeting them (checked here against the
+    bounds and, independently, against each sole's friction and centre-of-pressure faces), the
+    set is not empty, so the prioritised stack must answer too — not claim that "the inequalities
+    contradict each other". States found by a sweep of 100 random ones per speed (joints spread
+    up to 1 rad): seed 153 at |q̇| ~ 0.01 rad/s, 186 at 0.3 rad/s (2 of the 300)."""
+    talos, (weighted, prioritised) = talos_controllers
+    q, v = hostile_talos_state(talos, seed, log_speed)
+    w = weighted.compute(q, v, 0.0)
+    assert w.relaxed and np.all(np.abs(w.u) <= talos.u_max * (1 + 1e-7))
+    X, Y, mu = 0.10, 0.065, 0.3
+    for f in w.constraint_forces.reshape(2, 6):  # each sole: (f, τ) in its axes
+        assert f[2] >= 5.0 - 1e-6 and max(abs(f[0]), abs(f[1])) <= mu * f[2] + 1e-6
+        assert abs(f[3]) <= Y * f[2] + 1e-6 and abs(f[4]) <= X * f[2] + 1e-6
+    cmd = prioritised.compute(q, v, 0.0)
+    assert finite_command(cmd) and np.all(np.abs(cmd.u) <= talos.u_max * (1 + 1e-7))

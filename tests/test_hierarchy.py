@@ -6,6 +6,7 @@ worsens a higher one; with weights only, the weighted QP."""
 import lexref  # the independent reference (tests/lexref.py)
 import numpy as np
 import pytest
+from conftest import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -58,7 +59,7 @@ def random_hierarchy(draw):
     return n, levels
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(problem=random_hierarchy())
 def test_cascade_is_the_nested_pseudo_inverse_without_bounds(problem):
     """No inequality: the closed form is the nested pseudo-inverse (numpy lstsq in explicit null
@@ -99,7 +100,7 @@ def binding_box(n, levels):
     return 2.0 * np.eye(n), np.eye(n), np.full(n, -width), np.full(n, width)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples(40), deadline=None)
 @given(problem=random_hierarchy())
 def test_with_bounds_every_level_is_the_reference_optimum(problem):
     """Box bounds that bind: on DAQP and on quadprog the cascade stays in the box, every level's
@@ -232,7 +233,7 @@ def test_inequalities_can_sit_at_a_level(panda):
         np.maximum(bounds.G @ tighter.z - bounds.hi, bounds.lo - bounds.G @ tighter.z) > shrunk + 1e-6)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples(40), deadline=None)
 @given(problem=random_hierarchy())
 def test_lower_levels_never_worsen_higher_ones_with_bounds(problem):
     """Each level's residual is the same whether or not the levels below it are in the stack

@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import examples
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -20,7 +21,7 @@ def _lapack_pinv_solve(a, rhs, rcond):
     return (vt[keep].T / s[keep]) @ (u[:, keep].T @ rhs), int(keep.sum())
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(k=st.integers(1, 9), m=st.integers(1, 9), deficient=st.integers(0, 3), seed=st.integers(0, 2**31))
 def test_jacobi_pseudo_inverse_matches_lapack_on_wide_tall_and_rank_deficient_matrices(k, m, deficient, seed):
     rng = np.random.default_rng(seed)
@@ -164,7 +165,7 @@ def test_sizes_that_do_not_fit_are_errors_never_reads_past_an_array():
         SPDSolver(np.eye(3)).solve(np.ones(4))
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(60), deadline=None)
 @given(d=st.integers(1, 12), m=st.integers(1, 12), deficient=st.integers(0, 4), seed=st.integers(0, 2**31))
 def test_pivoted_qr_reveals_the_rank_lapack_finds(d, m, deficient, seed):
     """The cascade's column-pivoted QR (kernels.qr_pivoted): x Π = Q R with Q orthogonal and R

@@ -3,7 +3,7 @@ soft tasks, the muscle arm."""
 
 import numpy as np
 import pytest
-from conftest import random_state
+from conftest import examples, random_state
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -42,7 +42,7 @@ def random_problem(draw):
 
 
 @pytest.mark.parametrize("name", BACKENDS)
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(p=random_problem())
 def test_backends_equal_closed_form_when_bounds_inactive(name, p):
     M, F, A, b, N, u1, D = p

@@ -88,6 +88,7 @@ def test_cli_run(tmp_path, capsys):
 # -- malformed files (issue 7 §5): every one is a GaussQPError naming file, section and key --------
 import re  # noqa: E402
 
+from conftest import examples  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
@@ -96,7 +97,7 @@ VALUES = ['"high"', "true", "false", "[[[[1.0]]]]", "inf", "-inf", "nan", "1e15"
 ASSIGNMENT = re.compile(r"^(\s*)(\w+)(\s*=\s*)(.+?)(\s*#.*)?$", re.MULTILINE)
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=examples(60), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_malformed_scenarios_are_errors_not_tracebacks(tmp_path, data):
     source = data.draw(st.sampled_from(FILES), label="file").read_text()
