@@ -117,10 +117,11 @@ def closed_form(
     ``u`` (size ``m``). A task that cannot be met gives the least-squares answer and a
     :class:`TaskResidualWarning` stating the residual (or the error if ``exact``).
     """
-    M = symmetrize(as_matrix(M, (None, None), "M"))
+    M = as_matrix(M, (None, None), "M")
     n = M.shape[0]
     if M.shape != (n, n) or n == 0:
         raise ShapeError(f"M must be a non-empty square matrix, got {M.shape}")
+    M = symmetrize(M)
     F = as_vector(F, n, "F")
     A = as_matrix(A, (None, n), "A")
     b = as_vector(b, A.shape[0], "b")

@@ -65,6 +65,11 @@ class Command:
     #: one report per priority level (residual, rank, whether a bound made it a QP, its KKT
     #: certificate; :class:`gaussqp.hierarchy.LevelReport`) — empty without priorities
     levels: list[hierarchy.LevelReport] = field(default_factory=list)
+    #: ``‖J_c q̈ − γ‖`` per loop closure and contact (by name) at the answer: zero within rounding,
+    #: unless their rows are dependent and ask for what no acceleration gives (a singular
+    #: configuration: a stretched leg, a loop at a dead point) — then the least-squares answer is
+    #: returned with its residual here, or :class:`~gaussqp.InfeasibleTaskError` raised with ``exact=True``
+    closure_residuals: dict[str, float] = field(default_factory=dict)
 
 
 class Controller:
@@ -171,6 +176,10 @@ class Controller:
             if loose:
                 raise ScenarioError(f"tasks {loose} have a weight but no priority: in a prioritised stack every "
                                     "soft task needs a level (priority=k; its weight then counts within the level)")
+        if solver == "closed-form" and self.contacts.contacts:
+            raise DefinitionError(f"solver='closed-form' cannot honour the contacts' friction cones and normal-force "
+                                  f"bounds ({[c.name for c in self.contacts.contacts]}): its answer would be returned "
+                                  "with forces outside them; use solver='auto' or a QP backend")
         self._closed_form_first = solver in SOLVERS
         self._theorem3 = (self._closed_form_first and all(self._hard) and not self.contacts.closures
                           and not self.contacts.contacts and not any(t.priority is not None for t in self.tasks))
@@ -230,7 +239,7 @@ class Controller:
         q = self.robot.configuration(q)
         state = self.robot.update(q, as_vector(v, self.robot.nv, "v"))
         t = as_scalar(t, "t")
-        closures, force_rows, activities = self.contacts.equations(state, t)
+        closures, force_rows, activities = self.contacts.equations(state, t, commit=False)  # (the set unchanged)
         eqs = [task.evaluate(state, t) for task in self.tasks]
         u1 = None if self.joint_law is None else self._u1(state, closures, activities)
         rows = [con.rows(state) for con in self.constraints] + force_rows
@@ -242,7 +251,12 @@ class Controller:
 
     def add_contact(self, contact, t: float, duration: float = 0.1) -> None:
         """Make ``contact`` from time ``t`` [s], its force bounds ramped up over ``duration`` [s]."""
+        if self.solver == "closed-form":
+            name = getattr(contact, "name", contact)
+            raise DefinitionError(f"add_contact({name!r:.80}): solver='closed-form' cannot honour a contact's friction "
+                                  "cone and normal-force bounds; build the controller with solver='auto' or a QP backend")
         self.contacts.add(contact, t, duration)
+        self._theorem3 = False  # Theorem 3 alone no longer holds the contacts: the problem has forces now
 
     def _u1(self, state: RobotState, closures, activities) -> np.ndarray:
         """The joint law's ``τ1`` on the actuators (:func:`gaussqp.stack.to_actuators`)."""
@@ -301,7 +315,8 @@ class Controller:
             if self._backend is None or not rows or qpmod.meets_rows(problem, z):
                 residuals = self._residuals(eqs, qdd, f)
                 self._check_exact(eqs, residuals, rank, t)
-                return self._command(u, qdd, residuals, eqs, rank, start, "closed-form", forces=f)
+                return self._command(u, qdd, residuals, eqs, rank, start, "closed-form", forces=f, closures=closures,
+                                     t=t)
         res, path, notes = self._solve(problem)
         if res.found and res.z is not None:
             self._bound_active = qpmod.any_active(problem, res.z)
@@ -309,7 +324,7 @@ class Controller:
             u = qpmod.clip_boxes(rows, u)
             f = problem.forces(res.z)
             return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path, res.iterations, forces=f,
-                                 levels=getattr(res, "levels", None))
+                                 levels=getattr(res, "levels", None), closures=closures, t=t)
         return self._infeasible(state, eqs, L, u1, rows, closures, problem, notes, t, start)
 
     def _solve(self, problem: qpmod.CondensedQP) -> tuple[solvers.BackendResult, str, list[str]]:
@@ -364,7 +379,8 @@ class Controller:
                 u = qpmod.clip_boxes(rows, u)
                 f = relaxed.forces(again.z)
                 return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path,
-                                     again.iterations, relaxed=True, forces=f, levels=getattr(again, "levels", None))
+                                     again.iterations, relaxed=True, forces=f, levels=getattr(again, "levels", None),
+                                     closures=closures, t=t)
         elif self.on_infeasible == "relax":
             relaxed_notes = notes
         if not found and not relaxed_notes:
@@ -383,8 +399,10 @@ class Controller:
             raise NonFiniteError(f"joint law {self.joint_law!r} produced a non-finite u1 at t = {t:g}")
 
     def _command(self, u, qdd, residuals, eqs, rank, start, path, iterations=None, relaxed=False,
-                 forces=None, levels=None) -> Command:
-        """The tick's :class:`Command`, every field finite (else :class:`NonFiniteError` naming it)."""
+                 forces=None, levels=None, closures=None, t: float = 0.0) -> Command:
+        """The tick's :class:`Command`, every field finite (else :class:`NonFiniteError` naming it),
+        with each closure's and contact's residual ``‖J_c q̈ − γ‖`` (with ``exact=True``, an
+        :class:`InfeasibleTaskError` naming the one missed)."""
         forces = _NO_FORCES if forces is None else forces
         for name, x in (("torques u", u), ("accelerations qdd", qdd), ("constraint forces", forces)):
             if x.size and not all_finite(x):
@@ -393,8 +411,18 @@ class Controller:
         if not math.isfinite(sum(residuals.values())):
             bad = [k for k, r in residuals.items() if not math.isfinite(r)]
             raise NonFiniteError(f"controller produced non-finite residuals for task(s) {bad} (path {path!r})")
+        missed: dict[str, float] = {}
+        qdd_norm = math.sqrt(float(qdd @ qdd)) if closures and self.exact else 0.0
+        for c in closures or ():
+            gap = c.J @ qdd - c.gamma
+            missed[c.name] = math.sqrt(float(gap @ gap))
+            if self.exact and missed[c.name] > RESIDUAL_TOL * (1.0 + math.sqrt(float(c.gamma @ c.gamma)) + qdd_norm):
+                raise InfeasibleTaskError(
+                    f"at t = {t:g}: the equations of {c.name!r} (J_c q̈ = −J̇_c q̇, {c.gamma.size} rows) cannot be met "
+                    f"— its rows are dependent at this configuration (a singularity) and ask for an acceleration "
+                    f"none gives: residual {missed[c.name]:.3e}", missed[c.name])
         return Command(u, qdd, residuals, eqs, rank, time.perf_counter() - start, path, iterations, relaxed, forces,
-                       levels or [])
+                       levels or [], missed)
 
     def _check_exact(self, eqs: list[TaskEquation], residuals: dict[str, float], rank: int, t: float) -> None:
         """With ``exact=True``, raise unless every hard task is met (relative to ``1 + ‖b‖``)."""

@@ -20,12 +20,13 @@ and the carriage's 2 mg feel gravity (≈ 2e-5 N on the hand).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
-from .errors import ScenarioError
+from .errors import DefinitionError, ScenarioError
 from .linalg import as_scalar, as_vector
 from .robot import Robot
 
@@ -151,9 +152,26 @@ class Floor:
 
     def attach(self, robot: Robot, soles: dict[str, tuple[float, float]]) -> Plant:
         """A copy of ``robot`` (the plant) whose ``soles`` (frame → length × width [m]) rest on this floor."""
+        if not isinstance(robot, Robot):
+            raise DefinitionError(f"{self.name}: attach() needs a gaussqp.Robot, got {type(robot).__name__}")
+        if not isinstance(soles, Mapping) or not soles:
+            raise DefinitionError(f"{self.name}: soles must be a non-empty mapping sole frame → (length, width) [m], "
+                                  f"e.g. {{'left_sole_link': (0.20, 0.13)}}, got {soles!r:.80}")
+        if not robot.floating:
+            raise DefinitionError(f"{self.name}: robot {robot.name!r} has no free-flyer root, so it cannot stand on its "
+                                  f"soles {sorted(map(str, soles))}; a floor is for a floating base (an arm's hand "
+                                  "on a plane: environment.Table)")
         contacts = []
-        for frame, (length, width) in soles.items():
+        for frame, size in soles.items():
+            if not isinstance(frame, str):
+                raise DefinitionError(f"{self.name}: a sole is a frame name, got {frame!r:.80}")
             robot.frame_id(frame)
+            if robot.model.frames[robot.frame_id(frame)].parentJoint == 0:
+                raise DefinitionError(f"{self.name}: sole frame {frame!r} is fixed to the world, not a foot")
+            dims = as_vector(size, 2, f"{self.name}: sole {frame!r} size (length, width) [m]")
+            if np.any(dims <= 0):
+                raise DefinitionError(f"{self.name}: sole {frame!r}: length and width must be > 0 m, got {size!r}")
+            length, width = float(dims[0]), float(dims[1])
             for sx in (1, -1):
                 for sy in (1, -1):
                     contacts.append(FrictionalContact(frame, np.array([0.0, 0.0, self.height]), np.array([0.0, 0.0, 1.0]),
@@ -170,12 +188,17 @@ class Table:
     def __init__(self, point, normal=(0.0, 0.0, 1.0), mu: float = 0.5, name: str = "table") -> None:
         self.point = as_vector(point, 3, "table point")
         n = as_vector(normal, 3, "table normal")
-        if np.linalg.norm(n) < 1e-9 or not (np.isfinite(mu) and mu >= 0):
-            raise ScenarioError(f"table: need a non-zero normal and mu >= 0, got {normal} and {mu}")
-        self.normal, self.mu, self.name = n / np.linalg.norm(n), float(mu), name
+        mu = as_scalar(mu, f"{name}: friction mu", lo=0.0)
+        if np.linalg.norm(n) < 1e-9:
+            raise ScenarioError(f"{name}: need a non-zero normal, got {normal}")
+        self.normal, self.mu, self.name = n / np.linalg.norm(n), mu, name
 
     def attach(self, robot: Robot, frame: str) -> Plant:
         """A copy of ``robot`` (the plant) whose ``frame`` touches this table."""
+        if not isinstance(robot, Robot):
+            raise DefinitionError(f"{self.name}: attach() needs a gaussqp.Robot, got {type(robot).__name__}")
+        if not isinstance(frame, str):
+            raise DefinitionError(f"{self.name}: the frame touching it must be a frame name, got {frame!r:.80}")
         robot.frame_id(frame)
         plant = Plant.around(robot, [FrictionalContact(frame, self.point, self.normal, self.mu)])
         plant.name = f"{robot.name} on {self.name}"

@@ -19,10 +19,33 @@ from .errors import DefinitionError, GaussQPError, MetricError, ModelError, NonF
 RCOND = 1e-10
 
 
+def _not_a_number(x) -> object | None:
+    """The first entry of ``x`` (a scalar, array or nested sequence) that is text or a boolean,
+    which ``np.asarray(x, dtype=float)`` would silently turn into a number; else None."""
+    if isinstance(x, np.ndarray):
+        if x.dtype.kind in "biufc":
+            return x.flat[0] if x.dtype.kind == "b" and x.size else None
+        x = x.ravel().tolist()
+    if isinstance(x, (bool, np.bool_, str, bytes)):
+        return x
+    if isinstance(x, (list, tuple)):
+        stack = [x]
+        while stack:
+            for item in stack.pop():
+                if isinstance(item, (list, tuple, np.ndarray)):
+                    stack.append(item.ravel().tolist() if isinstance(item, np.ndarray) else item)
+                elif isinstance(item, (bool, np.bool_, str, bytes)):
+                    return item
+    return None
+
+
 def as_real(x, name: str) -> np.ndarray:
-    """``x`` as a float array; :class:`DefinitionError` for text, objects or complex numbers."""
+    """``x`` as a float array; :class:`DefinitionError` for text, booleans, objects or complex numbers."""
     if np.iscomplexobj(x):
         raise DefinitionError(f"{name} must be real, got a complex array")
+    bad = _not_a_number(x)
+    if bad is not None:
+        raise DefinitionError(f"{name} must be numbers, got {bad!r:.40} ({type(bad).__name__}) in {x!r:.80}")
     try:
         with np.errstate(all="ignore"):
             return np.asarray(x, dtype=float)

@@ -36,6 +36,12 @@ from .tasks import TaskEquation
 
 #: Slack (in the row's units, scaled by 1 + |value|) within which a row counts as satisfied.
 FEASIBILITY_TOL = 1e-7
+#: On top of it, the rounding of a row's value: ``ROUNDING_TOL`` times the size of its terms
+#: (``|G| |z| + |offset|``: a cone row sums forces of hundreds of newtons to a value near zero),
+#: but never more than ``ROUNDING_CAP`` in the row's own units — at extreme states the terms reach
+#: 1e10 and a slack relative to them would accept a normal force of −100 N; such an answer is
+#: refused instead (the fallback, then ``on_infeasible``).
+ROUNDING_TOL, ROUNDING_CAP = 1e-10, 1e-4
 #: Relative singular-value cut-off below which a closure row is dropped as redundant.
 CLOSURE_RCOND = 1e-9
 #: ``J_c M⁻¹ J_cᵀ`` counts as clearly definite (no reduction of the closure rows) when every
@@ -253,8 +259,7 @@ def rejection(qp: CondensedQP, z: np.ndarray | None) -> str | None:
 
     Checked on every answer before it is returned: finite ``z`` and finite ``(u, q̈, f)``, the
     hard rows met (``‖E z − e‖ ≤ FEASIBILITY_TOL · (1 + ‖e‖)``), every inequality row within
-    :data:`FEASIBILITY_TOL` of its bounds in the row's own units, relative to ``1 + |value| +
-    Σ|terms|`` (the row and the amount are named).
+    :func:`row_tolerance` of its bounds in the row's own units (the row and the amount are named).
     """
     if z is None or not all_finite(z):
         return "non-finite answer"
@@ -270,9 +275,8 @@ def rejection(qp: CondensedQP, z: np.ndarray | None) -> str | None:
         assert qp.G_offset is not None and qp.row_lo is not None and qp.row_hi is not None  # set with G
         gz = qp.G @ z
         val = gz + qp.G_offset
-        scale = 1.0 + np.abs(val) + np.abs(qp.G) @ np.abs(z) + np.abs(qp.G_offset)
         with np.errstate(invalid="ignore"):  # inf − inf on a free side is no violation
-            out = np.maximum(val - qp.row_hi, qp.row_lo - val) > FEASIBILITY_TOL * scale
+            out = np.maximum(val - qp.row_hi, qp.row_lo - val) > row_tolerance(qp, z, val)
         if not out.any():
             return None
         bad = np.flatnonzero(out)
@@ -326,7 +330,18 @@ def meets_rows(qp: CondensedQP, z: np.ndarray) -> bool:
     assert qp.G_offset is not None and qp.row_lo is not None and qp.row_hi is not None  # set with G
     val = qp.G @ z + qp.G_offset
     with np.errstate(invalid="ignore"):
-        return not bool(np.any(np.maximum(val - qp.row_hi, qp.row_lo - val) > FEASIBILITY_TOL * (1.0 + np.abs(val))))
+        return not bool(np.any(np.maximum(val - qp.row_hi, qp.row_lo - val) > row_tolerance(qp, z, val)))
+
+
+def row_tolerance(qp: CondensedQP, z: np.ndarray, val: np.ndarray) -> np.ndarray:
+    """How far each inequality row's value ``val = G z + offset`` may leave its bounds and still
+    count as met: :data:`FEASIBILITY_TOL` ``· (1 + |val|)`` plus its rounding,
+    ``min(ROUNDING_TOL · (|G| |z| + |offset|), ROUNDING_CAP)`` — relative to the row's value and,
+    up to a fixed amount in the row's units, to its terms (never so loose that, at an extreme
+    state, a negative normal force or a torque beyond its limit passes)."""
+    assert qp.G is not None and qp.G_offset is not None  # called only with rows
+    terms = np.abs(qp.G) @ np.abs(z) + np.abs(qp.G_offset)
+    return FEASIBILITY_TOL * (1.0 + np.abs(val)) + np.minimum(ROUNDING_TOL * terms, ROUNDING_CAP)
 
 
 def satisfies(rows: list[Rows], qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None = None) -> bool:

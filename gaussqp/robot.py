@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import DefinitionError, ScenarioError, ShapeError, UnknownFrameError, UnknownRobotError
-from .linalg import SPDSolver, as_matrix, as_vector
+from .linalg import SPDSolver, as_matrix, as_real, as_scalar, as_vector
 
 _HERE = Path(__file__).resolve().parent
 #: Largest ``|‖quaternion‖ − 1|`` (or of a (cos, sin) pair) that :meth:`Robot.configuration`
@@ -180,11 +180,17 @@ class Robot:
 
     def with_armature(self, armature: float | np.ndarray) -> Robot:
         """A copy whose model has rotor inertia ``armature`` (scalar or per joint) added to ``M``."""
+        given = as_real(armature, f"robot {self.name!r}: armature [kg·m²]").reshape(-1)
+        sizes = (1, self.nv) + ((self.nv - 6,) if self.floating else ())
+        if given.size not in sizes:
+            raise ShapeError(f"robot {self.name!r}: armature must be one number or one per joint "
+                             f"({' or '.join(map(str, sizes[1:]))} values), got {given.size}: {armature!r:.80}")
+        if np.any(given < 0) or not np.all(np.isfinite(given)):
+            raise ScenarioError(f"robot {self.name!r}: armature must be finite and >= 0, got {armature}")
         other = self.copy()
-        arm = np.broadcast_to(np.asarray(armature, dtype=float), (self.nv,)).copy()
-        if np.any(arm < 0) or not np.all(np.isfinite(arm)):
-            raise ScenarioError(f"armature must be finite and >= 0, got {armature}")
-        if self.model.njoints > 1 and self.model.joints[1].shortname() == "JointModelFreeFlyer":
+        arm = np.zeros(self.nv)
+        arm[self.nv - given.size if given.size > 1 else 0:] = given
+        if self.floating:
             arm[:6] = 0.0
         other.model.armature = arm
         other.data = other.model.createData()
@@ -192,8 +198,9 @@ class Robot:
 
     def with_payload(self, mass: float, frame: str | None = None) -> Robot:
         """A copy carrying a point mass ``mass`` (kg) at ``frame`` (default: the end effector)."""
-        if not (np.isfinite(mass) and mass >= 0):
-            raise ScenarioError(f"payload mass must be finite and >= 0 kg, got {mass}")
+        mass = as_scalar(mass, f"robot {self.name!r}: payload mass [kg]", lo=0.0)
+        if frame is not None and not isinstance(frame, str):
+            raise DefinitionError(f"robot {self.name!r}: payload frame must be a frame name, got {frame!r:.80}")
         other = self.copy()
         fr = other.model.frames[other.frame_id(frame or self.end_effector or "")]
         point = pin.Inertia(mass, fr.placement.translation, np.zeros((3, 3)))
@@ -341,11 +348,14 @@ class Robot:
         the inertia's own, so the radius of gyration changes only by the ``inertia`` fraction
         (fractions: ``mass=0.2`` means ±20 %).
         """
+        if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise DefinitionError(f"perturbed(): seed must be a whole number >= 0, got {seed!r:.80}")
+        mass = as_scalar(mass, "perturbed(): mass (a fraction)", lo=0.0)
+        inertia = as_scalar(inertia, "perturbed(): inertia (a fraction)", lo=0.0)
+        com = as_scalar(com, "perturbed(): com [m]", lo=0.0)
         for name, val in (("mass", mass), ("inertia", inertia)):
             if not 0.0 <= val < 1.0:
                 raise ScenarioError(f"perturbed(): {name} must be a fraction in [0, 1), got {val}")
-        if com < 0.0:
-            raise ScenarioError(f"perturbed(): com must be >= 0 metres, got {com}")
         rng = np.random.default_rng(seed)
         other = self.copy()
         for i in range(1, other.model.njoints):

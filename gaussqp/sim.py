@@ -350,7 +350,11 @@ def simulate(
         dynamics = _Plant(plant)
     q = plant.q_rest.copy() if q0 is None else plant.configuration(q0, "q0").copy()
     v = np.zeros(plant.nv) if v0 is None else as_vector(v0, plant.nv, "v0").copy()
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise DefinitionError(f"simulate: seed must be a whole number >= 0, got {seed!r:.80}")
     rng = np.random.default_rng(seed)
+    if pushes is not None and (isinstance(pushes, (str, bytes, Push)) or not hasattr(pushes, "__iter__")):
+        raise DefinitionError(f"simulate: pushes must be a list of gaussqp.sim.Push, got {pushes!r:.80}")
     pushes = list(pushes or [])
     for push in pushes:
         if not isinstance(push, Push):
@@ -373,7 +377,7 @@ def simulate(
     logged: list = []
     qp_ticks = 0  # ticks whose command came from a QP backend, not the closed form
     start = time.perf_counter()
-    pending = sorted(events or [], key=lambda ev: ev[0])
+    pending = sorted(_checked_events(events), key=lambda ev: ev[0])
     for k in ticks:
         t = k * control_dt
         while pending and pending[0][0] <= t + 1e-12:
@@ -428,6 +432,25 @@ def simulate(
             "task_units": {task.name: task.unit for task in controller.tasks}}
     return SimulationResult(log_t, log_q, log_v, log_u, pos, tgt, wall, meta, log_f if closed else None,
                             log_gap if closed else None)
+
+
+def _checked_events(events) -> list[tuple[float, Callable]]:
+    """``events`` as ``(t, action)`` pairs with ``t`` a finite time >= 0 [s] and ``action`` callable as
+    ``action(controller, t)``; a :class:`DefinitionError` naming the misfit event otherwise."""
+    if events is None:
+        return []
+    if isinstance(events, (str, bytes, dict)) or not hasattr(events, "__iter__"):
+        raise DefinitionError(f"simulate: events must be a list of (t, action) pairs, got {events!r:.80}")
+    out = []
+    for i, event in enumerate(events):
+        if not isinstance(event, (tuple, list)) or len(event) != 2:
+            raise DefinitionError(f"simulate: events[{i}] must be a (t, action) pair, got {event!r:.80}")
+        t = as_scalar(event[0], f"simulate: events[{i}] time t [s]", lo=0.0)
+        if not callable(event[1]):
+            raise DefinitionError(f"simulate: events[{i}] action must be callable as action(controller, t), "
+                                  f"got {event[1]!r:.80} ({type(event[1]).__name__})")
+        out.append((t, event[1]))
+    return out
 
 
 def tick_count(duration: float, control_dt: float, plant: Robot) -> int:

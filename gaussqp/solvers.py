@@ -25,13 +25,24 @@ from .errors import ScenarioError
 #: Per-solve limits: no control tick hangs. Iteration caps on every backend (and wall-clock
 #: limits where the backend has one); a backend that hits one reports a failure.
 MAX_ITER, MAX_ITER_INNER, TIME_LIMIT_S = 1000, 200, 0.5
+#: proxsuite (native, and ``"proxqp"``) has no wall-clock limit: its time is bounded by its outer
+#: (proximal) iterations times its inner (semi-smooth Newton) ones. The answers it finds take at
+#: most ~15 outer and ~30 inner iterations on the shipped problems, but a problem it cannot solve
+#: ran to 1000 × 200 (3–18 s of CPU on Talos, more than a minute on some states): capped at
+#: 100 × 50, at most 5000 Newton steps (~0.1–0.2 s on Talos's 29-variable, 98-row QPs) before it
+#: reports a failure and the fallback answers.
+PROXSUITE_MAX_ITER, PROXSUITE_MAX_ITER_INNER = 100, 50
 #: Keyword settings passed to each qpsolvers backend (tight tolerances, iteration and time caps).
 SETTINGS: dict[str, dict] = {
     # DAQP's default primal_tol (1e-6) accepts answers that leave a bound by 1e-6: tightened
     "daqp": {"iter_limit": MAX_ITER, "primal_tol": 1e-10, "time_limit": TIME_LIMIT_S},
-    "quadprog": {},  # a finite active-set method (Goldfarb–Idnani): at most 2^rows steps, in practice a few
-    # through qpsolvers proxqp takes no inner-iteration cap: fewer outer ones bound its time instead
-    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": MAX_ITER // 5},
+    # a finite dual active-set method (Goldfarb–Idnani) with neither an iteration nor a time limit:
+    # each step adds or drops one row, so it ends after finitely many (in practice a few, ≤ 2 × rows
+    # on the shipped problems); it has no cap to set — it is the fallback, never the tick's only try
+    "quadprog": {},
+    # proxqp is called on its own dense API (qpsolvers' route takes no inner-iteration cap)
+    "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": PROXSUITE_MAX_ITER,
+               "max_iter_in": PROXSUITE_MAX_ITER_INNER},
     "osqp": {"eps_abs": 1e-10, "eps_rel": 1e-10, "polishing": True, "polish_refine_iter": 10,
              "max_iter": 40 * MAX_ITER, "time_limit": TIME_LIMIT_S},
     "clarabel": {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10, "max_iter": 200,
@@ -103,7 +114,10 @@ class QpsolversBackend(Backend):
         self._last: np.ndarray | None = None
 
     def solve(self, P, c, E, e, G, lo, hi) -> BackendResult:
-        """Through ``qpsolvers.solve_problem`` (two-sided rows split, warm start from the last answer)."""
+        """Through ``qpsolvers.solve_problem`` (two-sided rows split, warm start from the last answer);
+        ``"proxqp"`` on proxsuite's dense API with both its iteration caps (:meth:`_proxqp`)."""
+        if self.name == "proxqp":
+            return self._proxqp(P, c, E, e, G, lo, hi)
         from qpsolvers import Problem, solve_problem
 
         Gs, hs = _one_sided(G, lo, hi)
@@ -119,6 +133,30 @@ class QpsolversBackend(Backend):
         found = bool(sol.found) and sol.x is not None and bool(np.all(np.isfinite(sol.x)))
         self._last = sol.x if found else None
         return BackendResult(sol.x if found else None, found, _status(sol), _iterations(sol))
+
+
+    def _proxqp(self, P, c, E, e, G, lo, hi) -> BackendResult:
+        """A fresh proxsuite dense QP per call (as qpsolvers makes one), two-sided rows as they are,
+        warm-started from the last answer — with its outer and inner iteration caps, which
+        qpsolvers' ``proxqp`` route cannot set (the inner one bounds its time)."""
+        from proxsuite import proxqp
+
+        qp = proxqp.dense.QP(P.shape[0], 0 if E is None else E.shape[0], 0 if G is None else G.shape[0])
+        qp.settings.max_iter, qp.settings.max_iter_in = PROXSUITE_MAX_ITER, PROXSUITE_MAX_ITER_INNER
+        for key, value in SETTINGS["proxqp"].items():  # (its tolerances, and caps at most these)
+            setattr(qp.settings, key, value)
+        qp.settings.verbose = False
+        qp.init(P, c, E, e, G, None if G is None else np.maximum(lo, -1e20), None if G is None else np.minimum(hi, 1e20))
+        if self._last is not None and self._last.shape == (P.shape[0],):
+            qp.settings.initial_guess = proxqp.InitialGuess.WARM_START
+            qp.solve(self._last, None, None)
+        else:
+            qp.solve()
+        res = qp.results
+        found = res.info.status == proxqp.QPSolverOutput.PROXQP_SOLVED and bool(np.all(np.isfinite(res.x)))
+        self._last = res.x.copy() if found else None
+        return BackendResult(res.x.copy() if found else None, found, str(res.info.status).split(".")[-1],
+                             int(res.info.iter))
 
 
 class ProxsuiteBackend(Backend):
@@ -148,8 +186,8 @@ class ProxsuiteBackend(Backend):
             self._qp = proxqp.dense.QP(*shape)
             self._qp.settings.eps_abs = 1e-10
             self._qp.settings.eps_rel = 0.0
-            self._qp.settings.max_iter = MAX_ITER
-            self._qp.settings.max_iter_in = MAX_ITER_INNER
+            self._qp.settings.max_iter = PROXSUITE_MAX_ITER
+            self._qp.settings.max_iter_in = PROXSUITE_MAX_ITER_INNER
             self._qp.settings.verbose = False
             self._qp.init(P, c, E, e, G, lo_f, hi_f)
             self._shape, self._warm = shape, None

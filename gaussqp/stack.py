@@ -72,40 +72,47 @@ class ContactSet:
         duration = as_scalar(duration, "contact removal duration [s]", lo=0.0)
         if not isinstance(contact, Contact):
             raise DefinitionError(f"contact {name!r} ({type(contact).__name__}) has no force bounds to ramp")
-        self._ramps[id(contact)] = _Ramp(as_scalar(t, "t"), duration, rising=False)
+        self._ramps[id(contact)] = _Ramp(as_scalar(t, f"contact {name!r}: removal time t [s]", lo=0.0), duration,
+                                         rising=False)
 
     def add(self, contact, t: float, duration: float = 0.1) -> None:
         """Make ``contact`` (its frame should be on the surface, at rest): its force bounds ramp up
         from zero at ``t`` over ``duration`` [s]."""
         self._check(contact)
+        ramp = _Ramp(as_scalar(t, f"contact {contact.name!r}: time t [s] it is made", lo=0.0),
+                     as_scalar(duration, f"contact {contact.name!r}: ramp duration [s]", lo=0.0), rising=True)
         contact.bind(self.robot)
         self.contacts.append(contact)
-        self._ramps[id(contact)] = _Ramp(as_scalar(t, "t"), as_scalar(duration, "contact ramp [s]", lo=0.0),
-                                         rising=True)
+        self._ramps[id(contact)] = ramp
         self._version += 1
 
-    def update(self, t: float) -> list[tuple[Any, float]]:
+    def update(self, t: float, commit: bool = True) -> list[tuple[Any, float]]:
         """The equalities active at ``t`` with their activity: closures first (activity 1), then
-        contacts; a contact whose removal ramp has ended is dropped here (between ticks)."""
+        contacts; a contact whose removal ramp has ended is dropped here (between ticks) —
+        only left out of the answer, the set unchanged, with ``commit=False``."""
         done = [c for c in self.contacts if id(c) in self._ramps and not self._ramps[id(c)].rising
                 and self._ramps[id(c)].activity(t) <= 0.0]
-        for contact in done:
-            self.contacts.remove(contact)
-            del self._ramps[id(contact)]
-            self._version += 1
+        if commit:
+            for contact in done:
+                self.contacts.remove(contact)
+                del self._ramps[id(contact)]
+                self._version += 1
         out: list[tuple[object, float]] = [(c, 1.0) for c in self.closures]
         for contact in self.contacts:
+            if not commit and any(contact is c for c in done):
+                continue
             ramp = self._ramps.get(id(contact))
             out.append((contact, 1.0 if ramp is None else ramp.activity(t)))
         return out
 
-    def equations(self, state, t: float):
+    def equations(self, state, t: float, commit: bool = True):
         """The equalities active at ``t``: their closure equations (``J_c q̈ = γ``), their force rows
         (cones and bounds scaled by each contact's activity) and the activities; records in
-        ``state`` where each one's force sits in the stacked ``f`` (``state.contact_slices``)."""
+        ``state`` where each one's force sits in the stacked ``f`` (``state.contact_slices``).
+        ``commit=False`` leaves the set as it is (a look at ``t``, :meth:`Controller.problem`)."""
         if not self.closures and not self.contacts:  # an arm in free space: nothing to do per tick
             return _NONE
-        active = self.update(t)
+        active = self.update(t, commit)
         n_forces = sum(item.size for item, _ in active)
         offset = 0
         for item, _ in active:

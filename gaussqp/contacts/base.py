@@ -61,7 +61,12 @@ class Contact(ABC):
 
     def bind(self, robot: Robot) -> None:
         """Resolve the frame (an :class:`~gaussqp.UnknownFrameError` with close names if absent)."""
+        if not isinstance(robot, Robot):
+            raise DefinitionError(f"contact {self.name!r}: bind() needs a gaussqp.Robot, got {type(robot).__name__}")
         self._fid = robot.frame_id(self.frame)
+        if robot.model.frames[self._fid].parentJoint == 0:
+            raise DefinitionError(f"contact {self.name!r}: frame {self.frame!r} of robot {robot.name!r} is fixed to "
+                                  "the world (no joint moves it): it cannot make or break a contact")
 
     @abstractmethod
     def equation(self, state: RobotState) -> ClosureEquation:

@@ -57,8 +57,14 @@ class SoleContact(Contact):
         self.length, self.width = float(dims[0]), float(dims[1])
 
     def bind(self, robot) -> None:
-        """Resolve the sole frame and check its size against the robot."""
+        """Resolve the sole frame; the robot must have a floating base (a free-flyer root) for a foot
+        flat on the ground to carry its weight — else a :class:`~gaussqp.DefinitionError` naming both."""
         super().bind(robot)
+        if not robot.floating:
+            raise DefinitionError(f"sole contact {self.name!r}: robot {robot.name!r} has no free-flyer root, so "
+                                  f"{self.frame!r} is not a foot of a floating base; a sole contact holds a legged "
+                                  "robot's foot flat on the ground (an arm's hand on a surface: PointContact or "
+                                  "SurfaceContact)")
         robot.update(robot.q_rest, np.zeros(robot.nv))
         forward = robot.frame_placement(self._fid).rotation[:, 0]
         self.axes = contact_axes(self.normal, forward)

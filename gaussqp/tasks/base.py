@@ -77,7 +77,7 @@ class Task(ABC):
     unit = "task units"  #: of the logged position and error (for printed numbers)
 
     def __init__(self, name: str, dim: int, kp, kd=None, weight: float | None = None,
-                 priority: int | None = None) -> None:
+                 priority: int | None = None, *, gain_names: tuple[str, str] = ("kp", "kd")) -> None:
         if not isinstance(name, str) or not name:
             raise DefinitionError(f"a task name must be a non-empty string, got {name!r}")
         self.name = name
@@ -88,8 +88,9 @@ class Task(ABC):
                                      or priority < 0):
             raise DefinitionError(f"task {name!r}: priority must be None or an integer level >= 0, got {priority!r}")
         self.priority = None if priority is None else int(priority)
-        self.Kp = gain_matrix(kp, dim, f"task {name!r} kp")
-        self.Kd = gain_matrix(2.0 * np.sqrt(np.diag(self.Kp)) if kd is None else kd, dim, f"task {name!r} kd")
+        self.Kp = gain_matrix(kp, dim, f"task {name!r} {gain_names[0]}")
+        self.Kd = gain_matrix(2.0 * np.sqrt(np.diag(self.Kp)) if kd is None else kd, dim,
+                              f"task {name!r} {gain_names[1]}")
         self._no_drift = np.zeros(dim)
 
     def attractor(self, sample: Sample, error: np.ndarray, velocity: np.ndarray,

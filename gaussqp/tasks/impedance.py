@@ -24,7 +24,8 @@ class ImpedanceTask(Task):
 
     def __init__(self, frame: str, target, mass=1.0, damping=40.0, stiffness=400.0,
                  name: str | None = None) -> None:
-        super().__init__(name or f"{frame} impedance", 3, stiffness, damping)
+        super().__init__(name or f"{frame} impedance", 3, stiffness, damping,
+                         gain_names=("stiffness (P_d)", "damping (D_d)"))
         self.frame = frame
         self.trajectory = as_trajectory(target, 3, self.name)
         self.Md = gain_matrix(mass, 3, f"task {self.name!r} mass")
