@@ -211,6 +211,14 @@ def _gain(s: _Section, key: str, default):
 TASK_TYPES = ("joint_trajectory", "frame_position", "frame_pose", "com", "posture", "orientation", "contact_wrench")
 
 
+def _axes(s: _Section, where: str) -> str:
+    """``axes``: distinct letters of ``"xyz"`` (default all three)."""
+    axes = s.string("axes", "xyz")
+    if not axes or any(a not in "xyz" for a in axes) or len(set(axes)) != len(axes):
+        raise ScenarioError(f"{where}: axes must be distinct letters of \"xyz\" (e.g. \"xy\"), got {axes!r}")
+    return axes
+
+
 def _rotation(rotation, where: str) -> np.ndarray:
     if not (isinstance(rotation, list) and len(rotation) == 3):
         raise ScenarioError(f"{where}: rotation must be a 3×3 array (three rows of three numbers)")
@@ -241,7 +249,7 @@ def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict |
     contacts = contacts or {}
     task: Task
     if kind == "com":
-        axes = s.string("axes", "xyz")
+        axes = _axes(s, where)
         target = _trajectory(s.get("target", required=True), robot, None, q0, axes, f"{where}.target", com=True)
         task = CoMTask(target, name=s.string("name", "com"), axes=axes, **common)
     elif kind == "posture":
@@ -268,7 +276,7 @@ def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict |
         task = JointTrajectoryTask(target, name=s.string("name", "joints"), **common)
     else:
         frame = s.string("frame", required=True)
-        axes = s.string("axes", "xyz") if kind == "frame_position" else "xyz"
+        axes = _axes(s, where) if kind == "frame_position" else "xyz"
         target = _trajectory(s.get("target", required=True), robot, frame, q0, axes, f"{where}.target")
         if kind == "frame_position":
             task = FramePositionTask(frame, target, name=s.string("name"), axes=axes, **common)
@@ -365,7 +373,12 @@ def scenario_from_data(path: Path, data: dict) -> Scenario:
     except GaussQPError as exc:
         if str(path) in str(exc):
             raise
-        raise type(exc)(f"{path}: {exc}") from exc
+        try:
+            named = type(exc)(f"{path}: {exc}")
+        except TypeError:  # an error class with more arguments (InfeasibleTaskError …): its kind kept
+            exc.args = (f"{path}: {exc}",) + exc.args[1:]
+            raise
+        raise named from exc
     except RecursionError:
         raise ScenarioError(f"{path}: nested too deeply to be a scenario") from None
 
@@ -442,6 +455,8 @@ def _environment(spec, plant: Robot, contacts: list) -> Robot:
     floor = Floor(s.number("height", 0.0), s.number("mu", 0.3, lo=0.0))
     size = s.vector("sole_size", 2)
     s.done()
+    if size is not None and np.any(size <= 0):
+        raise ScenarioError(f"[environment]: sole_size (length, width) must be > 0 m, got {list(size)}")
     soles = {c.frame: (c.length, c.width) if size is None else (float(size[0]), float(size[1]))
              for c in contacts if isinstance(c, SoleContact)}
     if not soles:
