@@ -115,6 +115,31 @@ def test_with_bounds_every_level_is_the_reference_optimum(problem):
         assert all(r.stationarity <= hierarchy.KKT_TOL for r in res.levels)
 
 
+def seeded_hierarchy(seed, n, rows):
+    """The problem ``random_hierarchy`` draws for rng seed ``seed``, size ``n``, the given rows per
+    level and no rank-deficient level (to replay a failure outside hypothesis)."""
+    rng = np.random.default_rng(seed)
+    levels = []
+    for k, r in enumerate(rows):
+        C = rng.normal(size=(r, n))
+        levels.append(Level(k, C, rng.normal(size=r), [f"task{k}"]))
+    return n, levels
+
+
+@pytest.mark.parametrize("name", ["daqp-native", "quadprog"])
+def test_with_bounds_the_case_the_wide_search_found(name):
+    """Found by the wide search (HYPOTHESIS_PROFILE=wide, ~1 run in 85 of the default size hits
+    such a case; shrunk to rng seed 2, n = 4, levels of 1, 2 and 4 rows): the cascade's level 2
+    cost 7.7520807387 against 7.75207973145 for the best feasible point that keeps levels 0 and 1
+    at the answer's values — 1.3e-7 relative, above LEVEL_TOL (3e-8)."""
+    n, levels = seeded_hierarchy(2, 4, (1, 2, 4))
+    P, G, lo, hi = binding_box(n, levels)
+    res = hierarchy.solve(solvers.backend(name), P, None, None, G, lo, hi, levels)
+    assert res.found, res.status
+    assert np.all(res.z <= hi + 1e-9) and np.all(res.z >= lo - 1e-9)
+    assert_lexicographic(res.z, n, None, None, G, lo, hi, levels)
+
+
 def test_the_published_toy():
     """toolchain.md (DAQP's example): x0 + x1 = 1; then x0 = 2; then x1 = 2 (conflicting) gives (2, −1)."""
     levels = [Level(0, np.array([[1.0, 1.0]]), np.array([1.0]), ["a"]),
