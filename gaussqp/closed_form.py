@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernels
-from .errors import InfeasibleTaskError, NonFiniteError, ShapeError, SolverError
+from .errors import DefinitionError, InfeasibleTaskError, NonFiniteError, ShapeError, SolverError
 from .linalg import RCOND, SPDSolver, as_matrix, as_rcond, as_vector, symmetrize
 from .metrics import factor_of
 
@@ -117,6 +117,8 @@ def closed_form(
     ``u`` (size ``m``). A task that cannot be met gives the least-squares answer and a
     :class:`TaskResidualWarning` stating the residual (or the error if ``exact``).
     """
+    if not isinstance(exact, (bool, np.bool_)):
+        raise DefinitionError(f"closed_form: exact must be True or False, got {exact!r:.80}")
     M = as_matrix(M, (None, None), "M")
     n = M.shape[0]
     if M.shape != (n, n) or n == 0:

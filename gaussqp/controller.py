@@ -141,11 +141,19 @@ class Controller:
         self.joint_law = joint_law
         if joint_law is not None:
             joint_law.bind(robot)
-        self.constraints = _instances(constraints or [], Constraint, "constraints", "a list of Constraint")
-        contacts = _instances(contacts or [], (Contact, SurfaceContact), "contacts",
+        self.constraints = _instances([] if constraints is None else constraints, Constraint, "constraints",
+                                      "a list of Constraint")
+        contacts = _instances([] if contacts is None else contacts, (Contact, SurfaceContact), "contacts",
                               "a list of contacts (SoleContact, PointContact, SurfaceContact)")
         for con in self.constraints:
             con.bind(robot)
+        for what, value in (("solver", solver), ("qp_backend", qp_backend), ("on_infeasible", on_infeasible)):
+            if not isinstance(value, str):
+                raise DefinitionError(f"{what} must be a name (a string), got {value!r:.80} ({type(value).__name__})")
+        if not isinstance(exact, (bool, np.bool_)):
+            raise DefinitionError(f"exact must be True or False, got {exact!r:.80}")
+        if force_frame is not None and not isinstance(force_frame, str):
+            raise DefinitionError(f"force_frame must be a frame name or None, got {force_frame!r:.80}")
         if solver == "closed-form" and self.constraints:
             raise ScenarioError("solver='closed-form' cannot honour inequalities "
                                 f"({[c.name for c in self.constraints]}); use solver='auto' or a QP backend")
@@ -270,8 +278,9 @@ class Controller:
         """The least-squares joint velocity that moves every hard task with its target and keeps
         the loop closures closed — a start "on the path" for a simulation."""
         q = self.robot.configuration(q)
+        t = as_scalar(t, "t")
         state = self.robot.update(q, np.zeros(self.robot.nv))
-        closures, _, _ = self.contacts.equations(state, t)
+        closures, _, _ = self.contacts.equations(state, t, commit=False)
         eqs = [e for e, h in zip((task.evaluate(state, t) for task in self.tasks), self._hard) if h and not e.on_forces]
         A = np.vstack([e.A for e in eqs] + [c.J for c in closures])
         rhs = np.concatenate([e.velocity_target for e in eqs] + [np.zeros(c.J.shape[0]) for c in closures])

@@ -31,6 +31,12 @@ from .linalg import as_scalar, as_vector
 from .robot import Robot
 
 
+def _named(name, kind: str) -> str:
+    if not isinstance(name, str) or not name:
+        raise DefinitionError(f"a {kind}'s name must be a non-empty string, got {name!r:.80}")
+    return name
+
+
 class Plant(Robot):
     """The robot as the simulator sees it: its model plus what it touches — frictional point
     contacts (:class:`Table`, :class:`Floor`) and, with a :class:`Surface`, the carriage's extra
@@ -79,6 +85,7 @@ class Surface:
     """The plane through ``point`` with unit ``normal`` pointing towards the robot's side."""
 
     def __init__(self, point, normal, name: str = "surface") -> None:
+        name = _named(name, "surface")
         self.point = as_vector(point, 3, "surface point")
         n = as_vector(normal, 3, "surface normal")
         if np.linalg.norm(n) < 1e-9:
@@ -146,6 +153,7 @@ class Floor:
     ``mu`` (as :class:`Table`) — so a foot can lift, tilt and slip."""
 
     def __init__(self, height: float = 0.0, mu: float = 0.3, name: str = "floor") -> None:
+        name = _named(name, "floor")
         self.height = as_scalar(height, "floor height [m]")
         self.mu = as_scalar(mu, "floor friction mu", lo=0.0)
         self.name = name
@@ -186,6 +194,7 @@ class Table:
     """A plane the robot's frame presses on, lifts off and slides over with friction ``mu``."""
 
     def __init__(self, point, normal=(0.0, 0.0, 1.0), mu: float = 0.5, name: str = "table") -> None:
+        name = _named(name, "table")
         self.point = as_vector(point, 3, "table point")
         n = as_vector(normal, 3, "table normal")
         mu = as_scalar(mu, f"{name}: friction mu", lo=0.0)

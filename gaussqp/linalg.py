@@ -41,7 +41,11 @@ def _not_a_number(x) -> object | None:
 
 def as_real(x, name: str) -> np.ndarray:
     """``x`` as a float array; :class:`DefinitionError` for text, booleans, objects or complex numbers."""
-    if np.iscomplexobj(x):
+    try:
+        complex_ = np.iscomplexobj(x)
+    except (TypeError, ValueError) as exc:  # a ragged nested list
+        raise DefinitionError(f"{name} must be numbers (a flat list or an array), got {x!r:.80} ({exc})") from None
+    if complex_:
         raise DefinitionError(f"{name} must be real, got a complex array")
     bad = _not_a_number(x)
     if bad is not None:

@@ -510,6 +510,10 @@ def load_robot(name: str | Path, armature: float | np.ndarray | None = None, *,
     ``"talos"`` is ``talos_reduced.urdf`` on a free-flyer (nq 39, nv 38, 32 actuators), standing
     in its SRDF ``half_sitting`` posture lowered so that its soles' lowest corner is at z = 0.
     """
+    if not isinstance(name, (str, Path)):
+        raise UnknownRobotError(f"a robot is a name or a path to a .urdf file, got {name!r:.80} ({type(name).__name__})")
+    if not isinstance(floating_base, (bool, np.bool_)):
+        raise DefinitionError(f"load_robot({name!r}): floating_base must be True or False, got {floating_base!r:.80}")
     text = str(name)
     shipped = shipped_robot_path(text)
     if shipped is not None:
@@ -529,4 +533,7 @@ def load_robot(name: str | Path, armature: float | np.ndarray | None = None, *,
                 f"(e.g. {sorted(_ERD_ROBOTS)}), and not a path to a .urdf file"
             )
         robot = _load_erd(text)
+        if floating_base and not robot.floating:
+            raise DefinitionError(f"load_robot({text!r}, floating_base=True): floating_base applies to URDF files; "
+                                  f"example-robot-data's {text!r} comes with its own (fixed) base")
     return robot if armature is None else robot.with_armature(armature)

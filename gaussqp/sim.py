@@ -250,6 +250,8 @@ class Push:
     duration: float
 
     def __post_init__(self) -> None:
+        if not isinstance(self.frame, str) or not self.frame:
+            raise DefinitionError(f"a push needs the name of the frame it acts on, got {self.frame!r:.80}")
         self.force = as_vector(self.force, 3, f"push on {self.frame!r}: force [N]")
         self.start = as_scalar(self.start, f"push on {self.frame!r}: start [s]", lo=0.0)
         self.duration = as_scalar(self.duration, f"push on {self.frame!r}: duration [s]", lo=0.0, lo_open=True)
@@ -330,12 +332,14 @@ def simulate(
     nq_c, nv_c = controller.robot.nq, controller.robot.nv
     if body.nv != nv_c or body.nq != nq_c or plant.nu != controller.robot.nu:
         raise ScenarioError(f"plant {plant.name!r} and controller model {controller.robot.name!r} differ in size")
-    if integrator not in INTEGRATORS:
+    if not isinstance(integrator, str) or integrator not in INTEGRATORS:
         raise ScenarioError(f"unknown integrator {integrator!r}; choose one of {INTEGRATORS}")
     ratio = int(round(control_dt / dt))
     if ratio < 1 or abs(ratio * dt - control_dt) > 1e-9 * control_dt:
         raise ScenarioError(f"control_dt must be a multiple of dt (got dt = {dt:g} s, control_dt = {control_dt:g} s)")
     n_ticks = tick_count(duration, control_dt, plant)
+    if not isinstance(progress, (bool, np.bool_)):
+        raise DefinitionError(f"simulate: progress must be True or False, got {progress!r:.80}")
     if not isinstance(sensor_noise, (tuple, list)) or len(sensor_noise) != 2:
         raise ShapeError(f"simulate: sensor_noise is (sigma_q [rad], sigma_v [rad/s]), got {sensor_noise!r}")
     sq, sv = (as_scalar(x, "simulate: sensor_noise", lo=0.0) for x in sensor_noise)
@@ -381,7 +385,11 @@ def simulate(
     for k in ticks:
         t = k * control_dt
         while pending and pending[0][0] <= t + 1e-12:
-            pending.pop(0)[1](controller, t)
+            try:
+                pending.pop(0)[1](controller, t)
+            except GaussQPError as exc:  # an event the controller refuses (a contact it does not have …)
+                exc.t = t
+                raise
         q_body, v_body = (q, v) if body is plant else (q[:nq_c], v[:nv_c])
         q_meas = q_body if sq == 0 else pin.integrate(body.model, q_body, rng.normal(0.0, sq, nv_c))
         v_meas = v_body if sv == 0 else v_body + rng.normal(0.0, sv, nv_c)

@@ -61,6 +61,9 @@ class ContactSet:
 
     def find(self, name: str):
         """The contact called ``name`` (a :class:`DefinitionError` listing the names otherwise)."""
+        if not isinstance(name, str):
+            raise DefinitionError(f"a contact is named by a string, got {name!r:.80}; the contacts are "
+                                  f"{[c.name for c in self.contacts]}")
         for contact in self.contacts:
             if contact.name == name:
                 return contact

@@ -41,6 +41,8 @@ class Constant(Trajectory):
 
     def __init__(self, value) -> None:
         self.value = as_vector(value, None, "constant target")
+        if self.value.size == 0:
+            raise ShapeError("constant target must have at least one entry, got an empty one")
         self.dim = self.value.size
         self._zero = np.zeros(self.dim)
 
@@ -139,6 +141,9 @@ class Waypoints(Trajectory):
     (position, velocity and acceleration continuous; zero velocity at every waypoint)."""
 
     def __init__(self, points, times, durations) -> None:
+        for what, seq in (("points", points), ("times", times), ("durations", durations)):
+            if isinstance(seq, (str, bytes, dict)) or not hasattr(seq, "__iter__"):
+                raise ShapeError(f"waypoints: {what} must be a list, got {seq!r:.80} ({type(seq).__name__})")
         pts = [as_vector(p, None, "waypoint") for p in points]
         if len(pts) < 2 or any(p.size != pts[0].size for p in pts):
             raise ShapeError("waypoints: need at least two points of one size")

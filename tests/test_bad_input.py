@@ -85,6 +85,28 @@ RAW = {
     "scenario com axes 'xw'": (
         lambda p, t: scenario_with("talos_com_sway", lambda d: set_com_axes(d, "xw")),
         ValueError, r"axes must be distinct letters.*'xw'"),
+    "a ragged list as a target": (
+        lambda p, t: gaussqp.FramePositionTask("panda_hand", [[0.3], [0.0, 0.5]]), ValueError, "target.*must be numbers"),
+    "a ragged gain": (lambda p, t: PostureTask(kp=[[1.0, 2.0], [3.0]]), ValueError, "'posture' kp must be numbers"),
+    "task axes not a string": (
+        lambda p, t: gaussqp.FramePositionTask("panda_hand", [0.3], axes=3), ValueError, "axes must be distinct"),
+    "task name an array": (
+        lambda p, t: gaussqp.FramePositionTask("panda_hand", [0.3, 0, 0.5], name=np.ones((2, 2))), ValueError,
+        "name must be a non-empty string"),
+    "contact name an array": (lambda p, t: PointContact("panda_hand", name=np.ones((2, 2))), ValueError, "name must be"),
+    "SurfaceContact sliding an array": (
+        lambda p, t: gaussqp.SurfaceContact("panda_hand", [0, 0, 1], sliding=np.ones((2, 2))), ValueError, "sliding"),
+    "Waypoints points a number": (lambda p, t: gaussqp.Waypoints(3.0, [0.0], [1.0]), ValueError, "points must be a list"),
+    "an empty joint target": (lambda p, t: gaussqp.JointTrajectoryTask([]), ValueError, "at least one entry"),
+    "Controller constraints an array": (
+        lambda p, t: hand(p, constraints=np.ones((2, 2))), ValueError, r"constraints\[0\] must be a Constraint"),
+    "Controller solver an array": (lambda p, t: hand(p, solver=np.ones((2, 2))), ValueError, "solver must be a name"),
+    "Controller force_frame a list": (lambda p, t: hand(p, force_frame=["panda_hand"]), ValueError, "force_frame"),
+    "JointLimits horizon 1e300 s": (lambda p, t: gaussqp.JointLimits(horizon=1e300), ValueError, "horizon"),
+    "simulate integrator an array": (
+        lambda p, t: gaussqp.simulate(hand(p), 0.003, integrator=np.ones((2, 2))), ValueError, "integrator"),
+    "remove_contact by an array": (
+        lambda p, t: standing(t).remove_contact(np.ones((2, 2)), 0.0), ValueError, "named by a string"),
     "scenario frame_position axes 'q'": (
         lambda p, t: scenario_with("figure_eight", lambda d: d["tasks"][0].update(axes="q")),
         ValueError, r"axes must be distinct letters.*'q'"),
@@ -145,6 +167,24 @@ SILENT = {
         lambda p, t: gaussqp.FramePositionTask("panda_hand", ["0.3", "0", "0.5"]), "must be numbers"),
     "closed_form F as booleans": (
         lambda p, t: gaussqp.closed_form(np.eye(2), [True, False], np.ones((1, 2)), [0.0]), "F must be numbers"),
+    "Controller exact as text": (lambda p, t: hand(p, exact="no"), "exact must be True or False"),
+    "closed_form exact as text": (
+        lambda p, t: gaussqp.closed_form(np.eye(2), np.zeros(2), np.ones((1, 2)), [0.0], exact="no"), "exact must be"),
+    "simulate progress as text": (lambda p, t: gaussqp.simulate(hand(p), 0.003, progress="no"), "progress must be"),
+    "matching_velocity t as text": (lambda p, t: hand(p).matching_velocity(p.q_rest, "0"), "^t must be a number"),
+    "load_robot floating_base as text": (lambda p, t: gaussqp.load_robot("panda", floating_base="no"), "floating_base"),
+    "load_robot floating_base on a fixed-base arm": (
+        lambda p, t: gaussqp.load_robot("panda", floating_base=True), "floating_base applies to URDF"),
+    "a gain list as text": (lambda p, t: PostureTask(kp=["1", "2"]), "'posture' kp must be numbers"),
+    "a posture target as text": (lambda p, t: PostureTask(target="rest"), "'posture' target must be numbers"),
+    "a task frame not a string": (lambda p, t: gaussqp.ImpedanceTask(3, [0.3, 0, 0.5]), "frame must be a frame name"),
+    "a push on a frame not a string": (
+        lambda p, t: gaussqp.sim.Push(True, [1.0, 0, 0], 0.0, 0.1), "frame it acts on"),
+    "a floor named by a number": (lambda p, t: Floor(name=3), "floor's name must be"),
+    "SurfaceContact sliding as text": (
+        lambda p, t: gaussqp.SurfaceContact("panda_hand", [0, 0, 1], sliding="no"), "sliding must be True or False"),
+    "SurfaceContact on a frame fixed to the world": (
+        lambda p, t: hand(p, contacts=[gaussqp.SurfaceContact("panda_link0", [0, 0, 1])]), "fixed to the world"),
     "remove_contact before t = 0": (_remove_before_zero, "'right'.*removal time.*>= 0"),
     "add_contact before t = 0": (_add_before_zero, "'right'.*time t.*>= 0"),
     "an event at negative time": (
@@ -301,14 +341,17 @@ def test_messages_name_the_culprit(panda, case):
 
 # -- 6. Controller.problem() does not change the controller ---------------------------------------
 
-@pytest.mark.parametrize("later", [0.05, 0.2, 1.0])
-def test_problem_is_side_effect_free(talos, later):
+@pytest.mark.parametrize("look,later", [("problem", 0.05), ("problem", 0.2), ("problem", 1.0),
+                                        ("matching_velocity", 1.0)])
+def test_problem_is_side_effect_free(talos, look, later):
+    """``problem()`` (and ``matching_velocity()``) only look: a contact whose removal ramp is over at
+    the time looked at stays in the set for the ticks before it."""
     ctrl = standing(talos)
     q, v = talos.q_rest, np.zeros(talos.nv)
     ctrl.remove_contact("right", 0.0, 0.1)
     before = ctrl.compute(q, v, 0.02)
-    for _ in range(2):
-        ctrl.problem(q, v, later)  # a look at a later time: the ramp is over at t = 0.1
+    for _ in range(2):  # a look at a later time: the ramp is over at t = 0.1
+        ctrl.problem(q, v, later) if look == "problem" else ctrl.matching_velocity(q, later)
     assert [c.name for c in ctrl.contacts.contacts] == ["left", "right"]
     again = ctrl.compute(q, v, 0.02)  # still mid-ramp: the right sole carries part of the weight
     np.testing.assert_array_equal(again.u, before.u)

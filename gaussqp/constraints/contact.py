@@ -27,6 +27,12 @@ class SurfaceContact:
 
     def __init__(self, frame: str, normal, sliding: bool = True, mu: float | None = None,
                  min_normal_force: float = 0.0, name: str | None = None) -> None:
+        if not isinstance(frame, str) or not frame:
+            raise ScenarioError(f"SurfaceContact: the frame must be a frame name, got {frame!r:.80}")
+        if not isinstance(sliding, (bool, np.bool_)):
+            raise ScenarioError(f"contact {frame!r}: sliding must be True or False, got {sliding!r:.80}")
+        if name is not None and (not isinstance(name, str) or not name):
+            raise ScenarioError(f"contact {frame!r}: name must be a non-empty string (or None), got {name!r:.80}")
         n = as_vector(normal, 3, "contact normal")
         if np.linalg.norm(n) < 1e-9:
             raise ScenarioError("contact normal must be non-zero")
@@ -47,6 +53,9 @@ class SurfaceContact:
     def bind(self, robot: Robot) -> None:
         """Resolve the frame (an :class:`~gaussqp.UnknownFrameError` with close names if absent)."""
         self._fid = robot.frame_id(self.frame)
+        if robot.model.frames[self._fid].parentJoint == 0:
+            raise ScenarioError(f"{self.name}: frame {self.frame!r} of robot {robot.name!r} is fixed to the world "
+                                "(no joint moves it): it cannot touch a surface")
 
     def equation(self, state: RobotState) -> ClosureEquation:
         """The normal row ``nᵀ J q̈ = −nᵀ J̇ q̇`` (sliding), or all three (sticking), world axes."""

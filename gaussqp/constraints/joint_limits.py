@@ -30,7 +30,7 @@ class JointLimits(Constraint):
     name = "joint limits"
 
     def __init__(self, horizon: float = 0.05, position: bool = True, velocity: bool = True) -> None:
-        self.horizon = as_scalar(horizon, "joint limits: horizon [s]", lo=0.0, lo_open=True)
+        self.horizon = as_scalar(horizon, "joint limits: horizon [s]", lo=0.0, lo_open=True, hi=1e3)
         if not (isinstance(position, bool) and isinstance(velocity, bool)):
             raise DefinitionError(f"joint limits: position and velocity must be True or False, got {position!r}, "
                                   f"{velocity!r}")

@@ -49,6 +49,8 @@ class Contact(ABC):
         n = as_vector(normal, 3, f"contact {frame!r}: normal")
         if np.linalg.norm(n) < 1e-9:
             raise DefinitionError(f"contact {frame!r}: the normal must be non-zero")
+        if name is not None and (not isinstance(name, str) or not name):
+            raise DefinitionError(f"contact {frame!r}: name must be a non-empty string (or None), got {name!r:.80}")
         self.frame = frame
         self.name = name or frame
         self.normal = n / np.linalg.norm(n)

@@ -46,6 +46,24 @@ def gain_matrix(gain, dim: int, name: str) -> np.ndarray:
     return g
 
 
+def named(name, default: str) -> str:
+    """A task's (or contact's) ``name``: ``default`` for ``None``, else a non-empty string (a
+    :class:`~gaussqp.DefinitionError` otherwise: names key the residuals and the logs)."""
+    if name is None:
+        return default
+    if not isinstance(name, str) or not name:
+        raise DefinitionError(f"a name must be a non-empty string (or None for {default!r}), got {name!r:.80}")
+    return name
+
+
+def frame_name(frame, what: str) -> str:
+    """``frame`` checked to be a frame name (a string); resolved against the robot at bind time."""
+    if not isinstance(frame, str) or not frame:
+        raise DefinitionError(f"{what}: the frame must be a frame name (a string), got {frame!r:.80} "
+                              f"({type(frame).__name__})")
+    return frame
+
+
 def as_trajectory(target, dim: int, name: str) -> Trajectory:
     """A :class:`Trajectory` of positions of size ``dim`` (a constant array is wrapped)."""
     traj = target if isinstance(target, Trajectory) else Constant(target)

@@ -13,7 +13,7 @@ import numpy as np
 from ..constraints.contact import SurfaceContact
 from ..errors import ScenarioError
 from ..robot import Robot, RobotState
-from .base import Task, TaskEquation, as_trajectory
+from .base import Task, TaskEquation, as_trajectory, named
 
 
 class ContactForceTask(Task):
@@ -26,7 +26,7 @@ class ContactForceTask(Task):
                  priority: int | None = None) -> None:
         if not isinstance(contact, SurfaceContact):
             raise ScenarioError(f"ContactForceTask needs a SurfaceContact, got {type(contact).__name__}")
-        super().__init__(name or f"{contact.name} force", 1, 0.0, 0.0, weight, priority)
+        super().__init__(named(name, f"{contact.name} force"), 1, 0.0, 0.0, weight, priority)
         self.contact = contact
         self.trajectory = as_trajectory(force, 1, self.name)
 

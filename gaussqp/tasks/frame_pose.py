@@ -7,7 +7,7 @@ import pinocchio as pin
 
 from ..robot import Robot, RobotState
 from ..trajectories import Sample
-from .base import Task, TaskEquation, as_trajectory
+from .base import Task, TaskEquation, as_trajectory, frame_name, named
 from .orientation import as_rotation, rotation_error
 
 
@@ -23,7 +23,8 @@ class FramePoseTask(Task):
 
     def __init__(self, frame: str, position, rotation, kp=100.0, kd=None, name: str | None = None,
                  weight: float | None = None, priority: int | None = None) -> None:
-        super().__init__(name or frame, 6, kp, kd, weight, priority)
+        frame = frame_name(frame, "FramePoseTask")
+        super().__init__(named(name, frame), 6, kp, kd, weight, priority)
         self.frame = frame
         self.trajectory = as_trajectory(position, 3, self.name)
         if isinstance(rotation, pin.SE3):

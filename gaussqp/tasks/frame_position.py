@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..errors import ShapeError
 from ..robot import Robot, RobotState
-from .base import Task, TaskEquation, as_trajectory
+from .base import Task, TaskEquation, as_trajectory, frame_name, named
 
 
 class FramePositionTask(Task):
@@ -19,9 +19,11 @@ class FramePositionTask(Task):
 
     def __init__(self, frame: str, target, kp=100.0, kd=None, name: str | None = None, axes: str = "xyz",
                  weight: float | None = None, priority: int | None = None) -> None:
-        if not axes or any(a not in "xyz" for a in axes) or len(set(axes)) != len(axes):
-            raise ShapeError(f"task {name or frame!r}: axes must be distinct letters of 'xyz', got {axes!r}")
-        super().__init__(name or frame, len(axes), kp, kd, weight, priority)
+        frame = frame_name(frame, "FramePositionTask")
+        name = named(name, frame)
+        if not isinstance(axes, str) or not axes or any(a not in "xyz" for a in axes) or len(set(axes)) != len(axes):
+            raise ShapeError(f"task {name!r}: axes must be distinct letters of 'xyz', got {axes!r:.80}")
+        super().__init__(name, len(axes), kp, kd, weight, priority)
         self.frame = frame
         self.axes = axes
         self._rows = ["xyz".index(a) for a in axes] if axes != "xyz" else slice(0, 3)

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..robot import Robot, RobotState
-from .base import Task, TaskEquation, as_trajectory, gain_matrix
+from .base import Task, TaskEquation, as_trajectory, frame_name, gain_matrix, named
 
 
 class ImpedanceTask(Task):
@@ -24,7 +24,8 @@ class ImpedanceTask(Task):
 
     def __init__(self, frame: str, target, mass=1.0, damping=40.0, stiffness=400.0,
                  name: str | None = None) -> None:
-        super().__init__(name or f"{frame} impedance", 3, stiffness, damping,
+        frame = frame_name(frame, "ImpedanceTask")
+        super().__init__(named(name, f"{frame} impedance"), 3, stiffness, damping,
                          gain_names=("stiffness (P_d)", "damping (D_d)"))
         self.frame = frame
         self.trajectory = as_trajectory(target, 3, self.name)

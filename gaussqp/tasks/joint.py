@@ -6,7 +6,9 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ScenarioError
+from ..linalg import as_vector
 from ..robot import Robot, RobotState
+from ..trajectories import Constant, Trajectory
 from .base import Task, TaskEquation, as_trajectory
 
 
@@ -22,7 +24,9 @@ class JointTrajectoryTask(Task):
 
     def __init__(self, target, kp=100.0, kd=None, name: str = "joints", weight: float | None = None,
                  priority: int | None = None) -> None:
-        trajectory = as_trajectory(target, np.size(target) if not hasattr(target, "dim") else target.dim, name)
+        if not isinstance(target, Trajectory):
+            target = Constant(as_vector(target, None, f"task {name!r}: target"))
+        trajectory = as_trajectory(target, target.dim, name)
         super().__init__(name, trajectory.dim, kp, kd, weight, priority)
         self.trajectory = trajectory
 

@@ -8,7 +8,7 @@ import pinocchio as pin
 from ..errors import ShapeError
 from ..linalg import as_matrix
 from ..robot import Robot, RobotState
-from .base import Task, TaskEquation
+from .base import Task, TaskEquation, frame_name, named
 
 
 def as_rotation(rotation, name: str) -> np.ndarray:
@@ -37,7 +37,8 @@ class OrientationTask(Task):
 
     def __init__(self, frame: str, rotation=None, kp=100.0, kd=None, name: str | None = None,
                  weight: float | None = None, priority: int | None = None) -> None:
-        super().__init__(name or f"{frame} orientation", 3, kp, kd, weight, priority)
+        frame = frame_name(frame, "OrientationTask")
+        super().__init__(named(name, f"{frame} orientation"), 3, kp, kd, weight, priority)
         self.frame = frame
         self._rotation = None if rotation is None else as_rotation(rotation, f"task {self.name!r} rotation")
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from ..errors import NonFiniteError
+from ..linalg import as_real, as_vector
 from ..robot import Robot, RobotState
 from .base import Task, TaskEquation, gain_matrix
 
@@ -21,8 +23,14 @@ class PostureTask(Task):
                  priority: int | None = None) -> None:
         super().__init__(name, 1, 0.0, 0.0, weight, priority)  # gains sized at bind time
         for gain, what in ((kp, "kp"), (kd, "kd")):
-            if gain is not None and np.ndim(gain) == 0:
-                gain_matrix(gain, 1, f"task {name!r} {what}")  # refuse a bad scalar now, not at bind
+            if gain is not None:  # refuse text, NaN, a negative or ragged gain now, not at bind
+                g = as_real(gain, f"task {name!r} {what}")
+                if g.ndim == 0:
+                    gain_matrix(g, 1, f"task {name!r} {what}")
+                elif not np.all(np.isfinite(g)):
+                    raise NonFiniteError(f"task {name!r} {what} contains NaN or inf")
+        if target is not None:
+            as_vector(target, None, f"task {name!r} target")  # its size is checked at bind
         self._target, self._kp, self._kd = target, kp, kd
 
     def bind(self, robot: Robot) -> None:

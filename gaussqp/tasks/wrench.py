@@ -8,7 +8,7 @@ from ..contacts.base import Contact
 from ..errors import DefinitionError
 from ..linalg import as_vector
 from ..robot import Robot, RobotState
-from .base import Task, TaskEquation
+from .base import Task, TaskEquation, named
 
 
 class ContactWrenchTask(Task):
@@ -23,7 +23,7 @@ class ContactWrenchTask(Task):
                  priority: int | None = None) -> None:
         if not isinstance(contact, Contact):
             raise DefinitionError(f"ContactWrenchTask needs a gaussqp.contacts.Contact, got {type(contact).__name__}")
-        super().__init__(name or f"{contact.name} wrench", contact.size, 0.0, 0.0, weight, priority)
+        super().__init__(named(name, f"{contact.name} wrench"), contact.size, 0.0, 0.0, weight, priority)
         self.contact = contact
         self.reference = np.zeros(contact.size) if reference is None else as_vector(
             reference, contact.size, f"task {self.name!r} reference")
