@@ -14,8 +14,9 @@ from scipy.linalg import solve_triangular
 from . import kernels
 from .errors import DefinitionError, GaussQPError, MetricError, ModelError, NonFiniteError, ShapeError, SolverError
 
-#: Relative singular-value cut-off of :func:`pinv_solve`: singular values below
-#: ``RCOND * σ_max`` are treated as zero.
+#: Relative singular-value cut-off of :func:`pinv_solve`: singular values at or below
+#: ``RCOND · max(σ_max, scale)`` are treated as zero (``scale``: the matrix's size without
+#: cancellation, where the caller gives one; else ``RCOND · σ_max``).
 RCOND = 1e-10
 
 

@@ -1,6 +1,7 @@
-"""QP backends: every ``qpsolvers`` backend by name, proxsuite's native warm-started API, and
-DAQP's native API (``"daqp-native"``, the default of ``solver="auto"``: qpsolvers' generic
-conversion costs about ten times DAQP's own solve on these small dense problems).
+"""QP backends: every ``qpsolvers`` backend by name (``"proxqp"`` on proxsuite's dense API, for
+its iteration caps), proxsuite's native warm-started API, and DAQP's native API
+(``"daqp-native"``, the default of ``solver="auto"``, not warm-started: through qpsolvers the same
+DAQP solve made the tick about 40 % slower, ``docs/results/bench_solvers.json``).
 
 All solve the condensed problem of :mod:`gaussqp.qp`::
 
@@ -22,8 +23,9 @@ import numpy as np
 
 from .errors import ScenarioError
 
-#: Per-solve limits: no control tick hangs. Iteration caps on every backend (and wall-clock
-#: limits where the backend has one); a backend that hits one reports a failure.
+#: Per-solve limits: iteration caps on every backend but quadprog (a finite active-set method,
+#: the fallback) and wall-clock limits where the backend has one; a backend that hits one
+#: reports a failure.
 MAX_ITER, MAX_ITER_INNER, TIME_LIMIT_S = 1000, 200, 0.5
 #: proxsuite (native, and ``"proxqp"``) has no wall-clock limit: its time is bounded by its outer
 #: (proximal) iterations times its inner (semi-smooth Newton) ones. The answers it finds take at
