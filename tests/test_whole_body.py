@@ -243,19 +243,38 @@ def test_point_contact_hand_on_a_table(panda):
 
 
 # -- scenarios end to end ------------------------------------------------------------------------
-@pytest.mark.parametrize("name,duration", [("talos_com_sway", 2.0), ("talos_com_sway_priorities", 0.5),
-                                           ("talos_push", 1.0), ("talos_reach_priorities", 0.5),
-                                           ("talos_reach_weighted", 0.5)])
-def test_whole_body_scenarios_run_and_stand(name, duration):
+#: Each scenario's RMS errors over the run, as measured (m for the CoM and the hand, rad for the
+#: posture), and the smallest normal force of a loaded sole [N]. A run must stay within 5 % of
+#: them (3 % for the prioritised sway's posture): a posture gain of the wrong sign moves that
+#: posture RMS by +6.5 % (sway with priorities) and +7.9 % (push), a CoM gain of the wrong sign
+#: makes the robot fall.
+SCENARIOS = {
+    "talos_com_sway": (2.0, {"com": 1.035e-3, "posture": 0.5888}, 410.6),
+    "talos_com_sway_priorities": (0.5, {"com": 2.067e-3, "posture": 0.04842}, 5.3),
+    "talos_push": (1.0, {"com": 2.604e-3, "posture": 1.0398}, 436.0),
+    "talos_reach_priorities": (0.5, {"hand": 7.9e-5, "posture": 0.19703}, 385.6),
+    "talos_reach_weighted": (0.5, {"com": 3.852e-3, "hand": 7.22e-4, "posture": 0.28774}, 408.4),
+}
+
+
+@pytest.mark.parametrize("name", list(SCENARIOS))
+def test_whole_body_scenarios_track_as_measured_and_stand(name):
     from gaussqp.apps.scenario import load_scenario
 
+    duration, expected, min_force = SCENARIOS[name]
     scenario = load_scenario(name)
     result = scenario.run(duration=duration)
     report = contact_report(result, scenario.plant)
     assert not report["fell"]
-    if name == "talos_com_sway":  # the benchmark's numbers (measured 1.035 mm; TSID 1.19 mm)
-        assert result.rms_errors["com"] < 1.1e-3
-        assert all(s["min_normal_force_n"] >= 5.0 for s in report["soles"].values())
+    rms = result.rms_errors
+    for task, value in expected.items():
+        band = 0.03 if (name, task) == ("talos_com_sway_priorities", "posture") else 0.05
+        assert abs(rms[task] / value - 1.0) < band, f"{task}: RMS {rms[task]:.5g}, measured {value:.5g}"
+    if name == "talos_reach_priorities":  # balance above the hand: met (measured 1e-6 m)
+        assert rms["com"] < 3e-6
+    soles = report["soles"].values()
+    assert min(s["min_normal_force_n"] for s in soles) >= min(0.95 * min_force, 5.0 - 1e-6)
+    assert max(s["max_slip_m"] for s in soles) < 3e-4  # measured ≤ 8.7e-5 m
 
 
 def test_shift_and_step(tmp_path):
