@@ -1,5 +1,6 @@
 """The Meshcat visual examples: the figure-eight on the Panda, the muscle arm (colour = activation),
-the five-bar closed chain, and the hand sliding on a wall while pressing (force arrow).
+the five-bar closed chain, the hand sliding on a wall while pressing (force arrow), and the
+Talos scenes (each sole's force, the CoM's ground projection).
 
 Run: python examples/meshcat_views.py [--out DIR]      # writes one standalone animated page each
      python examples/meshcat_views.py --live wall      # serves one scene in meshcat's own viewer
@@ -11,13 +12,14 @@ import time
 from pathlib import Path
 
 from gaussqp.apps import demos
+from gaussqp.apps.names import VIEWS, view_name
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default="gaussqp-views", help="folder for the HTML pages")
-    parser.add_argument("--live", choices=sorted(demos.DEMOS), help="serve this scene live instead")
-    parser.add_argument("--duration", type=float, default=4.0)
+    parser.add_argument("--live", type=view_name, metavar="VIEW", help=f"serve this scene live instead: {', '.join(VIEWS)}")
+    parser.add_argument("--duration", type=float, default=4.0, help="simulated seconds per scene")
     args = parser.parse_args()
     if args.live:
         scene, _ = demos.build(args.live, duration=args.duration)
@@ -37,7 +39,9 @@ def main() -> None:
         try:
             page = out / f"{name}.html"
             page.write_text(scene.html())
-            print(f"{name:<13} RMS {', '.join(f'{k} {v:.3g}' for k, v in result.rms_errors.items()):<28} → {page}")
+            units = result.meta.get("task_units", {})
+            rms = ", ".join(f"{k} {v:.3g} {units.get(k, '')}".rstrip() for k, v in result.rms_errors.items())
+            print(f"{name:<13} RMS {rms:<36} → {page}")
         finally:
             scene.close()
 

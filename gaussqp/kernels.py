@@ -10,12 +10,15 @@ through a status code or an empty answer, never by raising inside compiled code;
 either into a :class:`~gaussqp.GaussQPError`.
 
 Compilation is eager (explicit signatures) and cached on disk (``cache=True``): the first import
-after an install compiles (measured in ``docs/performance.md``), every later one loads the cache.
+after an install compiles (measured in ``docs/performance.md``) and says so on stderr first; every
+later one loads the cache.
 """
 
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import numba as nb
 import numpy as np
@@ -26,6 +29,23 @@ MAX_SWEEPS = 60
 
 #: Status codes returned by the kernels.
 OK, NOT_PD, NOT_FINITE, NO_CONVERGENCE, BAD_SHAPE = 0, 1, 2, 3, 4
+
+
+def _announce_first_compile() -> None:
+    """One line on stderr when numba's cache of this module is empty (the first import after an
+    install): the compile that follows takes seconds, and silence would look like a hang."""
+    from numba.core.caching import FunctionCache
+
+    try:
+        folder = Path(FunctionCache(_announce_first_compile)._cache_path)
+    except Exception:  # numba's cache locator is internal API: no announcement rather than no import
+        return
+    if not any(folder.glob(f"{Path(__file__).stem}.*.nbi")):
+        print(f"gaussqp: compiling the control kernels once (cache: {folder}); later imports load them",
+              file=sys.stderr, flush=True)
+
+
+_announce_first_compile()
 
 _opts = dict(cache=True, nogil=True, error_model="numpy", boundscheck=False)
 #: For the Householder kernels: their inner products may be reassociated (vectorised) and

@@ -72,7 +72,7 @@ def test_help_is_plain_text_with_every_choice_explained(capsys):
     with pytest.raises(SystemExit):
         main(["view", "--help"])
     view_help = " ".join(capsys.readouterr().out.split())
-    assert all(name in view_help for name in ("figure-eight:", "muscle-arm:", "five-bar:", "wall:"))
+    assert all(name in view_help for name in ("figure_eight:", "muscle_arm:", "five_bar:", "wall:"))
     with pytest.raises(SystemExit):
         main(["--version"])
     assert capsys.readouterr().out.startswith(f"gaussqp {gaussqp.__version__}")

@@ -1,44 +1,8 @@
-"""The README's Python example and the examples run as written."""
+"""Every public callable is documented (the README's blocks and the examples run in ``test_readme.py``)."""
 
-import re
-import runpy
-import sys
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def test_readme_example_runs(capsys):
-    text = (ROOT / "README.md").read_text()
-    block = re.search(r"```python\n(.*?)```", text, re.S).group(1)
-    assert len(block.strip().splitlines()) <= 12
-    exec(compile(block, "README.md", "exec"), {})
-    assert capsys.readouterr().out.strip()
-
-
-def test_readme_humanoid_example_runs(capsys):
-    text = (ROOT / "README.md").read_text()
-    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
-    humanoid = next(b for b in blocks if "talos" in b)
-    assert len(humanoid.strip().splitlines()) <= 14
-    exec(compile(humanoid, "README.md (humanoid)", "exec"), {})
-    rms = float(capsys.readouterr().out.strip().splitlines()[-1])
-    assert 0.0 < rms < 2e-3  # metres: the CoM follows its 3 cm sway
-
-
-@pytest.mark.parametrize("script,args,expect", [
-    ("closed_form_muscles.py", [], "N = I"),
-    ("figure_eight.py", ["--period", "1"], "N = I"),
-    ("muscle_arm.py", [], "closed loop"),
-    ("meshcat_views.py", ["--duration", "0.2"], "five-bar"),
-])
-def test_example_scripts(script, args, expect, monkeypatch, capsys, tmp_path):
-    monkeypatch.chdir(tmp_path)  # examples that write files write them here
-    monkeypatch.setattr(sys, "argv", [script, *args])
-    runpy.run_path(str(ROOT / "examples" / script), run_name="__main__")
-    assert expect in capsys.readouterr().out
 
 
 def _undocumented() -> list[str]:

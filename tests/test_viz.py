@@ -20,7 +20,7 @@ def chromium() -> str | None:
 @pytest.fixture(scope="module")
 def five_bar_page(tmp_path_factory):
     path = tmp_path_factory.mktemp("views") / "five_bar.html"
-    assert main(["view", "five-bar", "--html", str(path), "--duration", "1"]) == 0
+    assert main(["view", "five_bar", "--html", str(path), "--duration", "1"]) == 0
     return path
 
 
@@ -32,7 +32,7 @@ def test_page_is_standalone_and_animated(five_bar_page):
 
 
 def test_muscle_view_colours_follow_activation():
-    scene, result = demos.build("muscle-arm", duration=0.5)
+    scene, result = demos.build("muscle-arm", duration=0.5)  # a hyphen reads as an underscore
     try:
         assert [o[1] for o in scene._overlays if o[0] == "muscles"][0] == scene.robot.actuator_names
         assert result.u.min() >= -1e-9  # the drawn forces are pulling forces
@@ -76,22 +76,47 @@ def test_browser_draws_the_robot(five_bar_page, tmp_path):
     assert orange_pixels(shot_blank) == 0
 
 
-@pytest.mark.parametrize("name", ["talos-sway", "talos-step", "talos-reach", "talos-push"])
-def test_humanoid_view_has_contact_forces_and_the_com(tmp_path, name):
-    """Each Talos scene (its first 0.3 s): the page holds each sole's force arrow (carrying the
-    weight), the soles' outlines and the CoM's ground projection, and is written standalone.
-    (A real browser draws these 20 MB pages only after they load, which needs Chromium's
-    --virtual-time-budget; that flag hangs where the process has no session, as under CI, so the
-    automated browser test stays on the five-bar page.)"""
-    scene, result = demos.build(name, duration=0.3)
+def _tracks(scene) -> dict:
+    """Every keyed track of the scene's animation: {(node path, property): (frames, values)}."""
+    return {(path.lower(), prop): (track.frames, np.asarray(track.values, dtype=float))
+            for path, clip in scene.animation.clips.items() for prop, track in clip.tracks.items()
+            if prop != "visible"}
+
+
+@pytest.mark.parametrize("name", ["talos_sway", "talos_step", "talos-reach", "talos-push"])
+def test_humanoid_view_every_frame_finite_with_forces_and_the_com(tmp_path, name):
+    """Each Talos scene over its whole run: every keyed transform of every frame is finite (a lifted
+    foot's zero force once gave NaN and meshcat's LinAlgError); each sole's arrow is keyed with its
+    length, which follows the force (1 mm per newton) down to nothing when the foot is off; the page
+    holds the soles' outlines and the CoM's ground projection and is written standalone."""
+    scene, result = demos.build(name)
     try:
         names = {o[-1] for o in scene._overlays}
         assert {"force left_sole_link", "force right_sole_link", "com on the ground"} <= names
+        tracks = _tracks(scene)
+        assert tracks and all(np.all(np.isfinite(v)) for _, v in tracks.values())
+        frames = len(next(iter(tracks.values()))[0])
+        assert frames == len(range(0, result.t.size, max(1, round(1.0 / (viz.FPS * (result.t[1] - result.t[0]))))))
         page = tmp_path / "talos.html"
         page.write_text(scene.html())
     finally:
         scene.close()
     assert page.stat().st_size > 1_000_000 and "http://" not in page.read_text().replace("http://www.w3.org", "")
-    forces = [o[2] for o in scene._overlays if o[0] == "arrow"]
-    total = sum(f[:, 2] for f in forces)
-    assert np.all(total > 800.0)  # the arrows carry the weight (≈ 886 N)
+    arrows = {o[-1]: o[2] for o in scene._overlays if o[0] == "arrow"}
+    for sole, force in arrows.items():
+        length = tracks[(f"/meshcat/overlays/{sole}", "scale")][1][:, 1]
+        step = max(1, round(1.0 / (viz.FPS * (result.t[1] - result.t[0]))))
+        expected = np.maximum(0.001 * np.linalg.norm(force[::step], axis=1), viz.MIN_LENGTH)
+        np.testing.assert_allclose(length, expected, rtol=1e-9, atol=1e-12)
+    total = sum(f[:, 2] for f in arrows.values())
+    assert np.all(total > 600.0)  # the arrows carry the weight (≈ 886 N; the step's push-off and landing dip)
+    if name == "talos_step":  # the right foot is lifted for a while: its arrow vanishes, the left one carries all
+        right = tracks[("/meshcat/overlays/force right_sole_link", "scale")][1][:, 1]
+        assert right.min() == viz.MIN_LENGTH and np.mean(right == viz.MIN_LENGTH) > 0.1
+
+
+def test_zero_length_segment_is_finite_and_invertible():
+    T, scale = viz._segment_transform(np.ones(3), np.ones(3))
+    assert np.all(np.isfinite(T)) and np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3)) and scale[1] == viz.MIN_LENGTH
+    T, scale = viz._segment_transform(np.zeros(3), np.array([0.0, 0.0, -2.0]))  # along −Z: the other branch
+    assert np.allclose(T[:3, 1], [0, 0, -1]) and scale[1] == 2.0 and np.allclose(T[:3, 3], [0, 0, -1])

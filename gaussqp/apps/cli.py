@@ -6,12 +6,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import GaussQPError, ScenarioError
+from .names import VIEWS, scenario_files, tomllib, view_name
 
 
 def _write_json(path: str | None, payload) -> None:
@@ -19,6 +20,41 @@ def _write_json(path: str | None, payload) -> None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         Path(path).write_text(json.dumps(payload, indent=2))
         print(f"wrote {path}")
+
+
+def _outputs(args: argparse.Namespace) -> dict[str, tuple[str, bool]]:
+    """The paths this command will write, by option: ``{option: (path, is_folder)}``."""
+    out = {f"--{key}": (getattr(args, key), False) for key in ("json", "save", "html", "plot")
+           if getattr(args, key, None)}
+    if args.command == "sweep" or (args.command == "reproduce" and args.seeds is not None):
+        out["--store"] = (args.store, False)
+    if args.command == "reproduce" and args.seeds is None and args.case == "table1" and not args.no_figures:
+        out["--figures"] = (args.figures, True)
+    return out
+
+
+def _check_writable(outputs: dict[str, tuple[str, bool]]) -> None:
+    """Fail in one line, before a long run, on an output that cannot be written: a folder where a
+    file goes (or a file where a folder goes), or a place this process cannot write (tried by
+    opening the file for appending, or a scratch file in the folder, removed at once). Leaves
+    nothing behind but missing parent folders (as the run would make)."""
+    import tempfile
+
+    for option, (name, folder) in outputs.items():
+        path = Path(name)
+        if path.exists() and path.is_dir() != folder:
+            raise ScenarioError(f"{option} {name}: is a {'file' if folder else 'folder'}, "
+                                f"a {'folder' if folder else 'file'} is needed here")
+        try:
+            (path if folder else path.parent).mkdir(parents=True, exist_ok=True)
+            if path.is_file():
+                with path.open("ab"):
+                    pass
+            else:
+                with tempfile.TemporaryFile(dir=path if folder else path.parent):
+                    pass
+        except OSError as exc:
+            raise ScenarioError(f"{option} {name}: cannot be written ({exc.strerror or exc})") from None
 
 
 def _reproduce(args: argparse.Namespace) -> int:
@@ -37,6 +73,8 @@ def _reproduce(args: argparse.Namespace) -> int:
                   f"{r['task_rms_m']:>13.3g}")
         _write_json(args.json, rows)
         return 0
+    writes = ([f"figures to {args.figures}/"] if not args.no_figures else []) + ([f"JSON to {args.json}"] if args.json else [])
+    print(f"reproduce: Table 1 and the armature case; writing {', '.join(writes) or 'nothing (text only)'}", flush=True)
     runs = evaluation.reproduce(quick=args.quick, progress=not args.no_progress)
     print("Table 1 (simulated Panda; paper: Sarcos Master Arm)")
     print(evaluation.table(runs))
@@ -130,12 +168,14 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .scenario import load_scenario, scenario_files
-
     if args.list:
         for path in scenario_files():
             print(f"{path.stem:<24} {_description(path)}")
         return 0
+    import numpy as np
+
+    from .scenario import load_scenario
+
     if args.scenario is None:
         raise ScenarioError("name a scenario file or a shipped scenario (gaussqp run --list)")
     scenario = load_scenario(args.scenario)
@@ -143,6 +183,7 @@ def _run(args: argparse.Namespace) -> int:
     ctrl = scenario.controller
     print(f"{scenario.name}: {scenario.plant.name}, metric {ctrl.metric.name}, solver {ctrl.solver}, "
           f"{result.t[-1] + result.meta['control_dt']:g} s simulated at {result.realtime_factor:.1f}× real time")
+    print("  RMS error of each task: over time, of its error vector's norm ‖x_d − x‖ (all its axes or joints together)")
     for task in ctrl.tasks:
         print(f"  task {task.name!r}: RMS error {result.rms_errors[task.name]:.4g} {task.unit}")
     unit = scenario.controller.robot.actuator_unit
@@ -174,7 +215,8 @@ def _view(args: argparse.Namespace) -> int:
 
     scene, result = demos.build(args.name, duration=args.duration)
     units = result.meta.get("task_units", {})
-    print(f"{args.name}: {result.t[-1] + result.meta['control_dt']:g} s simulated; RMS "
+    print(f"{args.name}: {result.t[-1] + result.meta['control_dt']:g} s simulated; RMS over time of each task's "
+          "error norm ‖x_d − x‖: "
           + ", ".join(f"{k} {v:.3g} {units.get(k, '')}".rstrip() for k, v in result.rms_errors.items()))
     try:
         if args.html:
@@ -196,8 +238,6 @@ exactly (Peters, Mistry, Udwadia, Cory, Nakanishi & Schaal 2005), in closed form
 
 
 def _description(path: Path) -> str:
-    from .scenario import tomllib
-
     try:
         return str(tomllib.loads(path.read_text()).get("description", ""))
     except (OSError, ValueError):
@@ -209,9 +249,16 @@ def _positive(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (value > 0 and np.isfinite(value)):
+    if not (value > 0 and math.isfinite(value)):
         raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
     return value
+
+
+def _view_arg(text: str) -> str:
+    try:
+        return view_name(text)
+    except ScenarioError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _count(text: str) -> int:
@@ -266,7 +313,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "(robot.perturbed.seed = 0..N-1). Every value is checked by the scenario loader before "
                          "anything runs. Runs go to a Dask LocalCluster (--workers) or an existing scheduler; each "
                          "result is written to the SQLite store as it finishes, so the same command resumes an "
-                         "interrupted sweep. Prints mean, std, median and 95%% intervals per combination and "
+                         "interrupted sweep. Prints mean, std, median and 95 % intervals (the mean's by bootstrap) per "
+                         "combination and "
                          "paired comparisons (Wilcoxon signed-rank) on the same seeds.")
     swp.add_argument("scenario", help="a .toml file, or the name of a shipped scenario (gaussqp run --list)")
     swp.add_argument("--set", action="append", metavar="KEY=V1,V2", help="a key and its values (repeatable)")
@@ -293,13 +341,10 @@ def build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", formatter_class=fmt, help="simulate a scene and watch it in Meshcat",
                           description="Simulate a scene, then serve it in Meshcat's live viewer (the URL is printed; "
                           "Ctrl-C stops it) or, with --html, write a standalone page with the motion animated.")
-    view.add_argument("name", choices=["figure-eight", "muscle-arm", "five-bar", "wall", "talos-sway", "talos-step",
-                                       "talos-reach", "talos-push"],
-                      help="figure-eight: the Panda's hand on the paper's path; muscle-arm: four muscles that only "
-                      "pull, coloured by activation; five-bar: a closed chain tracing a circle; wall: the hand "
-                      "sliding along a wall while pressing on it; talos-sway, talos-step, talos-reach, talos-push: "
-                      "the humanoid scenarios (tasks/talos_*.toml) with each sole's contact force and the CoM's "
-                      "ground projection over the support polygon")
+    view.add_argument("name", type=_view_arg, metavar="VIEW",
+                      help="one of " + ", ".join(VIEWS) + " (figure-eight and figure_eight are the same name). "
+                      + "; ".join(f"{k}: {v}" for k, v in VIEWS.items()) + " (the humanoids with each sole's "
+                      "contact force and the CoM's ground projection over the support polygon)")
     view.add_argument("--html", metavar="PATH", help="write a standalone animated page to PATH instead of serving")
     view.add_argument("--duration", type=_positive, default=None, metavar="S",
                       help="simulated seconds (default: 4 for the arms, the scenario's own for Talos)")
@@ -328,19 +373,35 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; a :class:`~gaussqp.GaussQPError` becomes a one-line message and exit code 2;
+    """Run the command line; a :class:`~gaussqp.GaussQPError` becomes a one-line message and exit
+    code 2, Ctrl-C a one-line note (what a sweep has stored, how to resume) and exit code 130;
     output piped into a reader that stops early (``gaussqp run --list | head``) ends quietly."""
     args = build_parser().parse_args(argv)
     try:
+        _check_writable(_outputs(args))
         return args.func(args)
     except GaussQPError as exc:
         print(f"gaussqp: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"gaussqp: interrupted{_resume_note(args)}", file=sys.stderr)
+        return 130
     except BrokenPipeError:
-        import os
-
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
         return 0
+
+
+def _resume_note(args: argparse.Namespace) -> str:
+    """For a command with a store: how many runs it holds, and that the same command resumes."""
+    if "--store" not in _outputs(args) or not Path(args.store).is_file():
+        return ""
+    from .sweep import RunStore
+
+    store = RunStore(args.store)
+    try:
+        return f"; {len(store.keys())} runs stored in {args.store}, rerun the same command to resume"
+    finally:
+        store.close()
 
 
 if __name__ == "__main__":

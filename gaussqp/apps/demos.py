@@ -1,9 +1,11 @@
-"""The visual examples: each simulates a scene and draws it in Meshcat (``gaussqp view NAME``).
+"""The visual examples: each simulates a scene and draws it in Meshcat (``gaussqp view NAME``;
+the names and what each shows: :data:`gaussqp.apps.names.VIEWS`).
 
-* ``figure-eight`` — the Panda's hand on the paper's figure-eight (``N = M⁻¹``), target path drawn;
-* ``muscle-arm`` — four muscles that only pull move a two-joint arm; colour shows activation;
-* ``five-bar`` — the closed chain tracing a circle (``tasks/five_bar_circle.toml``);
-* ``wall`` — hybrid control: the hand slides along a wall pressing 10 N, contact force as an arrow.
+* ``figure_eight`` — the Panda's hand on the paper's figure-eight (``N = M⁻¹``), target path drawn;
+* ``muscle_arm`` — four muscles that only pull move a two-joint arm; colour shows activation;
+* ``five_bar`` — the closed chain tracing a circle (``tasks/five_bar_circle.toml``);
+* ``wall`` — hybrid control: the hand slides along a wall pressing 10 N, contact force as an arrow;
+* ``talos_sway``, ``talos_step``, ``talos_reach``, ``talos_push`` — the humanoid scenarios.
 """
 
 from __future__ import annotations
@@ -16,12 +18,12 @@ import pinocchio as pin
 from ..constraints import SurfaceContact, TorqueBounds
 from ..controller import Controller
 from ..environment import Surface, contacts_of
-from ..errors import ScenarioError
 from ..joint_laws import GravityCompensation, paper_joint_law
 from ..robot import load_robot
 from ..sim import SimulationResult, simulate
 from ..tasks import ContactForceTask, FramePositionTask
 from ..trajectories import MinimumJerk, Sinusoid
+from .names import view_name
 from .viz import MeshcatScene
 
 
@@ -58,10 +60,9 @@ def muscle_arm(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, Sim
 
 def five_bar(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, SimulationResult]:
     """The five-bar closed chain tracing a circle."""
-    from .scenario import load_scenario, scenario_files
+    from .scenario import load_scenario
 
-    path = next(p for p in scenario_files() if p.stem == "five_bar_circle")
-    scenario = load_scenario(path)
+    scenario = load_scenario("five_bar_circle")
     res = scenario.run(duration=duration)
     scene = MeshcatScene(scenario.plant, scene_vis)
     target = res.task_target["tip"]
@@ -142,16 +143,17 @@ def _com_track(robot, res: SimulationResult) -> np.ndarray:
     return np.array([pin.centerOfMass(robot.model, data, q).copy() for q in res.q])
 
 
-DEMOS: dict[str, Callable] = {"figure-eight": figure_eight, "muscle-arm": muscle_arm, "five-bar": five_bar,
-                              "wall": wall, "talos-sway": humanoid("talos_com_sway"),
-                              "talos-step": humanoid("talos_shift_and_step"),
-                              "talos-reach": humanoid("talos_reach_priorities"), "talos-push": humanoid("talos_push")}
+#: Every view of :data:`gaussqp.apps.names.VIEWS`, by name, and the function that builds it.
+DEMOS: dict[str, Callable] = {"figure_eight": figure_eight, "muscle_arm": muscle_arm, "five_bar": five_bar,
+                              "wall": wall, "talos_sway": humanoid("talos_com_sway"),
+                              "talos_step": humanoid("talos_shift_and_step"),
+                              "talos_reach": humanoid("talos_reach_priorities"), "talos_push": humanoid("talos_push")}
 
 
 def build(name: str, vis=None, duration: float | None = None) -> tuple[MeshcatScene, SimulationResult]:
-    """Simulate and draw the demo ``name`` (``duration`` None: the scene's own, 4 s for the arms)."""
-    if name not in DEMOS:
-        raise ScenarioError(f"unknown view {name!r}; choose one of {sorted(DEMOS)}")
+    """Simulate and draw the view ``name`` (``figure_eight`` or ``figure-eight``; ``duration`` None:
+    the scene's own, 4 s for the arms)."""
+    name = view_name(name)
     if duration is None and not name.startswith("talos"):
         duration = 4.0
     return DEMOS[name](vis, duration)

@@ -8,8 +8,6 @@ optional ``shift``. Every unknown key or type is an error that names the file, s
 
 from __future__ import annotations
 
-import difflib
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,11 +33,7 @@ from ..tasks import (
     Task,
 )
 from ..trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory, Waypoints
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
+from .names import close_matches, resolve, scenario_files, tomllib  # noqa: F401 (re-exported)
 
 SECTIONS = {"robot", "controller", "joint_law", "tasks", "constraints", "simulation", "description", "contacts",
             "environment", "pushes", "events"}
@@ -78,11 +72,14 @@ class _Section:
             raise ScenarioError(f"{where} must be a table, got {_show(data)}")
         self.data, self.where = data, where
         self.used: set[str] = set()
+        self.asked: set[str] = set()  # every key the schema asked for, present or not: the hints
 
     def get(self, key: str, default=None, required: bool = False):
+        self.asked.add(key)
         if key not in self.data:
             if required:
-                raise ScenarioError(f"{self.where}: missing key {key!r}")
+                typo = close_matches(key, set(self.data) - self.used).replace("did you mean", "is it")
+                raise ScenarioError(f"{self.where}: missing key {key!r}{typo}")
             return default
         self.used.add(key)
         return self.data[key]
@@ -127,7 +124,9 @@ class _Section:
     def done(self) -> None:
         extra = sorted(set(self.data) - self.used)
         if extra:
-            raise ScenarioError(f"{self.where}: unknown key(s) {extra}")
+            hints = "".join(close_matches(k, self.asked - self.used).replace("; did you mean", f"; for {k!r}, did you mean")
+                            for k in extra)
+            raise ScenarioError(f"{self.where}: unknown key(s) {extra}{hints}")
 
 
 def _show(value) -> str:
@@ -321,23 +320,6 @@ def _joint_law(spec: dict, robot: Robot, where: str) -> JointLaw | None:
     return law
 
 
-def resolve(name: str | Path) -> Path:
-    """A scenario by path, or a shipped one by name: ``"figure_eight"``, ``"figure_eight.toml"``
-    or ``"tasks/figure_eight.toml"`` all find the copy installed with gaussqp from any folder."""
-    path = Path(name)
-    if path.is_file():
-        return path
-    if path.is_dir():
-        raise ScenarioError(f"{path} is a folder; give one scenario file (`gaussqp run --list` lists the shipped ones)")
-    shipped = {p.stem: p for p in scenario_files()}
-    stem = path.name[:-5] if path.name.endswith(".toml") else path.name
-    if stem in shipped and (path.parent == Path(".") or path.parent.name == "tasks"):
-        return shipped[stem]
-    hint = difflib.get_close_matches(stem, list(shipped), n=3)
-    raise ScenarioError(f"scenario file {path} does not exist" + (f"; did you mean {hint}?" if hint else "")
-                        + f" (shipped: {sorted(shipped)})")
-
-
 def read_scenario(path: str | Path) -> tuple[Path, dict]:
     """The scenario file (or a shipped one by name, :func:`resolve`) and its TOML tables, unchecked
     beyond TOML itself (:func:`scenario_from_data` checks them)."""
@@ -506,12 +488,3 @@ def _start_velocity(spec, plant: Robot, ctrl: Controller, q0: np.ndarray, where:
     if isinstance(spec, str):
         raise ScenarioError(f"{where}: \"zero\", \"on_path\" or a list of {plant.nv} numbers, got {spec!r}")
     return _vector(spec, plant.nv, where)
-
-
-def scenario_files() -> list[Path]:
-    """The scenario files gaussqp ships (repository ``tasks/`` or the installed copy)."""
-    here = Path(__file__).resolve().parents[1]  # the gaussqp package
-    for folder in (here / "scenarios", here.parent / "tasks"):
-        if folder.is_dir():
-            return sorted(folder.glob("*.toml"))
-    return []

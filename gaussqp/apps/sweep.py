@@ -4,7 +4,7 @@ seeds, on Dask, each result stored as it finishes (SQLite), resumable, then summ
 The flow: :func:`plan` (the runs, validated by the scenario loader before anything runs) →
 :func:`execute` (``distributed.Client.submit`` per run not yet in the store; results written by
 this process as they complete, so the store has one writer) → :func:`summarise` (per combination
-of the non-seed keys: mean, standard deviation, median, 95 % intervals over the seeds; paired
+of the non-seed keys: mean, standard deviation, median, 95 % intervals over the seeds (the mean's by bootstrap); paired
 comparisons on the same seeds with the Wilcoxon signed-rank test).
 
 A run is a pure function of the scenario file's text and its overrides (the seed is one of
@@ -16,7 +16,6 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import math
 import sqlite3
 import sys
 import time
@@ -400,20 +399,41 @@ def sweep(scenario, sets, seeds=None, store: str | Path = "sweep.sqlite", worker
 
 
 # -- the summary ---------------------------------------------------------------------------------
+#: Resamples of the bootstrap interval of a mean (fixed seed: a summary is reproducible).
+BOOTSTRAP_RESAMPLES = 9999
+
+
 def _stats(values: list[float]) -> dict:
+    """Mean, standard deviation, median, ``range95`` (the 2.5th and 97.5th percentiles of the runs)
+    and ``ci95_mean``: the 95 % percentile-bootstrap interval of the mean (Efron & Tibshirani 1993,
+    ch. 13). Every metric here is positive, and a bootstrap interval of a mean of positive values
+    stays inside the values' range, where Student's ``mean ± t·s/√n`` goes below zero on a few
+    skewed seeds; with n < 5 seeds the interval is wide and rough, not a guarantee."""
     from scipy import stats
 
     x = np.asarray(values, dtype=float)
     n = x.size
     out: dict[str, Any] = {"n": n, "mean": float(x.mean()), "median": float(np.median(x))}
-    if n > 1:
-        sd = float(x.std(ddof=1))
-        half = float(stats.t.ppf(0.975, n - 1)) * sd / math.sqrt(n)
-        out.update(std=sd, ci95_mean=[out["mean"] - half, out["mean"] + half],
+    if n > 1 and np.ptp(x) > 0:
+        ci = stats.bootstrap((x,), np.mean, confidence_level=0.95, n_resamples=BOOTSTRAP_RESAMPLES,
+                             method="percentile", random_state=0).confidence_interval
+        out.update(std=float(x.std(ddof=1)), ci95_mean=[float(ci.low), float(ci.high)],
                    range95=[float(np.percentile(x, 2.5)), float(np.percentile(x, 97.5))])
-    else:
+    else:  # one run, or every run alike: no spread to resample
         out.update(std=0.0, ci95_mean=[out["mean"]] * 2, range95=[out["mean"]] * 2)
     return out
+
+
+def metric_label(metric: str) -> str:
+    """A metric's printed name with the unit its values are printed in: ``rms_m`` → ``rms [mm]``
+    (stored in metres, printed in millimetres), ``qp_share`` → ``qp_share [1]``, ``wall_s`` →
+    ``wall [s]``."""
+    unit = METRICS.get(metric, "")
+    if unit == "m":
+        return f"{metric[:-2]} [mm]"
+    if unit:
+        return f"{metric.removesuffix('_' + unit)} [{unit}]"
+    return f"{metric} [1]"
 
 
 def _ident(value) -> str:
@@ -479,18 +499,18 @@ def format_summary(summary: dict, metrics=("rms_m", "max_error_m", "max_torque_r
             if m not in g["metrics"]:
                 continue
             s = g["metrics"][m]
-            scale, unit = (1e3, "mm") if METRICS.get(m) == "m" else (1.0, "")
-            lines.append(f"  {m:<17} mean {s['mean'] * scale:9.4g} ± {s['std'] * scale:<8.3g} median "
-                         f"{s['median'] * scale:9.4g}  95% CI of mean [{s['ci95_mean'][0] * scale:.4g}, "
-                         f"{s['ci95_mean'][1] * scale:.4g}]  95% of runs [{s['range95'][0] * scale:.4g}, "
-                         f"{s['range95'][1] * scale:.4g}] {unit}".rstrip())
+            scale = 1e3 if METRICS.get(m) == "m" else 1.0
+            lines.append(f"  {metric_label(m):<22} mean {s['mean'] * scale:9.4g} ± {s['std'] * scale:<8.3g} median "
+                         f"{s['median'] * scale:9.4g}  95 % CI of mean (bootstrap) [{s['ci95_mean'][0] * scale:.4g}, "
+                         f"{s['ci95_mean'][1] * scale:.4g}]  95 % of runs [{s['range95'][0] * scale:.4g}, "
+                         f"{s['range95'][1] * scale:.4g}]")
     if summary["paired"]:
         lines.append("paired (same seeds): fraction of seeds where a < b, mean a − b, Wilcoxon signed-rank p")
         for p in summary["paired"]:
             rest = ", ".join(f"{k}={v}" for k, v in p["with"].items())
             scale = 1e3 if METRICS.get(p["metric"]) == "m" else 1.0
             lines.append(f"  {p['key']}: {p['a']} vs {p['b']}" + (f" ({rest})" if rest else "")
-                         + f", {p['metric']}: {p['a_lower_fraction']:.0%} of {p['seeds']} seeds, "
+                         + f", {metric_label(p['metric'])}: {p['a_lower_fraction']:.0%} of {p['seeds']} seeds, "
                            f"mean diff {p['mean_difference'] * scale:+.4g}{' mm' if scale != 1 else ''}, "
                            f"p = {p['wilcoxon_p']:.3g}")
     return "\n".join(lines)

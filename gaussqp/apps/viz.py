@@ -17,11 +17,12 @@ import io
 import numpy as np
 import pinocchio as pin
 
-from ..errors import DefinitionError, ScenarioError
+from ..errors import DefinitionError, NonFiniteError, ScenarioError
 from ..robot import Robot
 from ..sim import SimulationResult
 
 FPS = 25
+MIN_LENGTH = 1e-6  # [m] the drawn length of a zero-length segment
 ACTIVATION_COLOURS = [0x3060ff, 0x40c0ff, 0xf0f040, 0xff9020, 0xff2020]  # low → high
 
 
@@ -31,20 +32,25 @@ def activation_level(force: float, f_max: float) -> int:
     return min(int(act * len(ACTIVATION_COLOURS)), len(ACTIVATION_COLOURS) - 1)
 
 
-def _segment_transform(a: np.ndarray, b: np.ndarray, radius_scale: float = 1.0) -> np.ndarray:
-    """Homogeneous transform mapping meshcat's unit cylinder (axis +Y, height 1) onto segment a–b."""
-    d = b - a
-    length = max(float(np.linalg.norm(d)), 1e-9)
-    y = d / length
+def _segment_transform(a: np.ndarray, b: np.ndarray, radius_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The rigid transform ``T`` and the scale ``s`` (x, y, z) that map meshcat's unit cylinder
+    (axis +Y, height 1) onto segment a–b: ``T · diag(s, 1)``. A segment shorter than
+    :data:`MIN_LENGTH` (a zero force: a lifted foot) keeps that length along +Z, so the transform
+    stays finite and invertible and the cylinder vanishes."""
+    d = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
+    length = float(np.linalg.norm(d))
+    if length < MIN_LENGTH:
+        y, length = np.array([0.0, 0.0, 1.0]), MIN_LENGTH
+    else:
+        y = d / length
     x = np.cross(y, [0.0, 0.0, 1.0])
     if np.linalg.norm(x) < 1e-6:
         x = np.cross(y, [1.0, 0.0, 0.0])
     x /= np.linalg.norm(x)
-    z = np.cross(x, y)
     T = np.eye(4)
-    T[:3, :3] = np.column_stack([x * radius_scale, y * length, z * radius_scale])
-    T[:3, 3] = 0.5 * (a + b)
-    return T
+    T[:3, :3] = np.column_stack([x, y, np.cross(x, y)])
+    T[:3, 3] = 0.5 * (np.asarray(a, dtype=float) + np.asarray(b, dtype=float))
+    return T, np.array([radius_scale, length, radius_scale])
 
 
 class MeshcatScene:
@@ -66,6 +72,7 @@ class MeshcatScene:
         self._pin.initViewer(viewer=self.vis)
         self._pin.loadViewerModel(rootNodeName="robot")
         self._overlays: list = []
+        self.animation = None  # the meshcat animation :meth:`animate` recorded
 
     # -- overlays ------------------------------------------------------------------------------
     def path(self, points: np.ndarray, name: str = "target", colour: int = 0x101010) -> None:
@@ -104,10 +111,25 @@ class MeshcatScene:
 
     # -- poses and animation -------------------------------------------------------------------
     def _place_overlays(self, frame, data: pin.Data, k: int, live: bool = False) -> None:
-        """Place the overlays for tick ``k`` in an animation ``frame`` (or, ``live``, in the scene)."""
+        """Place the overlays for tick ``k`` in an animation ``frame`` (or, ``live``, in the scene).
+
+        An animation keys position, rotation and scale apart (meshcat's ``set_transform`` in an
+        animation keeps only position and rotation), so an arrow's length and a muscle's follow
+        the log; every keyed value is checked finite first."""
 
         def visible(node, flag: bool) -> None:
             node.set_property("visible", flag) if live else node.set_property("visible", "boolean", flag)
+
+        def place(node, name: str, T: np.ndarray, scale: np.ndarray | None = None) -> None:
+            if not (np.all(np.isfinite(T)) and (scale is None or np.all(np.isfinite(scale)))):
+                raise NonFiniteError(f"overlay {name!r} at tick {k}: its placement is not finite "
+                                     f"(position {T[:3, 3]}, scale {scale})")
+            if live:
+                node.set_transform(T if scale is None else T @ np.diag([*scale, 1.0]))
+                return
+            node.set_transform(T)
+            if scale is not None:
+                node.set_property("scale", "vector3", [float(c) for c in scale])
 
         for overlay in self._overlays:
             if overlay[0] == "muscles":
@@ -117,20 +139,20 @@ class MeshcatScene:
                     a = data.oMf[self.robot.frame_id(fo)].act(np.asarray(po, float))
                     b = data.oMf[self.robot.frame_id(fi)].act(np.asarray(pi, float))
                     level = activation_level(forces[k, i], f_max)
-                    T = _segment_transform(a, b, 1.0 + 0.5 * level)
+                    T, scale = _segment_transform(a, b, 1.0 + 0.5 * level)
                     for lv in range(len(ACTIVATION_COLOURS)):
                         node = frame[f"overlays/muscles/{name}/{lv}"]
-                        node.set_transform(T)
+                        place(node, f"muscle {name}", T, scale)
                         visible(node, lv == level)
             elif overlay[0] == "marker":
                 _, points, name = overlay
                 T = np.eye(4)
                 T[:3, 3] = points[k]
-                frame[f"overlays/{name}"].set_transform(T)
+                place(frame[f"overlays/{name}"], name, T)
             else:
                 _, fid, vectors, scale, name = overlay
                 p = data.oMf[fid].translation
-                frame[f"overlays/{name}"].set_transform(_segment_transform(p, p + scale * vectors[k]))
+                place(frame[f"overlays/{name}"], name, *_segment_transform(p, p + scale * vectors[k]))
 
     def animate(self, result: SimulationResult, fps: int = FPS) -> int:
         """Record ``result`` (the robot's part of its configuration) as the page's animation; frames."""
@@ -150,16 +172,14 @@ class MeshcatScene:
             pin.framesForwardKinematics(robot.model, data, q)
             pin.updateGeometryPlacements(robot.model, data, robot.visual_model, gdata)
             with anim.at_frame(self.vis, n) as frame:
-                for node, gid in nodes:
-                    obj = robot.visual_model.geometryObjects[gid]
-                    T = gdata.oMg[gid].homogeneous.copy()
-                    T[:3, :3] = T[:3, :3] * np.asarray(obj.meshScale)
-                    frame[node].set_transform(T)
+                for node, gid in nodes:  # rigid placements: each mesh keeps the scale display() gave it
+                    frame[node].set_transform(gdata.oMg[gid].homogeneous)
                 self._place_overlays(frame, data, k)
         self.display(result.q[0])  # the page's still pose (before the animation plays) is the start
         pin.framesForwardKinematics(robot.model, data, result.q[0, :robot.nq])
         self._place_overlays(self.vis, data, 0, live=True)
         self.vis.set_animation(anim, play=True, repetitions=0)
+        self.animation = anim
         return n + 1
 
     def camera(self, position) -> None:
