@@ -193,6 +193,68 @@ def test_removing_a_contact_ramps_its_force_to_zero_without_a_jump(talos):
     assert report["soles"]["left_sole_link"]["max_slip_m"] < 1e-3
 
 
+def test_a_contact_made_later_ramps_its_force_in_and_out(talos):
+    """Talos held by its left sole, the right one made at t = 1 s over 0.2 s, then removed at
+    t = 2 s over 0.2 s, its normal force capped at f_max = 200 N (less than its share, 443 N, so
+    the cap binds): the right normal force is exactly a(t) · f_max with the ramp
+    a = (t − 1)/0.2 going up, 1 − (t − 2)/0.2 going down (measured to 1e-9 N), zero — the whole
+    wrench — at a = 0, and the problem's bound rows say the same; after the removal ramp the
+    contact is gone."""
+    talos.update(talos.q_rest, np.zeros(talos.nv))
+    left = SoleContact("left_sole_link", name="left")
+    ctrl = gaussqp.Controller(talos, [CoMTask(talos.com().copy(), kp=100, kd=20), PostureTask(kp=10, weight=1e-3)],
+                              metric="torque-limited", joint_law=gaussqp.GravityCompensation(), contacts=[left],
+                              constraints=[TorqueBounds()])
+    q, v = talos.q_rest, np.zeros(talos.nv)
+    right = SoleContact("right_sole_link", name="right", f_min=5.0, f_max=200.0)
+    ctrl.add_contact(right, 1.0, 0.2)
+    label = "normal force of contact 'right' [N]"
+
+    def check(t, a):
+        cmd = ctrl.compute(q, v, t)
+        lam = cmd.constraint_forces[6:]
+        assert cmd.residuals["com"] < 1e-9
+        assert lam[2] == pytest.approx(a * 200.0, abs=1e-7), (t, a, lam)
+        if a == 0.0:
+            assert np.abs(lam).max() < 1e-9
+        rows = [r for r in ctrl.problem(q, v, t).rows for lab in r.labels if lab == label]
+        assert len(rows) == 1
+        i = rows[0].labels.index(label)
+        assert rows[0].lo[i] == pytest.approx(a * 5.0, abs=1e-12) and rows[0].hi[i] == pytest.approx(a * 200.0, abs=1e-12)
+
+    for t in (1.0, 1.05, 1.1, 1.15, 1.2, 1.5):
+        check(t, min((t - 1.0) / 0.2, 1.0))
+    ctrl.remove_contact("right", 2.0, 0.2)
+    for t in (2.0, 2.05, 2.1, 2.15):
+        check(t, 1.0 - (t - 2.0) / 0.2)
+    cmd = ctrl.compute(q, v, 2.2)
+    assert [c.name for c in ctrl.contacts.contacts] == ["left"] and cmd.constraint_forces.size == 6
+
+
+def test_cone_rows_are_labelled_by_their_face():
+    """Each of a sole's 17 force rows carries the name of the condition it states: a wrench that
+    breaks only friction, only the centre of pressure or only the yaw torque (built here from the
+    definitions, with the sole 0.2 × 0.13 m, μ = 0.3, f_z = 100 N) violates only rows of that label;
+    and the first row is the normal force. A point contact's four rows are its friction pyramid."""
+    sole = SoleContact("left_sole_link", size=(0.2, 0.13), mu=0.3, name="left")
+    rows = sole.force_rows(0, 6)
+    assert rows.labels[0] == "normal force of contact 'left' [N]" and rows.G_f[0].tolist() == [0, 0, 1, 0, 0, 0]
+    assert rows.lo[0] == 5.0 and rows.hi[0] == 1000.0
+    faces = {"friction of contact 'left' (μ = 0.3)": [[35.0, 0, 100, 0, 0, 0], [0, -35.0, 100, 0, 0, 0]],
+             "centre of pressure of contact 'left' (sole 0.2 × 0.13 m)": [[0, 0, 100, 7.0, 0, 0], [0, 0, 100, 0, -11.0, 0]],
+             "yaw torque of contact 'left'": [[0, 0, 100, 0, 0, 5.0], [0, 0, 100, 0, 0, -5.0]]}
+    # (yaw: the largest |τ_z| with no force or tilt is μ (X + Y) f_z = 4.95 N·m)
+    assert sorted(set(rows.labels[1:])) == sorted(faces)
+    for label, wrenches in faces.items():
+        for w in wrenches:
+            broken = {rows.labels[i] for i in range(1, 17) if rows.G_f[i] @ w > 1e-9}
+            assert broken == {label}, (w, broken)
+    point = PointContact("panda_hand", mu=0.5, name="hand").force_rows(0, 3)
+    assert point.labels[1:] == ["friction pyramid of contact 'hand' (μ = 0.5) [N]"] * 4
+    for w in ([3.0, 0, 5.0], [-3.0, 0, 5.0], [0, 3.0, 5.0], [0, -3.0, 5.0]):
+        assert sum(point.G_f[i] @ w > 1e-9 for i in range(1, 5)) == 1
+
+
 def test_bad_contacts_are_errors(talos):
     with pytest.raises(gaussqp.UnknownFrameError, match="left_sole_lnk"):
         gaussqp.Controller(talos, [CoMTask(np.zeros(3))], metric="I", contacts=[SoleContact("left_sole_lnk")])
