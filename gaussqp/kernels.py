@@ -1,5 +1,8 @@
 """The compiled arithmetic of a control tick (numba, cached): Cholesky, its solves, a one-sided
-Jacobi SVD for the rank-revealing pseudo-inverse, Theorem 3, and the task attractor.
+Jacobi SVD for the rank-revealing pseudo-inverse, Theorem 3, the task attractor, the figure
+eight, the inertia-shaped PD, the RK4 sums, the condensation of the QP (:func:`condense`), and the
+strict-priority cascade's column-pivoted QR and least-squares steps (:func:`qr_pivoted`,
+:func:`lex_levels`).
 
 These are *the* implementations — :class:`gaussqp.linalg.SPDSolver`, :func:`gaussqp.linalg.pinv_solve`,
 :func:`gaussqp.closed_form.solve` and :meth:`gaussqp.tasks.Task.attractor` call them — not a fast
@@ -10,8 +13,8 @@ through a status code or an empty answer, never by raising inside compiled code;
 either into a :class:`~gaussqp.GaussQPError`.
 
 Compilation is eager (explicit signatures) and cached on disk (``cache=True``): the first import
-after an install compiles (measured in ``docs/performance.md``) and says so on stderr first; every
-later one loads the cache.
+after an install compiles (``docs/performance.md``, "Costs of the choice") and says so on stderr
+first; every later one loads the cache.
 """
 
 from __future__ import annotations
