@@ -92,9 +92,8 @@ def finite_difference_check(task, robot, rng, fd=1e-6):
     q = pin.integrate(robot.model, robot.q_rest, rng.normal(0, 0.2, robot.nv))
     v, a = rng.normal(0, 0.5, robot.nv), rng.normal(0, 0.5, robot.nv)
 
-    def position(qq):
-        eq = task.evaluate(robot.update(qq, np.zeros(robot.nv)), 0.0)
-        return eq.position
+    def position(qq):  # the CoM from Pinocchio directly, not through the task
+        return pin.centerOfMass(robot.model, robot.model.createData(), qq).copy()
 
     def q_at(t):
         return pin.integrate(robot.model, q, v * t + 0.5 * a * t * t)
@@ -111,9 +110,10 @@ def test_com_task_rows_and_drift_match_finite_differences(talos, rng):
     task = CoMTask(np.zeros(3), kp=0.0, kd=0.0)
     task.bind(talos)
     eq, xdot, xddot, v, a = finite_difference_check(task, talos, rng, fd=1e-4)
-    np.testing.assert_allclose(eq.A @ v, xdot, atol=1e-6)
+    # measured 3.2e-9 and 3.6e-9 (central differences at 1e-4: truncation and rounding)
+    np.testing.assert_allclose(eq.A @ v, xdot, rtol=0, atol=1.5e-8)
     # b = 0 − J̇q̇ with zero gains: ẍ = A a − b
-    np.testing.assert_allclose(eq.A @ a - eq.b, xddot, atol=2e-4)
+    np.testing.assert_allclose(eq.A @ a - eq.b, xddot, rtol=0, atol=1.5e-8)
 
 
 def test_orientation_task_rows_and_drift(talos, rng):
@@ -132,19 +132,31 @@ def test_orientation_task_rows_and_drift(talos, rng):
     eq = task.evaluate(talos.update(q, v), 0.0)
     dt = 1e-6
     w_dot = (omega(pin.integrate(talos.model, q, v * dt), v) - omega(pin.integrate(talos.model, q, -v * dt), v)) / (2 * dt)
-    np.testing.assert_allclose(-eq.b, w_dot, atol=1e-5)
+    np.testing.assert_allclose(-eq.b, w_dot, rtol=0, atol=1e-9)  # measured 1.1e-10 (|ω̇| ~ 1)
     talos.update(q, v)
     R0 = talos.frame_placement(fid).rotation.copy()
     talos.update(pin.integrate(talos.model, q, v * dt), v)
     R1 = talos.frame_placement(fid).rotation.copy()
-    np.testing.assert_allclose(eq.A @ v, pin.log3(R1 @ R0.T) / dt, atol=1e-5)
+    np.testing.assert_allclose(eq.A @ v, pin.log3(R1 @ R0.T) / dt, rtol=0, atol=2e-6)  # one-sided: measured 5e-7
 
 
-def test_posture_task_leaves_the_free_flyer_alone(talos):
-    task = PostureTask(kp=10.0)
+def test_posture_task_leaves_the_free_flyer_alone(talos, rng):
+    """Away from the rest posture (base and joints moved, moving): A selects the 32 joints and
+    b = K_P (q_d ⊖ q) − K_D q̇ on them with diagonal gains (Pinocchio's difference; to 1e-12),
+    whatever the base does."""
+    kp, kd = np.linspace(5.0, 20.0, 32), np.linspace(1.0, 3.0, 32)
+    task = PostureTask(kp=kp, kd=kd)
     task.bind(talos)
-    eq = task.evaluate(talos.update(talos.q_rest, np.zeros(talos.nv)), 0.0)
-    assert eq.A.shape == (32, 38) and not eq.A[:, :6].any() and np.allclose(eq.b, 0.0)
+    q = pin.integrate(talos.model, talos.q_rest, rng.normal(0, 0.2, talos.nv))
+    v = rng.normal(0, 0.5, talos.nv)
+    eq = task.evaluate(talos.update(q, v), 0.0)
+    assert eq.A.shape == (32, 38) and not eq.A[:, :6].any() and np.array_equal(eq.A[:, 6:], np.eye(32))
+    expected = kp * pin.difference(talos.model, q, talos.q_rest)[6:] - kd * v[6:]
+    np.testing.assert_allclose(eq.b, expected, rtol=0, atol=1e-12)
+    assert np.abs(expected).min() > 1e-3  # every joint's error and velocity enter
+    q2 = q.copy()
+    q2[:7] = pin.integrate(talos.model, talos.q_rest, rng.normal(0, 0.5, talos.nv))[:7]  # another base pose
+    np.testing.assert_allclose(task.evaluate(talos.update(q2, v), 0.0).b, expected, rtol=0, atol=1e-12)
 
 
 # -- the controller with contacts ----------------------------------------------------------------
@@ -156,16 +168,16 @@ def test_standing_still_is_the_static_command_and_the_plant_agrees(talos):
     ctrl = gaussqp.Controller(talos, [CoMTask(talos.com().copy()), PostureTask(weight=1e-3)], metric="torque-limited",
                               joint_law=gaussqp.GravityCompensation(), contacts=feet(), constraints=[TorqueBounds()])
     cmd = ctrl.compute(talos.q_rest, np.zeros(talos.nv), 0.0)
-    assert np.abs(cmd.qdd).max() < 1e-8
+    assert np.abs(cmd.qdd).max() < 1e-11  # measured 1.5e-13
     plant = Floor(mu=0.3).attach(talos, {"left_sole_link": (0.2, 0.13), "right_sole_link": (0.2, 0.13)})
     dyn = _FrictionalPlant(plant)
     _, v1 = dyn.step(talos.q_rest, np.zeros(talos.nv), talos.D @ cmd.u, 1e-3)
-    assert np.abs(v1).max() < 1e-6
+    assert np.abs(v1).max() < 5e-7  # measured 1.1e-7 m/s (ADMM's tolerance)
     weight = pin.computeTotalMass(talos.model) * 9.81
     fz = dyn.forces().reshape(8, 3)[:, 2]
-    assert fz.sum() == pytest.approx(weight, rel=1e-5)
+    assert fz.sum() == pytest.approx(weight, rel=1e-7)  # measured 1.7e-8
     predicted = cmd.constraint_forces[[2, 8]]  # each sole's normal force (contact axes)
-    np.testing.assert_allclose([fz[:4].sum(), fz[4:].sum()], predicted, rtol=1e-4)
+    np.testing.assert_allclose([fz[:4].sum(), fz[4:].sum()], predicted, rtol=1e-7)  # measured 1.8e-8
 
 
 def test_removing_a_contact_ramps_its_force_to_zero_without_a_jump(talos):
@@ -286,7 +298,10 @@ def test_a_com_target_outside_the_support_polygon_is_explained(talos):
                               contacts=feet(), constraints=[TorqueBounds()])
     with pytest.raises(gaussqp.InfeasibleProblemError, match="contact 'left'|contact 'right'") as info:
         ctrl.compute(talos.q_rest, np.zeros(talos.nv), 0.0)
-    assert any("com" in str(v[4]) for v in info.value.violations)
+    blamed = {v[0] for v in info.value.violations if v[4] == ["'com'"]}
+    # 0.5 m sideways: the centre of pressure leaves both soles, and the task alone is to blame
+    assert {"centre of pressure of contact 'left' (sole 0.2 × 0.13 m)",
+            "centre of pressure of contact 'right' (sole 0.2 × 0.13 m)"} <= blamed
 
 
 def test_point_contact_hand_on_a_table(panda):
