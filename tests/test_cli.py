@@ -121,3 +121,36 @@ def test_bench_whole_body_refuses_an_unknown_variant_before_running():
 
     with pytest.raises(ScenarioError, match="reach-4-levels"):
         bench.bench_whole_body(variants=("walk",))
+
+
+def test_one_spelling_and_close_matches(tmp_path, capsys):
+    """A hyphen reads as an underscore in scene and scenario names; unknown robots, scenarios,
+    views and scenario keys get their close matches."""
+    from gaussqp.apps import names
+    from gaussqp.apps.demos import DEMOS
+    from gaussqp.errors import ScenarioError, UnknownRobotError
+
+    assert set(DEMOS) == set(names.VIEWS)  # every view named once, built once
+    assert names.view_name("talos-step") == names.view_name("talos_step") == "talos_step"
+    assert names.resolve("figure-eight") == names.resolve("figure_eight.toml") == names.resolve("tasks/figure_eight")
+    for call, hint in ((lambda: names.view_name("talos_stpe"), "'talos_step'"),
+                       (lambda: names.resolve("figure_eigth"), "'figure_eight'"),
+                       (lambda: load_robot("pand"), "'panda'")):
+        with pytest.raises((ScenarioError, UnknownRobotError), match="did you mean") as err:
+            call()
+        assert hint in str(err.value)
+    bad = tmp_path / "typo.toml"
+    text = (names.resolve("figure_eight")).read_text()
+    bad.write_text(text.replace("\nkp = 100.0", "\nkq = 100.0", 1))
+    assert main(["run", str(bad)]) == 2
+    assert "unknown key(s) ['kq']; for 'kq', did you mean 'kp'?" in capsys.readouterr().err
+    bad.write_text(text.replace("[robot]\nname", "[robot]\nnme", 1))
+    assert main(["run", str(bad)]) == 2
+    assert "missing key 'name'; is it 'nme'?" in capsys.readouterr().err
+
+
+def test_help_shows_percent_signs_once(capsys):
+    with pytest.raises(SystemExit):
+        main(["sweep", "--help"])
+    text = capsys.readouterr().out
+    assert "95 %" in text and "%%" not in text

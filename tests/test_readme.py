@@ -77,6 +77,7 @@ COMMANDS = [
     ["bench", "tick", "--states", "5", "--repeats", "1", "--json", "tick.json"],
     ["bench", "solvers", "--states", "5", "--repeats", "1", "--json", "solvers.json"],
     ["bench", "whole-body", "--variant", "weighted", "--states", "5", "--repeats", "1", "--json", "wb.json"],
+    ["bench", "startup", "--repeats", "1", "--json", "startup.json"],
 ]
 
 

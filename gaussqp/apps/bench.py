@@ -429,3 +429,61 @@ def format_sweep(r: dict) -> str:
             f"  two plain processes {m['2 processes']:.2f} s (this machine's ceiling: "
             f"{r['machine_speedup_2_processes']:.2f}×); sweep on 2 workers {m['2 workers']:.2f} s (overhead "
             f"{r['overhead_2_workers']:+.1%}); speed-up 1 → 2 workers {r['speedup_1_to_2']:.2f}×")
+
+
+# -- start-up: what a command costs before it does anything ---------------------------------------
+#: The commands timed by :func:`bench_startup`, each a fresh interpreter: the references
+#: (``numpy``, ``pinocchio``), ``import gaussqp`` (lazy: nothing heavy), the CLI's cheapest calls,
+#: and a first use that loads the library (Pinocchio and the cached kernels).
+STARTUP = {
+    "import numpy": ["-c", "import numpy"],
+    "import pinocchio": ["-c", "import pinocchio"],
+    "import gaussqp": ["-c", "import gaussqp"],
+    "gaussqp --help": ["-m", "gaussqp.apps.cli", "--help"],
+    "gaussqp run --list": ["-m", "gaussqp.apps.cli", "run", "--list"],
+    "gaussqp.Controller (first use)": ["-c", "import gaussqp; gaussqp.Controller"],
+}
+
+
+def bench_startup(repeats: int = 5) -> dict:
+    """Wall seconds of each :data:`STARTUP` command in a new interpreter, interleaved (one round
+    runs each once, in turn), median over ``repeats`` rounds, with the ratios the issue asks about
+    (``--help`` / ``import numpy``, ``import gaussqp`` / ``import pinocchio``); then once, the
+    first import after an install: ``import gaussqp.kernels`` with an empty numba cache
+    (``NUMBA_CACHE_DIR`` a new folder), which compiles every kernel."""
+    import os
+    import subprocess
+    import sys
+    import tempfile
+
+    def timed(args: list[str], env: dict | None = None) -> float:
+        start = time.perf_counter()
+        subprocess.run([sys.executable, *args], check=True, capture_output=True, env=env)
+        return time.perf_counter() - start
+
+    samples: dict[str, list[float]] = {name: [] for name in STARTUP}
+    for args in STARTUP.values():  # one warm-up round: the OS file cache, numba's cache on disk
+        timed(args)
+    for _ in range(repeats):
+        for name, args in STARTUP.items():
+            samples[name].append(timed(args))
+    med = {name: statistics.median(xs) for name, xs in samples.items()}
+    with tempfile.TemporaryDirectory() as cache:
+        first = timed(["-c", "import gaussqp.kernels"], dict(os.environ, NUMBA_CACHE_DIR=cache))
+        again = timed(["-c", "import gaussqp.kernels"], dict(os.environ, NUMBA_CACHE_DIR=cache))
+    return {"repeats": repeats, "median_s": med, "samples_s": samples,
+            "help_over_numpy": med["gaussqp --help"] / med["import numpy"],
+            "import_over_pinocchio": med["import gaussqp"] / med["import pinocchio"],
+            "first_use_over_pinocchio": med["gaussqp.Controller (first use)"] / med["import pinocchio"],
+            "first_import_after_install_s": first, "kernels_from_cache_s": again}
+
+
+def format_startup(r: dict) -> str:
+    """The start-up benchmark as text: medians and the ratios."""
+    lines = [f"start-up, wall seconds in a new interpreter (median of {r['repeats']} interleaved rounds):"]
+    lines += [f"  {name:<32} {s:6.3f} s" for name, s in r["median_s"].items()]
+    lines.append(f"  gaussqp --help / import numpy = {r['help_over_numpy']:.2f}×; import gaussqp / import pinocchio = "
+                 f"{r['import_over_pinocchio']:.2f}×; first use / import pinocchio = {r['first_use_over_pinocchio']:.2f}×")
+    lines.append(f"  first import after an install (empty numba cache: every kernel compiled) "
+                 f"{r['first_import_after_install_s']:.1f} s; the same from the cache {r['kernels_from_cache_s']:.2f} s")
+    return "\n".join(lines)

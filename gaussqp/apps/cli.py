@@ -148,6 +148,11 @@ def _bench(args: argparse.Namespace) -> int:
     if args.what == "tick":
         rows = bench.bench_tick(n_states=args.states, repeats=args.repeats)
         print(bench.format_tick(rows))
+    elif args.what == "startup":
+        report = bench.bench_startup(repeats=args.repeats)
+        print(bench.format_startup(report))
+        _write_json(args.json, report)
+        return 0
     elif args.what == "sweep":
         report = bench.bench_sweep(repeats=args.repeats)
         print(bench.format_sweep(report))
@@ -357,10 +362,11 @@ def build_parser() -> argparse.ArgumentParser:
                          "(one sole, bounds binding), the reach with 3 and 4 levels: µs per tick and its parts against "
                          "the Pinocchio floor, the share of ticks needing a QP, QP size, CoM RMS, min normal force. sweep: "
                          "12 simulations in a plain loop and on Dask with 1 and 2 workers.")
-    ben.add_argument("what", choices=["tick", "solvers", "whole-body", "sweep"],
+    ben.add_argument("what", choices=["tick", "solvers", "whole-body", "sweep", "startup"],
                      help="tick = control-tick cost; solvers = QP backends; whole-body = Talos scenarios, "
                      "weighted and strict priorities (--variant to pick); sweep = the sweep's per-run overhead against a plain "
-                     "loop, and its speed-up from 1 to 2 workers")
+                     "loop, and its speed-up from 1 to 2 workers; startup = seconds to import gaussqp, to print --help, "
+                     "to a first use, and the first import after an install (the kernels' compile)")
     ben.add_argument("--plot", metavar="PNG", help="solvers: also write a bar chart")
     ben.add_argument("--variant", action="append", metavar="NAME",
                      help="whole-body: only this variant (repeatable; default all: weighted, priorities, step, "

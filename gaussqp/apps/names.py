@@ -40,9 +40,10 @@ def canonical(name: str) -> str:
     return name.replace("-", "_")
 
 
-def close_matches(name: str, choices: Iterable[str]) -> str:
-    """``"; did you mean 'a' or 'b'?"`` for the choices close to ``name`` (empty if none are)."""
-    hint = difflib.get_close_matches(canonical(name), [canonical(c) for c in choices], n=3, cutoff=0.6)
+def close_matches(name: str, choices: Iterable[str], n: int = 3) -> str:
+    """``"; did you mean 'a' or 'b'?"`` for the (at most ``n``) choices close to ``name``, closest
+    first (empty if none are)."""
+    hint = difflib.get_close_matches(canonical(name), [canonical(c) for c in choices], n=n, cutoff=0.5)
     return f"; did you mean {' or '.join(repr(h) for h in hint)}?" if hint else ""
 
 

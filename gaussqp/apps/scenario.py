@@ -78,7 +78,7 @@ class _Section:
         self.asked.add(key)
         if key not in self.data:
             if required:
-                typo = close_matches(key, set(self.data) - self.used).replace("did you mean", "is it")
+                typo = close_matches(key, set(self.data) - self.used, n=1).replace("did you mean", "is it")
                 raise ScenarioError(f"{self.where}: missing key {key!r}{typo}")
             return default
         self.used.add(key)
@@ -323,6 +323,9 @@ def _joint_law(spec: dict, robot: Robot, where: str) -> JointLaw | None:
 def read_scenario(path: str | Path) -> tuple[Path, dict]:
     """The scenario file (or a shipped one by name, :func:`resolve`) and its TOML tables, unchecked
     beyond TOML itself (:func:`scenario_from_data` checks them)."""
+    if not isinstance(path, (str, Path)):
+        raise ScenarioError(f"a scenario is a file path or a shipped scenario's name, got {path!r:.80} "
+                            f"({type(path).__name__})")
     path = resolve(path)
     try:
         return path, tomllib.loads(path.read_bytes().decode("utf-8"))
@@ -347,6 +350,10 @@ def load_scenario(path: str | Path) -> Scenario:
 def scenario_from_data(path: Path, data: dict) -> Scenario:
     """A :class:`Scenario` from the tables of a file (``path`` names it in messages) — e.g. a file's
     tables with some values replaced (:mod:`gaussqp.apps.sweep`). Checked as :func:`load_scenario` does."""
+    if not isinstance(path, (str, Path)) or not isinstance(data, dict):
+        raise ScenarioError(f"scenario_from_data needs a path and the file's tables (a dict), got "
+                            f"{type(path).__name__} and {type(data).__name__}")
+    path = Path(path)
     unknown = sorted(set(data) - SECTIONS)
     if unknown:
         raise ScenarioError(f"{path}: unknown section(s) {unknown}; expected {sorted(SECTIONS)}")
