@@ -108,7 +108,11 @@ class Surface:
         ``q0`` (the robot's configuration) must put ``frame`` on the surface; returns the plant
         and its initial configuration (``q0`` followed by the carriage coordinates).
         """
-        q0 = as_vector(q0, robot.nq, "q0")
+        if not isinstance(robot, Robot):
+            raise DefinitionError(f"{self.name}: attach() needs a gaussqp.Robot, got {type(robot).__name__}")
+        if not isinstance(frame, str):
+            raise DefinitionError(f"{self.name}: the frame on it must be a frame name, got {frame!r:.80}")
+        q0 = robot.configuration(q0, "q0")
         robot.update(q0, np.zeros(robot.nv))
         p = robot.frame_placement(robot.frame_id(frame)).translation.copy()
         if abs(self.signed_distance(p)) > 1e-6:

@@ -87,6 +87,11 @@ class ScenarioError(DefinitionError):
     definition error; new code raises :class:`DefinitionError` for plain API misuse)."""
 
 
+class StorageError(GaussQPError, OSError):
+    """A file gaussqp was asked to write or read (a simulation's logs) that cannot be: the
+    message names the file and what the system said."""
+
+
 class SolverError(GaussQPError, RuntimeError):
     """A QP backend raised, exceeded its iteration limit, or returned an answer that violates the
     problem's rows; the message names the backend and, for a violated row, the row and by how much."""

@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import kernels
+from .errors import DefinitionError
 from .linalg import as_scalar
 from .robot import Robot, RobotState
 
@@ -31,11 +32,20 @@ class JointLaw(ABC):
     def __add__(self, other: JointLaw) -> SumLaw:
         return SumLaw(self, other)
 
+    def __radd__(self, other) -> JointLaw:
+        if isinstance(other, int) and not isinstance(other, bool) and other == 0:
+            return self  # sum(laws) starts from 0
+        return SumLaw(other, self)
+
 
 class SumLaw(JointLaw):
     """``τ1 = Σ τ_i`` of its parts."""
 
     def __init__(self, *laws: JointLaw) -> None:
+        for law in laws:
+            if not isinstance(law, JointLaw):
+                raise DefinitionError(f"a joint law sums JointLaws (RestPosture() + GravityCompensation()), got "
+                                      f"{law!r:.80} ({type(law).__name__})")
         self.laws: list[JointLaw] = [part for law in laws for part in (law.laws if isinstance(law, SumLaw) else [law])]
 
     def bind(self, robot: Robot) -> None:

@@ -33,7 +33,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .errors import MetricError
-from .linalg import as_matrix, lower_inverse_transpose_apply, spd_lower_factor
+from .linalg import as_matrix, as_real, lower_inverse_transpose_apply, spd_lower_factor
 from .robot import RobotState
 
 
@@ -90,8 +90,8 @@ class Diagonal(Metric):
     """``N = diag(w)`` for positive weights; ``torque_limited`` builds ``w = 1/τ_max``."""
 
     def __init__(self, weights: np.ndarray, name: str = "diag") -> None:
-        w = np.asarray(weights, dtype=float).reshape(-1)
-        if not np.all(np.isfinite(w)) or np.any(w <= 0):
+        w = as_real(weights, f"metric {name!r}: diagonal weights").reshape(-1)
+        if not w.size or not np.all(np.isfinite(w)) or np.any(w <= 0):
             raise MetricError(f"metric {name!r}: diagonal weights must be finite and > 0, got {w}")
         self.name = name
         self._L = np.diag(1.0 / np.sqrt(w))
@@ -103,7 +103,9 @@ class Diagonal(Metric):
 
 def torque_limited(u_max: np.ndarray) -> Diagonal:
     """The paper's practical metric ``N = diag(τ_max,1⁻¹, …, τ_max,m⁻¹)`` (after eq. 31)."""
-    u_max = np.asarray(u_max, dtype=float)
+    u_max = as_real(u_max, "torque-limited metric: u_max")
+    if np.any(u_max <= 0):
+        raise MetricError(f"torque-limited metric needs actuator limits > 0, got {u_max}")
     if not np.all(np.isfinite(u_max)):
         raise MetricError("torque-limited metric needs finite actuator limits; this robot has inf ones")
     return Diagonal(1.0 / u_max, name="torque-limited")

@@ -149,10 +149,13 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
         reduced = True
         Y, qdd0, lam0, Lam, C_all, e_all, size, status = kernels.condense(r, rhs0, DL, Jr, gr, Aq, Af @ basis, b, 0.0)
         if status == kernels.NOT_PD:
-            raise ModelError("the closure Delassus matrix J M⁻¹ Jᵀ is not positive definite")
+            raise ModelError(f"the Delassus matrix J M⁻¹ Jᵀ of {[c.name for c in closures or []]} is not positive "
+                             "definite (an inertia matrix M that is not, or closure rows that vanish)")
     if status != kernels.OK:
-        raise NonFiniteError("the condensed problem has non-finite entries (a task's rows, a contact's or "
-                             "closure's Jacobian or drift, or the dynamics)")
+        bad = [c.name for c in closures or [] if not (all_finite(c.J) and all_finite(c.gamma))]
+        raise NonFiniteError("the condensed problem has non-finite entries: " + (
+            f"the Jacobian or drift of {bad} (an extreme velocity?)" if bad else
+            "a task's rows or the dynamics (F, u1) at this state"))
     parts, row = [], 0
     for eq in members:  # (C, e, the size C would have without cancellation: its rank decisions' scale)
         k = eq.b.size

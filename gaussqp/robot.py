@@ -102,6 +102,10 @@ class Robot:
         visual_model: pin.GeometryModel | None = None,
         actuator_names: list[str] | None = None,
     ) -> None:
+        if not isinstance(model, pin.Model):
+            raise DefinitionError(f"Robot needs a pinocchio.Model, got {type(model).__name__} (load_robot(name) makes one)")
+        if not isinstance(name, str) or not name:
+            raise DefinitionError(f"a robot's name must be a non-empty string, got {name!r:.80}")
         self.model = model
         self.data = model.createData()
         self.name = name
@@ -128,12 +132,16 @@ class Robot:
                 u_max = np.full(self.nu, np.inf)
             # URDFs write effort="0" for "not specified": that is no limit, not a zero one
             u_max = np.where(np.asarray(u_max) > 0, u_max, np.inf)
-        u_max = np.asarray(u_max, dtype=float)
+        u_max = as_real(u_max, f"robot {name!r}: u_max")
         if u_max.shape != (self.nu,) or np.any(np.isnan(u_max)) or np.any(u_max <= 0):
             raise ScenarioError(f"robot {name!r}: u_max must be {self.nu} positive values, got {u_max}")
         #: Actuator limits ``|u_i| <= u_max_i`` (URDF effort limits by default; inf = none).
         self.u_max = np.where(u_max > 1e300, np.inf, u_max)
-        self.u_min = -self.u_max if u_min is None else np.broadcast_to(np.asarray(u_min, float), (self.nu,)).copy()
+        if u_min is not None:
+            u_min = as_real(u_min, f"robot {name!r}: u_min").reshape(-1)
+            if u_min.size not in (1, self.nu):
+                raise ShapeError(f"robot {name!r}: u_min must be one number or {self.nu}, got {u_min.size}")
+        self.u_min = -self.u_max if u_min is None else np.broadcast_to(u_min, (self.nu,)).copy()
         if np.any(np.isnan(self.u_min)) or np.any(self.u_min >= self.u_max):
             raise ScenarioError(f"robot {name!r}: need u_min < u_max, got {self.u_min} and {self.u_max}")
         #: Names of the velocity degrees of freedom (one per column of M) and of the actuators.
@@ -146,6 +154,10 @@ class Robot:
         else:
             self.actuator_names = [f"actuator {i}" for i in range(self.nu)]
         if actuator_names is not None:
+            if (isinstance(actuator_names, str) or not hasattr(actuator_names, "__len__")
+                    or not all(isinstance(a, str) for a in actuator_names)):
+                raise DefinitionError(f"robot {name!r}: actuator_names must be a list of {self.nu} names, "
+                                      f"got {actuator_names!r:.80}")
             if len(actuator_names) != self.nu:
                 raise ScenarioError(f"robot {name!r}: {len(actuator_names)} actuator names for {self.nu} actuators")
             self.actuator_names = list(actuator_names)
@@ -156,6 +168,15 @@ class Robot:
         self._frame_ids: dict[str, int] = {}
         self._mirror_M = not _crba_fills_lower_triangle(model)
         self._unit_blocks = _unit_norm_blocks(model)
+        self._fresh_data()
+
+    def _fresh_data(self) -> None:
+        """New Pinocchio data, filled at the rest posture at rest: what :meth:`com`,
+        :meth:`frame_placement` … read before the first :meth:`update` (not uninitialised memory)."""
+        self.data = self.model.createData()
+        pin.computeAllTerms(self.model, self.data, self.q_rest, np.zeros(self.model.nv))
+        pin.updateFramePlacements(self.model, self.data)
+        self._com_drift = None
 
     # -- sizes ---------------------------------------------------------------------------------
     @property
@@ -193,7 +214,7 @@ class Robot:
         if self.floating:
             arm[:6] = 0.0
         other.model.armature = arm
-        other.data = other.model.createData()
+        other._fresh_data()
         return other
 
     def with_payload(self, mass: float, frame: str | None = None) -> Robot:
@@ -205,7 +226,7 @@ class Robot:
         fr = other.model.frames[other.frame_id(frame or self.end_effector or "")]
         point = pin.Inertia(mass, fr.placement.translation, np.zeros((3, 3)))
         other.model.inertias[fr.parentJoint] = other.model.inertias[fr.parentJoint] + point
-        other.data = other.model.createData()
+        other._fresh_data()
         other.name = f"{self.name} + {mass:g} kg at {fr.name}"
         return other
 
@@ -283,7 +304,7 @@ class Robot:
                 if self.model.nvs[frame.parentJoint] == 1 and axis @ axis > 0.5:
                     q[self.model.idx_qs[frame.parentJoint]] += float(axis @ tilt) / float(axis @ axis)
         pin.framesForwardKinematics(self.model, self.data, q)
-        half = 0.5 * np.asarray(size, dtype=float)
+        half = 0.5 * as_vector(size, 2, f"robot {self.name!r}: sole size (length, width) [m]")
         corners = [self.data.oMf[self.frame_id(s)].act(np.array([sx * half[0], sy * half[1], 0.0]))
                    for s in soles for sx in (-1, 1) for sy in (-1, 1)]
         q[2] -= min(c[2] for c in corners)
@@ -300,8 +321,12 @@ class Robot:
         no second kinematics pass is needed for the drifts).
         """
         model, data = self.model, self.data
+        if type(q) is not np.ndarray or q.shape != (model.nq,) or q.dtype != np.float64:
+            q = self.configuration(q)  # (a list, a wrong size: checked before it reaches Pinocchio)
         if v is None:
             v = np.zeros(model.nv)
+        elif type(v) is not np.ndarray or v.shape != (model.nv,) or v.dtype != np.float64:
+            v = as_vector(v, model.nv, "v")
         pin.computeAllTerms(model, data, q, v)
         pin.updateFramePlacements(model, data)
         # Pinocchio 4.1 fills M whole and exactly symmetric; older releases only the upper
@@ -311,20 +336,34 @@ class Robot:
         return RobotState(q=q, v=v, M=M, h=data.nle.copy(), M_solver=SPDSolver(M, f"M of {self.name}"), robot=self)
 
     def frame_placement(self, fid: int) -> pin.SE3:
-        """World placement of frame ``fid`` at the last :meth:`update`."""
-        return self.data.oMf[fid]
+        """World placement of frame ``fid`` (an index from :meth:`frame_id`) at the last :meth:`update`."""
+        try:
+            return self.data.oMf[fid]
+        except (IndexError, TypeError, OverflowError, ValueError):
+            raise self._bad_fid(fid) from None
 
     def frame_jacobian(self, fid: int) -> np.ndarray:
         """6 × nv Jacobian of frame ``fid`` (linear; angular), world-aligned at the frame origin."""
-        return pin.getFrameJacobian(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED)
+        try:
+            return pin.getFrameJacobian(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED)
+        except (IndexError, TypeError, OverflowError, ValueError):
+            raise self._bad_fid(fid) from None
 
     def frame_drift(self, fid: int) -> np.ndarray:
         """``J̇ q̇`` of frame ``fid`` (6, world-aligned): its classical acceleration at ``q̈ = 0``."""
-        return pin.getFrameClassicalAcceleration(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED).vector
+        try:
+            return pin.getFrameClassicalAcceleration(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED).vector
+        except (IndexError, TypeError, OverflowError, ValueError):
+            raise self._bad_fid(fid) from None
+
+    def _bad_fid(self, fid) -> UnknownFrameError:
+        return UnknownFrameError(f"robot {self.name!r}: {fid!r:.40} is not a frame index (0 … {self.model.nframes - 1}); "
+                                 "get one with robot.frame_id(name)")
 
     def com(self) -> np.ndarray:
-        """Centre of mass (world, m) at the last :meth:`update`."""
-        return self.data.com[0]
+        """Centre of mass (world, m) at the last :meth:`update` (the rest posture before the first);
+        a copy — a view into Pinocchio's data would change with the next update, and outlive it."""
+        return self.data.com[0].copy()
 
     def com_jacobian(self) -> np.ndarray:
         """``J_com`` (3 × nv) at the last :meth:`update` (``computeAllTerms`` computes it); a copy,
@@ -364,7 +403,7 @@ class Robot:
             lever = old.lever + com * rng.uniform(-1.0, 1.0, 3)
             scale_i = 1.0 + inertia * rng.uniform(-1.0, 1.0)
             other.model.inertias[i] = pin.Inertia(old.mass * scale_m, lever, old.inertia * scale_i * scale_m)
-        other.data = other.model.createData()
+        other._fresh_data()
         other.name = f"{self.name} (perturbed, seed {seed})"
         return other
 
@@ -372,9 +411,9 @@ class Robot:
         """An independent copy (its own Pinocchio model and data)."""
         other = copy.copy(self)
         other.model = pin.Model(self.model)
-        other.data = other.model.createData()
         other._frame_ids = dict(self._frame_ids)
         other.q_rest = self.q_rest.copy()
+        other._fresh_data()
         other.loop_closures = list(self.loop_closures)
         return other
 
@@ -438,7 +477,7 @@ def _parse_erd(name: str) -> Robot:
 def muscle_matrix(moment_arms) -> np.ndarray:
     """The paper's eq. (20) for ``k`` joints: one antagonistic pair per joint,
     ``D[j, 2j] = −l_j`` (extensor) and ``D[j, 2j + 1] = +l_j`` (flexor); ``D`` is ``k × 2k``."""
-    arms = np.asarray(moment_arms, dtype=float).reshape(-1)
+    arms = as_real(moment_arms, "moment arms").reshape(-1)
     if np.any(arms <= 0) or not np.all(np.isfinite(arms)):
         raise ScenarioError(f"moment arms must be finite and > 0, got {arms}")
     D = np.zeros((arms.size, 2 * arms.size))
@@ -528,8 +567,10 @@ def load_robot(name: str | Path, armature: float | np.ndarray | None = None, *,
 
         if text not in example_robot_data.ROBOTS:
             ships = sorted(p.stem for d in SHIPPED_ROBOT_DIRS if d.is_dir() for p in d.glob("*.urdf"))
+            close = difflib.get_close_matches(text, ships + sorted(example_robot_data.ROBOTS), n=3, cutoff=0.6)
+            hint = f" — did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
             raise UnknownRobotError(
-                f"unknown robot {text!r}: not shipped by gaussqp ({ships}), not in example-robot-data "
+                f"unknown robot {text!r}{hint}: not shipped by gaussqp ({ships}), not in example-robot-data "
                 f"(e.g. {sorted(_ERD_ROBOTS)}), and not a path to a .urdf file"
             )
         robot = _load_erd(text)

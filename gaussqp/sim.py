@@ -27,7 +27,7 @@ import pinocchio as pin
 from . import kernels
 from .controller import Controller
 from .environment import body_of, contacts_of
-from .errors import DefinitionError, GaussQPError, PlantError, ScenarioError, ShapeError
+from .errors import DefinitionError, GaussQPError, PlantError, ScenarioError, ShapeError, StorageError
 from .linalg import all_finite, as_scalar, as_vector
 from .robot import Robot
 
@@ -78,12 +78,25 @@ class SimulationResult:
             arrays[f"task_position/{k}"] = self.task_position[k]
             arrays[f"task_target/{k}"] = self.task_target[k]
         info = dict(self.meta, rms_errors=self.rms_errors, wall_s=self.wall_s)
-        np.savez_compressed(path, meta=np.array(json.dumps(info)), **arrays)  # type: ignore[arg-type]
+        try:
+            np.savez_compressed(path, meta=np.array(json.dumps(info)), **arrays)  # type: ignore[arg-type]
+        except OSError as exc:
+            raise StorageError(f"cannot write the simulation's logs to {path}: {exc.strerror or exc}") from exc
         return path if path.suffix == ".npz" else path.with_suffix(path.suffix + ".npz")
 
     @classmethod
     def load(cls, path: str | Path) -> SimulationResult:
-        """Read a result written by :meth:`save`."""
+        """Read a result written by :meth:`save` (a :class:`~gaussqp.errors.StorageError` naming the
+        file if it cannot be read or is not one)."""
+        try:
+            return cls._load(path)
+        except OSError as exc:
+            raise StorageError(f"cannot read simulation logs from {path}: {exc.strerror or exc}") from exc
+        except (KeyError, ValueError, json.JSONDecodeError) as exc:
+            raise StorageError(f"{path} is not a file written by SimulationResult.save ({exc})") from exc
+
+    @classmethod
+    def _load(cls, path):
         with np.load(path) as z:
             info = json.loads(str(z["meta"]))
             pos = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("task_position/")}

@@ -16,7 +16,10 @@ import gaussqp
 from gaussqp import solvers
 from gaussqp.apps import scenario
 from gaussqp.contacts import PointContact, SoleContact, wrench_cone
-from gaussqp.environment import Floor, Table
+from gaussqp.environment import Floor, Surface, Table
+from gaussqp.joint_laws import GravityCompensation
+from gaussqp.robot import muscle_matrix
+from gaussqp.sim import Push, SimulationResult
 from gaussqp.tasks import CoMTask, PostureTask
 
 SOLES = ("left_sole_link", "right_sole_link")
@@ -107,6 +110,26 @@ RAW = {
         lambda p, t: gaussqp.simulate(hand(p), 0.003, integrator=np.ones((2, 2))), ValueError, "integrator"),
     "remove_contact by an array": (
         lambda p, t: standing(t).remove_contact(np.ones((2, 2)), 0.0), ValueError, "named by a string"),
+    "Robot.update with a short q": (lambda p, t: p.update(np.zeros(3)), ValueError, "q must be a vector of size 7"),
+    "Robot.update with a short v": (lambda p, t: p.update(p.q_rest, np.zeros(2)), ValueError, "v must be a vector"),
+    "a frame index out of range": (lambda p, t: p.frame_jacobian(10**6), KeyError, "not a frame index"),
+    "a frame name for an index": (lambda p, t: p.frame_drift("panda_hand"), KeyError, "not a frame index"),
+    "Robot from a name, not a model": (lambda p, t: gaussqp.Robot("panda", "r"), ValueError, "pinocchio.Model"),
+    "Robot u_max as text": (lambda p, t: gaussqp.Robot(p.model, "r", u_max=["a"] * 7), ValueError, "u_max must be numbers"),
+    "Robot u_min of the wrong size": (lambda p, t: gaussqp.Robot(p.model, "r", u_min=[1, 2]), ValueError, "u_min"),
+    "Robot actuator_names a number": (lambda p, t: gaussqp.Robot(p.model, "r", actuator_names=3), ValueError,
+                                      "actuator_names"),
+    "torque_limited of text": (lambda p, t: gaussqp.torque_limited("x"), ValueError, "u_max must be numbers"),
+    "muscle_matrix of text": (lambda p, t: muscle_matrix("a"), ValueError, "moment arms must be numbers"),
+    "wrench_cone of text": (lambda p, t: wrench_cone("x", 0.1, 0.3), ValueError, "half length"),
+    "a joint law plus a number": (lambda p, t: GravityCompensation() + 3, ValueError, "sums JointLaws"),
+    "Surface attached to a name": (
+        lambda p, t: Surface([0.5, 0, 0], [1, 0, 0]).attach("panda", "panda_hand", p.q_rest), ValueError, "Robot"),
+    "simulation logs saved to a missing folder": (
+        lambda p, t: gaussqp.simulate(hand(p), 0.002).save("/nonexistent/folder/run.npz"), OSError, "cannot write"),
+    "simulation logs read from a missing file": (
+        lambda p, t: SimulationResult.load("/nonexistent/run.npz"), OSError, "cannot read"),
+    "load_scenario of a number": (lambda p, t: gaussqp.load_scenario(3), ValueError, "file path or a shipped"),
     "scenario frame_position axes 'q'": (
         lambda p, t: scenario_with("figure_eight", lambda d: d["tasks"][0].update(axes="q")),
         ValueError, r"axes must be distinct letters.*'q'"),
@@ -179,7 +202,7 @@ SILENT = {
     "a posture target as text": (lambda p, t: PostureTask(target="rest"), "'posture' target must be numbers"),
     "a task frame not a string": (lambda p, t: gaussqp.ImpedanceTask(3, [0.3, 0, 0.5]), "frame must be a frame name"),
     "a push on a frame not a string": (
-        lambda p, t: gaussqp.sim.Push(True, [1.0, 0, 0], 0.0, 0.1), "frame it acts on"),
+        lambda p, t: Push(True, [1.0, 0, 0], 0.0, 0.1), "frame it acts on"),
     "a floor named by a number": (lambda p, t: Floor(name=3), "floor's name must be"),
     "SurfaceContact sliding as text": (
         lambda p, t: gaussqp.SurfaceContact("panda_hand", [0, 0, 1], sliding="no"), "sliding must be True or False"),
@@ -287,7 +310,18 @@ def _singular_contact(talos):
     assert info.value.residual == pytest.approx(expected, rel=1e-9)
 
 
+def _com_of_a_temporary_robot(talos):
+    """``com()`` of a robot that is gone at once (a view into its freed Pinocchio data, before)."""
+    import pinocchio as pin
+    value = gaussqp.load_robot("ur5").com()
+    reference = gaussqp.load_robot("ur5")
+    data = reference.model.createData()
+    pin.centerOfMass(reference.model, data, reference.q_rest)
+    np.testing.assert_allclose(value, data.com[0], rtol=1e-12, atol=1e-12)
+
+
 WRONG = {"closed-form with sole contacts": _closed_form_soles, "extreme velocities": _extreme_velocities,
+         "the CoM of a temporary robot": _com_of_a_temporary_robot,
          "contact rows dependent at a singular configuration": _singular_contact}
 
 

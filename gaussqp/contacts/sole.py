@@ -8,7 +8,7 @@ import numpy as np
 
 from ..constraints.closure import ClosureEquation
 from ..errors import DefinitionError
-from ..linalg import as_vector
+from ..linalg import as_scalar, as_vector
 from ..robot import RobotState
 from .base import Contact, contact_axes
 
@@ -24,7 +24,9 @@ def wrench_cone(half_length: float, half_width: float, mu: float) -> np.ndarray:
       ``τ_min = −μ(X + Y) f_z + |Y f_x − μ τ_x| + |X f_y − μ τ_y|`` and
       ``τ_max = μ(X + Y) f_z − |Y f_x + μ τ_x| − |X f_y + μ τ_y|`` (8 rows, one per sign pair).
     """
-    X, Y = half_length, half_width
+    X, Y = (as_scalar(x, f"wrench cone: {what}", lo=0.0) for x, what in
+            ((half_length, "half length [m]"), (half_width, "half width [m]")))
+    mu = as_scalar(mu, "wrench cone: friction mu", lo=0.0)
     rows = [[1, 0, -mu, 0, 0, 0], [-1, 0, -mu, 0, 0, 0], [0, 1, -mu, 0, 0, 0], [0, -1, -mu, 0, 0, 0],
             [0, 0, -Y, 1, 0, 0], [0, 0, -Y, -1, 0, 0], [0, 0, -X, 0, 1, 0], [0, 0, -X, 0, -1, 0]]
     for s1 in (1.0, -1.0):
