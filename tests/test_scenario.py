@@ -15,6 +15,30 @@ def test_scenarios_are_shipped():
                                         "prismatic_example1", "five_bar_circle"}
 
 
+#: RMS error of each tracked task over a scenario's first 0.2 s, as measured (task units: m,
+#: rad). A run must stay below 3 × these (and 1e-9, where rounding is all there is): a gain or
+#: sign slip makes them orders of magnitude larger, which 1e-2 for all would not have seen.
+MEASURED_RMS = {
+    "figure_eight": {"hand": 2.281e-05},
+    "five_bar_circle": {"tip": 1.695e-05},
+    "muscle_arm_circle": {"hand": 2.695e-05},
+    "panda_payload_bounds": {"hand": 1.06e-04},
+    "prismatic_example1": {"x": 1.381e-05},
+    "table1": {"hand": 1.209e-03},
+    "talos_com_sway": {"com": 2.853e-03},
+    "talos_com_sway_priorities": {"com": 2.853e-03},
+    "talos_push": {"com": 3.717e-11},
+    "talos_reach_priorities": {"com": 2.188e-08, "hand": 8.925e-06},
+    "talos_reach_torso_priorities": {"com": 1.068e-08, "hand": 1.029e-05, "torso": 5.986e-03},
+    "talos_reach_weighted": {"com": 5.057e-04, "hand": 7.197e-05},
+    "talos_shift_and_step": {"com": 8.212e-12, "right foot": 7.27e-09},
+}
+
+
+def test_every_shipped_scenario_has_measured_errors():
+    assert {p.stem for p in FILES} == set(MEASURED_RMS)
+
+
 @pytest.mark.parametrize("path", FILES, ids=[p.stem for p in FILES])
 def test_scenario_runs(path):
     scenario = load_scenario(path)
@@ -22,7 +46,11 @@ def test_scenario_runs(path):
     assert np.all(np.isfinite(result.u))
     # the tracked tasks (a posture or wrench regulariser is not tracked: it only fills the null space)
     tracked = [t.name for t in scenario.controller.tasks if type(t).__name__ not in ("PostureTask", "ContactWrenchTask")]
-    assert all(result.rms_errors[name] < 1e-2 for name in tracked)
+    expected = MEASURED_RMS[path.stem]
+    assert sorted(tracked) == sorted(expected)
+    for name in tracked:
+        limit = max(3.0 * expected[name], 1e-9)
+        assert result.rms_errors[name] < limit, f"{name}: RMS {result.rms_errors[name]:.4g}, measured {expected[name]:.4g}"
 
 
 def test_figure_eight_scenario_is_the_evaluation(panda):
