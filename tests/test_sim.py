@@ -14,7 +14,7 @@ def path(panda):
 
 def test_perfect_model_tracks_figure_eight(panda, path):
     res = evaluation.run_figure_eight(panda, panda, "M^-1", 4.0, cycles=0.5)
-    assert res.rms_task_error < 2e-4
+    assert res.rms_task_error < 4e-5  # measured 1.38e-5 m
     assert res.t.shape == (2000,) and res.q.shape == (2000, 7) and res.u.shape == (2000, 7)
     np.testing.assert_allclose(res.task_target["hand"][0], path(0.0).pos)
 
@@ -23,7 +23,10 @@ def test_perturbed_model_errs_more(panda):
     wrong = panda.perturbed(seed=0, **evaluation.PERTURBATION)
     good = evaluation.run_figure_eight(panda, panda, "M^-2", 4.0, cycles=0.25)
     bad = evaluation.run_figure_eight(panda, wrong, "M^-2", 4.0, cycles=0.25)
-    assert bad.rms_task_error > 10 * good.rms_task_error
+    # measured 1.32e-5 m and 2.59e-3 m (20 % mass, 1 cm CoM, 20 % inertia errors): the model
+    # error, not the simulation, sets the second — a perturbation half as large would not reach it
+    assert good.rms_task_error < 4e-5
+    assert bad.rms_task_error == pytest.approx(2.59e-3, rel=0.1)
 
 
 def test_integrators_have_their_order_against_a_fine_solution(panda):
@@ -64,7 +67,10 @@ def test_rk4_is_more_accurate_than_euler():
     for integrator in ("euler", "rk4"):
         res = gaussqp.simulate(ctrl, 1.0, dt=1e-3, integrator=integrator)
         errs[integrator] = np.abs(res.q - fine.q).max()
-    assert errs["rk4"] < errs["euler"]
+    # measured 8.1e-5 m (Euler, first order) and 3.0e-15 m (RK4: a constant force per tick on a
+    # double integrator is a parabola, which RK4 integrates exactly)
+    assert 4e-5 < errs["euler"] < 1.6e-4
+    assert errs["rk4"] < 1e-13
 
 
 def test_sensor_noise_is_seeded(panda):
