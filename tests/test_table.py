@@ -50,16 +50,18 @@ def test_coulomb_contact(panda, table_plant, push, expect):
     if expect == "lift":
         assert np.allclose(f, 0.0) and gap[-1] > 1e-3
         return
-    assert np.abs(gap).max() < 1e-4
+    # measured: gaps ≤ 2.5e-9 m; sticking forces equal to the push within 1e-8 N, the hand still
+    # within 1.5e-9 m; sliding on the cone's edge (ratio 1.0000), 17.6 mm in 0.3 s
+    assert np.abs(gap).max() < 2e-8
     tangential = np.linalg.norm(f[:2])
     assert tangential <= MU * f[2] * (1 + 1e-6)  # inside the friction cone, always
     if expect == "stick":
-        assert f[2] == pytest.approx(-push[2], rel=0.02)  # the normal force balances the push
-        assert tangential == pytest.approx(np.linalg.norm(push[:2]), abs=0.05)
-        assert moved < 1e-3
+        assert f[2] == pytest.approx(-push[2], rel=1e-6)  # the normal force balances the push
+        assert tangential == pytest.approx(np.linalg.norm(push[:2]), abs=1e-6)
+        assert moved < 1e-7
     else:
-        assert tangential == pytest.approx(MU * f[2], rel=1e-3)  # on the cone's edge: sliding friction
-        assert moved > 1e-3
+        assert tangential == pytest.approx(MU * f[2], rel=1e-5)  # on the cone's edge: sliding friction
+        assert moved > 5e-3
 
 
 def test_rk4_refused_with_friction(panda, table_plant):
@@ -80,6 +82,22 @@ def test_hybrid_press_on_table_with_friction(panda, table_plant):
                               contacts=[contact], constraints=[TorqueBounds()])
     res = gaussqp.simulate(ctrl, 1.0, plant=plant)
     f = res.constraint_forces
-    assert f[-1, 2] == pytest.approx(10.0, abs=0.05)
+    assert f[-1, 2] == pytest.approx(10.0, abs=1e-6)  # measured 2e-8 N off
     assert np.all(np.linalg.norm(f[:, :2], axis=1) <= MU * np.maximum(f[:, 2], 0) + 1e-6)
-    assert np.abs(res.closure_gap).max() < 1e-4
+    assert np.abs(res.closure_gap).max() < 2e-8  # measured 3.3e-9 m
+
+
+@pytest.mark.parametrize("mu,slides", [(0.5, False), (0.2, True)])
+def test_the_tables_friction_decides_stick_or_slide(panda, mu, slides):
+    """The same push, 3 N sideways on 10 N down: a table of μ = 0.5 holds it, one of μ = 0.2 lets
+    the hand slide with the friction force μ f_n (its own μ reaches the plant, not a default)."""
+    panda.update(panda.q_rest, np.zeros(7))
+    hand = panda.frame_placement(panda.frame_id("panda_hand")).translation.copy()
+    plant = Table(hand, (0.0, 0.0, 1.0), mu=mu).attach(panda, "panda_hand")
+    res = run_push(panda, plant, [3.0, 0.0, -10.0])
+    f = res.constraint_forces[-1]
+    moved = np.linalg.norm(res.task_position["hand"][-1] - res.task_position["hand"][0])
+    if slides:
+        assert np.linalg.norm(f[:2]) == pytest.approx(mu * f[2], rel=1e-5) and moved > 1e-3
+    else:
+        assert np.linalg.norm(f[:2]) == pytest.approx(3.0, abs=1e-6) and moved < 1e-7
