@@ -119,8 +119,8 @@ def test_binding_bounds_feasible_task_met_and_optimal(panda, name):
     cmd = ctrl.compute(q, v, 0.3)
     assert cmd.path != "closed-form"
     assert np.all(np.abs(cmd.u) <= limits * (1 + 1e-6))
-    assert cmd.residuals["hand"] < 1e-5
-    # KKT of the same condensed problem, checked without the solver
+    assert cmd.residuals["hand"] < 1e-11  # measured ≤ 1.4e-13 (ProxQP), 2.7e-15 (DAQP)
+    # KKT of the same condensed problem, checked without the solver (stationarity measured ≤ 6.5e-14)
     state = panda.update(q, v)
     eq = cmd.equations[0]
     problem = qp.build(state.M_solver, state.F, [eq], [], ctrl.metric.factor(state),
@@ -128,7 +128,7 @@ def test_binding_bounds_feasible_task_met_and_optimal(panda, name):
                        None, [r for r in (c.rows(state) for c in ctrl.constraints)])
     L = state.M_solver.lower()
     z = np.linalg.solve(L, cmd.u - ctrl.joint_law.torque(state))
-    assert kkt_check(problem, z, tol=1e-4) >= 1
+    assert kkt_check(problem, z, tol=1e-10) >= 1
 
 
 def test_closed_form_refuses_inequalities(panda):
@@ -211,11 +211,14 @@ def test_user_inequality_binds(panda):
     q, v = random_state(panda, np.random.default_rng(2), spread=0.2)
     free = figure_eight_controller(panda, "closed-form", []).compute(q, v, 0.0)
     cmd = ctrl.compute(q, v, 0.0)
-    if free.u[0] + free.u[1] > 5.0:
-        assert cmd.path != "closed-form" and cmd.u[0] + cmd.u[1] <= 5.0 + 1e-6
-    else:
-        assert cmd.path == "closed-form"
-    assert cmd.residuals["hand"] < 1e-5
+    assert free.u[0] + free.u[1] > 7.0  # the row binds at this state (measured 7.74 N·m unbounded)
+    assert cmd.path != "closed-form" and cmd.u[0] + cmd.u[1] == pytest.approx(5.0, abs=1e-9)  # on the row
+    assert cmd.residuals["hand"] < 1e-12  # the task is still met (measured 1.7e-16)
+    # where it does not bind (seed 4: −4.6 N·m unbounded), the closed form is the answer
+    q, v = random_state(panda, np.random.default_rng(4), spread=0.2)
+    free = figure_eight_controller(panda, "closed-form", []).compute(q, v, 0.0)
+    cmd = figure_eight_controller(panda, "auto", [LinearInequality(G, [5.0], name="sum of u1, u2")]).compute(q, v, 0.0)
+    assert free.u[0] + free.u[1] < 5.0 and cmd.path == "closed-form" and np.array_equal(cmd.u, free.u)
 
 
 def test_muscle_arm_closed_form_pushes_qp_pulls():
