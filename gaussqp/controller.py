@@ -32,6 +32,10 @@ from .tasks import Task, TaskEquation
 from .tasks.base import describe_nonfinite
 
 SOLVERS = ("auto", "closed-form")
+#: Size of the inequality rows' terms (their value at ``z = 0``, in the rows' units) beyond which an
+#: infeasible problem is reported as out of the numerical envelope (rounding of 1e-16 of them
+#: reaches the answer check's slack).
+ENVELOPE_TERMS = 1e8
 _NO_FORCES = np.zeros(0)
 
 
@@ -395,7 +399,12 @@ class Controller:
         if not found and not relaxed_notes:
             raise SolverError(f"at t = {t:g}: no QP backend answered although the unbounded answer meets every "
                               f"bound (a numerical failure, not an infeasible problem): {'; '.join(notes)}")
-        message = qpmod.explain(found, culprits, notes, relaxed_notes if self.on_infeasible == "relax" else None)
+        terms = 0.0 if problem.G_offset is None or not problem.G_offset.size else float(np.max(np.abs(problem.G_offset)))
+        envelope = None if terms <= ENVELOPE_TERMS else (  # rounding at an extreme state, not contradicting bounds
+            f"at this state the rows' terms reach {terms:.1e} (|q̇| up to {np.max(np.abs(state.v)):.1e}): beyond the "
+            "numerical envelope, where no answer can be checked against the bounds (docs/design.md, 'Guarantees')")
+        message = qpmod.explain(found, culprits, notes, relaxed_notes if self.on_infeasible == "relax" else None,
+                                envelope)
         raise InfeasibleProblemError(f"at t = {t:g}: {message}", violations, "; ".join(notes), problem)
 
     # -- helpers -------------------------------------------------------------------------------

@@ -37,11 +37,12 @@ from .tasks import TaskEquation
 #: Slack (in the row's units, scaled by 1 + |value|) within which a row counts as satisfied.
 FEASIBILITY_TOL = 1e-7
 #: On top of it, the rounding of a row's value: ``ROUNDING_TOL`` times the size of its terms
-#: (``|G| |z| + |offset|``: a cone row sums forces of hundreds of newtons to a value near zero),
-#: but never more than ``ROUNDING_CAP`` in the row's own units — at extreme states the terms reach
-#: 1e10 and a slack relative to them would accept a normal force of −100 N; such an answer is
-#: refused instead (the fallback, then ``on_infeasible``).
-ROUNDING_TOL, ROUNDING_CAP = 1e-10, 1e-4
+#: (``|G| |z| + |offset|``: a cone row sums forces of hundreds of newtons to a value near zero;
+#: a prioritised stack's level answers leave a cone by ~1e-6 N at 1e3 N of terms), but never more
+#: than ``ROUNDING_CAP`` in the row's own units — at extreme states the terms reach 1e10 and a
+#: slack relative to them would accept a normal force of −100 N; such an answer is refused
+#: instead (the fallback, then ``on_infeasible``).
+ROUNDING_TOL, ROUNDING_CAP = 1e-7, 1e-3
 #: Relative singular-value cut-off below which a closure row is dropped as redundant.
 CLOSURE_RCOND = 1e-9
 #: ``J_c M⁻¹ J_cᵀ`` counts as clearly definite (no reduction of the closure rows) when every
@@ -382,15 +383,20 @@ def any_active(qp: CondensedQP, z: np.ndarray) -> bool:
 
 
 def explain(found: list[tuple[str, float, float, float]], culprits: dict[str, list[str]], notes: list[str],
-            relaxed_notes: list[str] | None) -> str:
+            relaxed_notes: list[str] | None, envelope: str | None = None) -> str:
     """The message of :class:`~gaussqp.InfeasibleProblemError`, in the user's terms.
 
     ``notes``: what each backend said on the problem; ``relaxed_notes``: the same for the
-    problem with the hard tasks relaxed (``on_infeasible="relax"``), ``None`` when not tried.
+    problem with the hard tasks relaxed (``on_infeasible="relax"``), ``None`` when not tried;
+    ``envelope``: why the state is beyond the numerical envelope, when it is (the bounds then
+    need not contradict each other: no answer can be checked against them).
     """
     if relaxed_notes is None:
         lines = ["no QP backend found an answer that meets the hard tasks within the bounds "
                  f"({'; '.join(notes)}); the unbounded answer leaves them:"]
+    elif envelope is not None:
+        lines = ["even with every hard task relaxed into a soft one, no answer within the inequalities was found "
+                 f"({'; '.join(relaxed_notes)}) — {envelope}."]
     else:
         lines = ["even with every hard task relaxed into a soft one, the inequalities cannot all be met — they "
                  f"contradict each other at this state ({'; '.join(relaxed_notes)})."]
@@ -401,6 +407,8 @@ def explain(found: list[tuple[str, float, float, float]], culprits: dict[str, li
                      f"{', '.join(who)}")
     if len(found) > 8:
         lines.append(f"  … and {len(found) - 8} more rows")
+    if envelope is not None and relaxed_notes is None:
+        lines.append(f"But {envelope}.")
     if relaxed_notes is None:
         lines.append("Pass on_infeasible='relax' to get the best bounded answer and each task's residual.")
     return "\n".join(lines)

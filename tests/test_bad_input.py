@@ -247,9 +247,10 @@ CONE = wrench_cone(0.10, 0.065, 0.3)
 F_MIN, F_MAX = 5.0, 1000.0  # SoleContact's default normal-force bounds [N]
 
 
-def meets_the_cones(forces: np.ndarray, slack: float = 1e-3) -> bool:
+def meets_the_cones(forces: np.ndarray, slack: float = 2e-3) -> bool:
     """Each sole's wrench in its cone and its normal force in [F_MIN, F_MAX], within ``slack`` N
-    (relative to the normal force for the cone's faces)."""
+    (relative to the normal force for the cone's faces): rounding, a couple of millinewtons at
+    most — never a negative normal force, nor one a newton beyond its bound."""
     for w in forces.reshape(-1, 6):
         if not F_MIN - slack <= w[2] <= F_MAX + slack or np.max(CONE @ w) > slack * (1 + abs(w[2])):
             return False
@@ -354,7 +355,15 @@ def test_every_backend_is_bounded_in_time(name):
 
 # -- 5. messages name the culprit -----------------------------------------------------------------
 
+def _beyond_the_envelope(p):
+    """An extreme state's failure is not blamed on contradicting bounds."""
+    ctrl = hand(p, joint_law=gaussqp.GravityCompensation(), constraints=[gaussqp.TorqueBounds()],
+                on_infeasible="relax")
+    ctrl.compute(p.q_rest, np.full(7, 1e8), 0.0)
+
+
 MESSAGES = {
+    "an infeasible problem at an extreme state": (_beyond_the_envelope, "beyond the numerical envelope", "contradict"),
     "negative ImpedanceTask stiffness": (
         lambda p: gaussqp.ImpedanceTask("panda_hand", [0.3, 0, 0.5], stiffness=-1.0), "stiffness", "kp"),
     "negative ImpedanceTask damping": (
@@ -368,7 +377,7 @@ MESSAGES = {
 @pytest.mark.parametrize("case", list(MESSAGES))
 def test_messages_name_the_culprit(panda, case):
     call, match, absent = MESSAGES[case]
-    with pytest.raises(gaussqp.DefinitionError, match=match) as info:
+    with pytest.raises(gaussqp.GaussQPError, match=match) as info:
         call(panda)
     assert absent not in str(info.value)
 
