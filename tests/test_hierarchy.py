@@ -218,13 +218,48 @@ def test_a_lower_level_never_worsens_a_higher_one(talos):
     assert with_hand.residuals["hand"] > 0.1  # the target is out of reach: the hand does what it can
 
 
+@pytest.mark.parametrize("solver", ["daqp-native", "quadprog"])
+def test_a_level_friction_cannot_meet_keeps_its_best_below_any_lower_level(talos, solver):
+    """Balance asked for c̈ = (0, 5, 0) m/s² (the CoM 5 cm off, kp = 100), more than the soles'
+    friction (μ = 0.3) gives: the best is c̈_z = a = μ(5 − μg)/(1 + μ²) to press harder and
+    c̈_y = μ(g + a) (the moment is free: angular momentum), residual √((5 − μ(g + a))² + a²) =
+    1.97025 m/s² — written here from Coulomb's law, met to 1e-12 (measured 1e-15) with the
+    out-of-reach hand below it and without it: a lower level never worsens a higher one, even
+    when the higher one is not met."""
+    from gaussqp.constraints import TorqueBounds
+    from gaussqp.contacts import SoleContact
+    from gaussqp.tasks import CoMTask, PostureTask
+
+    talos.update(talos.q_rest, np.zeros(talos.nv))
+    c0 = talos.com().copy()
+
+    def command(hand):
+        feet = [SoleContact("left_sole_link", name="left"), SoleContact("right_sole_link", name="right")]
+        tasks = [CoMTask(c0 + [0.0, 0.05, 0.0], kp=100, kd=20, priority=0), PostureTask(kp=10, priority=2)]
+        if hand:
+            tasks.append(gaussqp.FramePositionTask("gripper_right_base_link", (1.2, -0.9, 1.5), kp=30, name="hand",
+                                                   priority=1))
+        ctrl = gaussqp.Controller(talos, tasks, metric="torque-limited", joint_law=gaussqp.GravityCompensation(),
+                                  contacts=feet, constraints=[TorqueBounds()], solver=solver)
+        return ctrl.compute(talos.q_rest, np.zeros(talos.nv), 0.0)
+
+    mu, g = 0.3, 9.81
+    a = mu * (5.0 - mu * g) / (1 + mu**2)
+    best = np.sqrt((5.0 - mu * (g + a)) ** 2 + a**2)
+    with_hand, alone = command(True), command(False)
+    assert with_hand.levels[0].qp and with_hand.residuals["hand"] > 1.0
+    assert with_hand.residuals["com"] == pytest.approx(best, abs=1e-12)
+    assert alone.residuals["com"] == pytest.approx(best, abs=1e-12)
+
+
 def test_weighted_hand_spoils_balance_where_priorities_do_not(talos):
     """The hand weighted like balance pulls the CoM off its target; above it, balance holds."""
     q, v = talos.q_rest, np.zeros(talos.nv)
     strict = talos_controller(talos, True).compute(q, v, 0.0)
     weighted = talos_controller(talos, False).compute(q, v, 0.0)
-    assert strict.residuals["com"] < 1e-8
-    assert weighted.residuals["com"] > 1e-3
+    assert strict.residuals["com"] < 1e-12  # measured 3e-15
+    assert weighted.residuals["com"] > 0.1  # measured 0.277 m/s²
+    assert strict.residuals["hand"] < weighted.residuals["hand"]  # (and the hand gains: 10.9 against 28.5)
 
 
 def test_inequalities_can_sit_at_a_level(panda):
