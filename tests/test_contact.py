@@ -54,7 +54,7 @@ def test_impedance_is_realised_against_the_wall(panda, wall_setup, metric):
     res, target = impedance_run(panda, wall_setup, metric, Md)
     F_C = -res.constraint_forces  # what the hand exerts on the wall
     assert np.all(F_C[:, 0] > 0)  # always pressing: the bilateral plant never had to pull
-    np.testing.assert_allclose(F_C[500:, 0], P_D * DEPTH, rtol=1e-3)
+    np.testing.assert_allclose(F_C[500:, 0], P_D * DEPTH, rtol=5e-4)  # measured 1.6e-4
     # (33) residual from the plant's truth: ẋ = J q̇, ẍ by differences of ẋ (1 ms), F_C one tick old
     fid = panda.frame_id("panda_hand")
     xdot = np.array([(panda.update(q[:7], v[:7]), panda.frame_jacobian(fid)[:3] @ v[:7])[1]
@@ -73,9 +73,10 @@ def test_impedance_laws_differ_only_in_joint_space(panda, wall_setup):
     """M⁻² (35/36) and M⁻¹ (37/38) realise the same hand behaviour; the joints move differently."""
     a, _ = impedance_run(panda, wall_setup, "M^-2", 10.0, duration=1.0)
     b, _ = impedance_run(panda, wall_setup, "M^-1", 10.0, duration=1.0)
-    np.testing.assert_allclose(a.task_position["hand"], b.task_position["hand"], atol=1e-5)
-    np.testing.assert_allclose(a.constraint_forces, b.constraint_forces, atol=1e-2)
-    assert np.abs(a.q[:, :7] - b.q[:, :7]).max() > 1e-3
+    # measured: hands within 5.1e-7 m, forces within 5.2e-5 N, joints apart by 0.10 rad
+    np.testing.assert_allclose(a.task_position["hand"], b.task_position["hand"], rtol=0, atol=2e-6)
+    np.testing.assert_allclose(a.constraint_forces, b.constraint_forces, rtol=0, atol=2e-4)
+    assert np.abs(a.q[:, :7] - b.q[:, :7]).max() > 0.05
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # the unstable run blows up, as it should
@@ -134,11 +135,11 @@ def test_hybrid_force_position_with_contact_force_unknown(panda, wall_setup, met
     assert cmd.constraint_forces[0] == pytest.approx(10.0)
     res = gaussqp.simulate(ctrl, 3.0, plant=plant, q0=q0)
     pressing = -res.constraint_forces[:, :3] @ -NORMAL
-    assert np.abs(pressing[1000:] - 10.0).max() < 0.02
-    assert res.rms_errors["slide"] < 1e-3
+    assert np.abs(pressing[1000:] - 10.0).max() < 2e-3  # measured 9e-5 (M⁻²), 1.1e-4 (M⁻¹), 5.8e-4 N (I)
+    assert res.rms_errors["slide"] < 8e-4  # measured 7.03e-4 m (the start, at rest on a moving target)
     np.testing.assert_allclose(res.task_position["press"][1001:, 0], pressing[1000:-1], atol=1e-9)  # the sensor
     y = res.task_position["slide"][:, 0]
-    assert y.max() - y.min() > 0.05  # it did slide
+    assert y.max() - y.min() > 0.09  # it did slide: the 10 cm of the target's ±5 cm (measured 0.09997 m)
 
 
 def test_contact_force_task_needs_its_contact(panda):
