@@ -170,6 +170,7 @@ class Controller:
         self._backend = None if solver == "closed-form" else solvers.backend(qp_backend if solver == "auto" else solver)
         #: Asked when the chosen backend fails or returns an answer that violates a row.
         self._fallback = None if self._backend is None else solvers.backend(solvers.fallback_for(self._backend.name))
+        self._level_fallback: solvers.Backend | None = None  # a prioritised stack's (DAQP), made on first need
         self._hard = [t.hard for t in self.tasks]
         #: Equalities with reaction forces — the robot's loop closures, then the contacts; their
         #: forces are eliminated from the problem (qp.build) and stacked in this order.
@@ -345,21 +346,32 @@ class Controller:
         finds nothing wrong with it. Returns the result, the path that produced it and, per
         backend that failed, what went wrong."""
         notes: list[str] = []
-        # a prioritised stack on DAQP already falls back level by level (hierarchy.solve)
-        chain = ((self._backend,) if problem.levels is not None and self._backend is not None
-                 and self._backend.name == solvers.DAQP_NATIVE else (self._backend, self._fallback))
-        for backend in chain:
-            assert backend is not None  # the QP path runs only with a backend
-            if problem.levels is None:
-                res = solvers.run(backend, problem.P, problem.c, problem.E, problem.e, problem.G, problem.lo, problem.hi)
-            else:
-                res = hierarchy.solve(backend, problem.P, problem.E, problem.e, problem.G, problem.lo, problem.hi,
-                                      problem.levels, self.rcond, problem.G_offset)
-            reason = qpmod.rejection(problem, res.z) if res.found else res.status
-            if reason is None:
-                path = backend.name if not notes else f"{backend.name} (after {notes[0]})"
-                return res, path, notes
-            notes.append(f"{backend.name}: {reason}")
+        # a prioritised stack on DAQP already falls back level by level (hierarchy.solve); on another
+        # backend it falls back to DAQP, not quadprog (no cap: the cascade's many degenerate
+        # proximal passes were seen to keep it for minutes)
+        chain: tuple[solvers.Backend | None, ...]
+        if problem.levels is None:
+            chain = (self._backend, self._fallback)
+        elif self._backend is not None and self._backend.name == solvers.DAQP_NATIVE:
+            chain = (self._backend,)
+        else:
+            if self._level_fallback is None:
+                self._level_fallback = solvers.backend(solvers.DAQP_NATIVE)
+            chain = (self._backend, self._level_fallback)
+        with solvers.budget():  # every backend call of this solve, fallback included, within SOLVE_BUDGET_S
+            for backend in chain:
+                assert backend is not None  # the QP path runs only with a backend
+                if problem.levels is None:
+                    res = solvers.run(backend, problem.P, problem.c, problem.E, problem.e, problem.G, problem.lo,
+                                      problem.hi)
+                else:
+                    res = hierarchy.solve(backend, problem.P, problem.E, problem.e, problem.G, problem.lo, problem.hi,
+                                          problem.levels, self.rcond, problem.G_offset)
+                reason = qpmod.rejection(problem, res.z) if res.found else res.status
+                if reason is None:
+                    path = backend.name if not notes else f"{backend.name} (after {notes[0]})"
+                    return res, path, notes
+                notes.append(f"{backend.name}: {reason}")
         return solvers.BackendResult(None, False, "; ".join(notes), None), "", notes
 
     def _infeasible(self, state, eqs, L, u1, rows, closures, problem, notes, t, start) -> Command:

@@ -14,8 +14,12 @@ Tolerances are set tight where a backend's default is loose (:data:`SETTINGS`), 
 
 from __future__ import annotations
 
+import time
 import warnings
 from abc import ABC, abstractmethod
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 from typing import Any
 
@@ -34,6 +38,14 @@ MAX_ITER, MAX_ITER_INNER, TIME_LIMIT_S = 1000, 200, 0.5
 #: 100 × 50, at most 5000 Newton steps (~0.1–0.2 s on Talos's 29-variable, 98-row QPs) before it
 #: reports a failure and the fallback answers.
 PROXSUITE_MAX_ITER, PROXSUITE_MAX_ITER_INNER = 100, 50
+#: Wall-clock budget [s] of one solve of a tick's problem, over every backend call it makes (a
+#: prioritised stack's cascade makes up to 60 proximal passes per level, each a call): once spent,
+#: :func:`run` answers "budget spent" at once, so a tick's QP work ends within it plus the call in
+#: progress — each call bounded by its backend's own caps; quadprog, which has none, is fast per
+#: call (a few active-set steps) and only a sequence of calls could run long, which the budget
+#: cuts. Set per solve by :func:`budget` (the controller does).
+SOLVE_BUDGET_S = 1.0
+_DEADLINE: ContextVar[float | None] = ContextVar("gaussqp_solve_deadline", default=None)
 #: Keyword settings passed to each qpsolvers backend (tight tolerances, iteration and time caps).
 SETTINGS: dict[str, dict] = {
     # DAQP's default primal_tol (1e-6) accepts answers that leave a bound by 1e-6: tightened
@@ -92,9 +104,26 @@ class Backend(ABC):
         raising where the backend allows; the caller checks every answer, :func:`gaussqp.qp.rejection`)."""
 
 
+@contextmanager
+def budget(seconds: float = SOLVE_BUDGET_S) -> Iterator[None]:
+    """Every :func:`run` inside gives up once ``seconds`` of wall-clock time have passed (an
+    enclosing, earlier deadline is kept)."""
+    outer = _DEADLINE.get()
+    deadline = time.perf_counter() + seconds
+    token = _DEADLINE.set(deadline if outer is None else min(outer, deadline))
+    try:
+        yield
+    finally:
+        _DEADLINE.reset(token)
+
+
 def run(backend: Backend, P, c, E, e, G, lo, hi) -> BackendResult:
     """``backend.solve`` with its exceptions caught: a raising backend is a failed solve whose
-    status names the exception (never a raw traceback out of a control tick)."""
+    status names the exception (never a raw traceback out of a control tick); inside a
+    :func:`budget` that is spent, a failed solve at once."""
+    deadline = _DEADLINE.get()
+    if deadline is not None and time.perf_counter() > deadline:
+        return BackendResult(None, False, "not called: the solve's time budget is spent", None)
     try:
         with np.errstate(all="ignore"):
             return backend.solve(P, c, E, e, G, lo, hi)

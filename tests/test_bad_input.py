@@ -342,8 +342,40 @@ def hard_qp():
             -np.full(m, 1e-8), np.full(m, 1e-8))
 
 
-@pytest.mark.parametrize("name", solvers.available())
-def test_every_backend_is_bounded_in_time(name):
+class SlowBackend(solvers.Backend):
+    """50 ms per call, and answers a prioritised stack's cascade can never certify: it would make
+    its 60 proximal passes per attempt (3 s) — on quadprog, the old fallback, for minutes."""
+
+    name = "slow"
+
+    def __init__(self):
+        self.calls = 0
+
+    def solve(self, P, c, E, e, G, lo, hi):
+        self.calls += 1
+        time.sleep(0.05)
+        return solvers.BackendResult(np.random.default_rng(self.calls).normal(size=P.shape[0]), True, "solved", 1)
+
+
+def _slow_cascade(talos):
+    tasks = [CoMTask(talos.com().copy(), kp=100, kd=20, priority=0),
+             gaussqp.FramePositionTask("gripper_left_base_link", [1.2, -0.9, 1.5], kp=100, priority=1),
+             PostureTask(kp=10, priority=2)]  # the hand out of reach: a level whose QP has bounds binding
+    ctrl = gaussqp.Controller(talos, tasks, metric="torque-limited", joint_law=gaussqp.GravityCompensation(),
+                              contacts=feet(), constraints=[gaussqp.TorqueBounds()], solver="proxsuite",
+                              on_infeasible="relax")
+    ctrl._backend = SlowBackend()
+    start = time.perf_counter()
+    cmd = ctrl.compute(talos.q_rest, np.zeros(talos.nv), 0.0)
+    spent = time.perf_counter() - start
+    assert spent < solvers.SOLVE_BUDGET_S + 0.5, (spent, ctrl._backend.calls, cmd.path)
+    assert cmd.path.startswith(solvers.DAQP_NATIVE) and "time budget" in cmd.path, cmd.path  # not quadprog
+
+
+@pytest.mark.parametrize("name", solvers.available() + ["a prioritised stack's many calls"])
+def test_every_backend_is_bounded_in_time(talos, name):
+    if name not in solvers.available():
+        return _slow_cascade(talos)
     backend = solvers.backend(name)
     start = time.process_time()
     res = solvers.run(backend, *hard_qp())
