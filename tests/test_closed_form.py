@@ -64,6 +64,8 @@ def problems(draw, rank_deficient=False, actuated=False):
 def test_full_rank_matches_kkt(p):
     M, F, A, b, N, u1, D = p
     u = closed_form(M, F, A, b, N=N, u1=u1)
+    # measured: ≤ 1.8e-10 on 300 random problems, but 4.3e-9 where the wide search met an
+    # ill-conditioned A M⁻¹ (an answer of size 3e6): the reference's own rounding, cond × ε
     assert_close(u, kkt_reference(*p), 1e-8)
     # the task holds: A M⁻¹ (u + F) = b
     np.testing.assert_allclose(A @ np.linalg.solve(M, u + F), b, rtol=1e-8, atol=1e-8)
