@@ -147,3 +147,39 @@ def test_reaction_wheel_runs_until_the_bare_wrist_runs_away():
     geared, bare = evaluation.reaction_wheel_case()
     assert bare["rms_m"] is None and 1.0 < bare["diverged_at_s"] < evaluation.REACTION_WHEEL_S
     assert geared["max_abs_v7"] < 1.0 and geared["duration_s"] == evaluation.REACTION_WHEEL_S
+
+
+def test_one_step_of_each_integrator_is_its_formula(panda):
+    """One plant step from a moving state, against the integrators written out here on Pinocchio's
+    ``aba`` and ``integrate``: semi-implicit Euler (v ← v + h a(q, v); q ← q ⊕ h v_new, not the
+    old v) and classical RK4 (stages at q ⊕ h/2 v, q ⊕ h/2 v₂, q ⊕ h v₃; weights 1, 2, 2, 1),
+    equal to rounding (measured 0 and 1e-16); the explicit-Euler slip (q ⊕ h v_old) is h² a = 3.8e-5 rad off."""
+    import pinocchio as pin
+
+    from gaussqp.sim import _Plant, _step_euler, _step_rk4
+
+    model, data = panda.model, panda.model.createData()
+    rng = np.random.default_rng(2)
+    q, v, tau, h = panda.q_rest + rng.normal(0, 0.3, 7), rng.normal(0, 1.0, 7), rng.normal(0, 5.0, 7), 1e-3
+
+    def acc(qq, vv):
+        return pin.aba(model, data, qq, vv, tau)
+
+    plant = _Plant(panda)
+    q1, v1 = _step_euler(plant, q, v, tau, h)
+    v_ref = v + h * acc(q, v)
+    np.testing.assert_allclose(v1, v_ref, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(q1, pin.integrate(model, q, h * v_ref), rtol=0, atol=1e-14)
+    assert np.abs(pin.integrate(model, q, h * v) - q1).max() > 1e-5  # the semi-implicit part is seen
+    a1 = acc(q, v)
+    v2 = v + 0.5 * h * a1
+    a2 = acc(pin.integrate(model, q, 0.5 * h * v), v2)
+    v3 = v + 0.5 * h * a2
+    a3 = acc(pin.integrate(model, q, 0.5 * h * v2), v3)
+    v4 = v + h * a3
+    a4 = acc(pin.integrate(model, q, h * v3), v4)
+    q_ref = pin.integrate(model, q, h / 6 * (v + 2 * v2 + 2 * v3 + v4))
+    v_ref = v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+    q4, v4_lib = _step_rk4(plant, q, v, tau, h)
+    np.testing.assert_allclose(v4_lib, v_ref, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(q4, q_ref, rtol=0, atol=1e-14)
