@@ -308,3 +308,35 @@ def test_lower_levels_never_worsen_higher_ones_with_bounds(problem):
         lv = levels[j]
         r_full, r_head = np.linalg.norm(lv.C @ full.z - lv.e), np.linalg.norm(lv.C @ head.z - lv.e)
         assert abs(r_full - r_head) <= 1e-6 * (1 + r_head), j
+
+
+def test_levels_follow_their_priority_numbers_not_the_list_order(talos):
+    """The same stack listed in another order and numbered 0, 3, 10 instead of 0, 1, 2 gives the
+    same command and levels com, hand, posture; swapping the numbers of balance and the hand
+    swaps who wins (the hand's residual drops, balance's rises from 0)."""
+    from gaussqp.constraints import TorqueBounds
+    from gaussqp.contacts import SoleContact
+    from gaussqp.tasks import CoMTask, PostureTask
+
+    talos.update(talos.q_rest, np.zeros(talos.nv))
+    c0 = talos.com().copy()
+
+    def command(order, numbers):
+        feet = [SoleContact("left_sole_link", name="left"), SoleContact("right_sole_link", name="right")]
+        tasks = {"com": CoMTask(c0[:2], kp=100, kd=20, axes="xy", priority=numbers[0]),
+                 "hand": gaussqp.FramePositionTask("gripper_right_base_link", (1.2, -0.9, 1.5), kp=30, name="hand",
+                                                   priority=numbers[1]),
+                 "posture": PostureTask(kp=10, priority=numbers[2])}
+        ctrl = gaussqp.Controller(talos, [tasks[k] for k in order], metric="torque-limited",
+                                  joint_law=gaussqp.GravityCompensation(), contacts=feet, constraints=[TorqueBounds()],
+                                  on_infeasible="relax")
+        return ctrl.compute(talos.q_rest, np.zeros(talos.nv), 0.0)
+
+    ref = command(("com", "hand", "posture"), (0, 1, 2))
+    shuffled = command(("posture", "hand", "com"), (0, 3, 10))
+    assert [r.tasks for r in shuffled.levels] == [["com"], ["hand"], ["posture"]]
+    np.testing.assert_allclose(shuffled.u, ref.u, rtol=0, atol=1e-9 * np.abs(ref.u).max())
+    swapped = command(("com", "hand", "posture"), (1, 0, 2))
+    assert [r.tasks for r in swapped.levels] == [["hand"], ["com"], ["posture"]]
+    assert ref.residuals["com"] < 1e-9 < 1e-3 < swapped.residuals["com"]
+    assert swapped.residuals["hand"] < ref.residuals["hand"] - 0.1
