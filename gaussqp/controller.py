@@ -52,6 +52,29 @@ def _instances(items, kind: type | tuple[type, ...], what: str, expected: str) -
 ON_INFEASIBLE = ("raise", "relax")
 
 
+def _structure(robot: Robot) -> tuple:
+    """What a bound task, constraint, contact or joint law depends on: the model's joints and frames."""
+    model = robot.model
+    return (model.nq, model.nv, model.njoints, model.nframes, robot.nu, tuple(model.names))
+
+
+def claim(robot: Robot, items: list, mark: bool = False) -> None:
+    """A :class:`DefinitionError` naming the item and both robots if one of ``items`` is bound to a
+    robot of another structure (its frame indices and sizes belong to that one; ``robot``'s
+    perturbed copies share its structure); with ``mark``, record them as bound to ``robot``."""
+    key = _structure(robot)
+    for item in items:
+        mine = getattr(item, "_gaussqp_bound", None)
+        if mine is not None and mine[0] != key:
+            raise DefinitionError(f"{item!r} is already bound to robot {mine[1]!r} (a controller of it holds its frame "
+                                  f"indices and sizes); make a new one for robot {robot.name!r}")
+    for item in items if mark else ():
+        try:
+            item._gaussqp_bound = (key, robot.name)
+        except AttributeError:  # (a user class with __slots__: not tracked)
+            pass
+
+
 @dataclass
 class Command:
     """What one control tick produced."""
@@ -136,19 +159,22 @@ class Controller:
         names = [t.name for t in self.tasks]
         if len(set(names)) != len(names):
             raise ScenarioError(f"task names must be unique, got {names}")
-        for task in self.tasks:
-            task.bind(robot)
         if joint_law is not None and not isinstance(joint_law, JointLaw):
             raise DefinitionError(f"joint_law must be a gaussqp.JointLaw (e.g. GravityCompensation()) or None, "
                                   f"got {type(joint_law).__name__}; wrap a function in a JointLaw subclass")
-        self.metric = as_metric(metric, robot)
-        self.joint_law = joint_law
-        if joint_law is not None:
-            joint_law.bind(robot)
         self.constraints = _instances([] if constraints is None else constraints, Constraint, "constraints",
                                       "a list of Constraint")
         contacts = _instances([] if contacts is None else contacts, (Contact, SurfaceContact), "contacts",
                               "a list of contacts (SoleContact, PointContact, SurfaceContact)")
+        # each holds its robot's frame indices and sizes once bound: one bound to another robot is
+        # refused before anything is bound here (rebinding it would change the other controller)
+        claim(robot, self.tasks + ([] if joint_law is None else [joint_law]) + self.constraints + contacts)
+        for task in self.tasks:
+            task.bind(robot)
+        self.metric = as_metric(metric, robot)
+        self.joint_law = joint_law
+        if joint_law is not None:
+            joint_law.bind(robot)
         for con in self.constraints:
             con.bind(robot)
         for what, value in (("solver", solver), ("qp_backend", qp_backend), ("on_infeasible", on_infeasible)):
@@ -175,6 +201,7 @@ class Controller:
         #: Equalities with reaction forces — the robot's loop closures, then the contacts; their
         #: forces are eliminated from the problem (qp.build) and stacked in this order.
         self.contacts = ContactSet(robot, contacts)
+        claim(robot, self.tasks + ([] if joint_law is None else [joint_law]) + self.constraints + contacts, mark=True)
         for task in self.tasks:
             target = getattr(task, "contact", None)
             if target is not None and not any(c is target for c in self.contacts.contacts):

@@ -82,9 +82,13 @@ class ContactSet:
         """Make ``contact`` (its frame should be on the surface, at rest): its force bounds ramp up
         from zero at ``t`` over ``duration`` [s]."""
         self._check(contact)
+        from .controller import claim  # (the controller imports this module)
+
+        claim(self.robot, [contact])  # (not one bound to another robot)
         ramp = _Ramp(as_scalar(t, f"contact {contact.name!r}: time t [s] it is made", lo=0.0),
                      as_scalar(duration, f"contact {contact.name!r}: ramp duration [s]", lo=0.0), rising=True)
         contact.bind(self.robot)
+        claim(self.robot, [contact], mark=True)
         self.contacts.append(contact)
         self._ramps[id(contact)] = ramp
         self._version += 1

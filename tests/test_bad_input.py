@@ -130,10 +130,37 @@ RAW = {
     "simulation logs read from a missing file": (
         lambda p, t: SimulationResult.load("/nonexistent/run.npz"), OSError, "cannot read"),
     "load_scenario of a number": (lambda p, t: gaussqp.load_scenario(3), ValueError, "file path or a shipped"),
+    "a task bound to another robot": (lambda p, t: _rebind(p), ValueError, "already bound to robot 'panda'.*'ur5'"),
+    "a contact added from another robot's controller": (lambda p, t: _readd(t), ValueError, "already bound to robot 'talos'"),
     "scenario frame_position axes 'q'": (
         lambda p, t: scenario_with("figure_eight", lambda d: d["tasks"][0].update(axes="q")),
         ValueError, r"axes must be distinct letters.*'q'"),
 }
+
+
+def _rebind(panda):
+    """A task holds its robot's sizes and frame indices once bound: binding it to another robot
+    would change the first controller under it (a raw Pinocchio error, or a wrong answer)."""
+    posture = PostureTask(kp=10)
+    first = gaussqp.Controller(panda, [gaussqp.FramePositionTask("panda_hand", [0.3, 0, 0.5]), posture], metric="I")
+    before = first.compute(panda.q_rest, np.zeros(7), 0.0).u
+    try:
+        gaussqp.Controller(gaussqp.load_robot("ur5"), [PostureTask(kp=10, name="p"), posture], metric="I")
+    finally:
+        np.testing.assert_array_equal(first.compute(panda.q_rest, np.zeros(7), 0.0).u, before)
+
+
+def _readd(talos):
+    left = SoleContact(SOLES[0], name="left")
+    standing(talos, contacts=[left, SoleContact(SOLES[1], name="right")])
+    other = gaussqp.load_robot("talos")
+    import pinocchio as pin
+    base = other.model.frames[1]
+    other.model.addFrame(pin.Frame("extra", base.parentJoint, base.placement, pin.FrameType.OP_FRAME))  # one frame more
+    other = gaussqp.Robot(other.model, "other talos", q_rest=other.q_rest)
+    ctrl = gaussqp.Controller(other, [CoMTask(other.com().copy())], metric="I",
+                              contacts=[SoleContact(SOLES[1], name="right")])
+    ctrl.add_contact(left, 0.0)
 
 
 @pytest.mark.parametrize("case", list(RAW))
