@@ -114,8 +114,8 @@ def test_every_returned_answer_is_finite_and_within_its_bounds(panda, solver, se
     12 of 30 on Clarabel, OSQP, ProxQP and proxsuite — the numerical envelope, where the Coriolis
     terms are 1e9 times the bounds). Without it, an error below 1e4 must be an
     InfeasibleProblemError, and the problem really infeasible: the relaxed answer
-    leaves the hand a residual (measured ≥ 0.55 m/s² over 118 infeasible states below 1e7; a
-    spurious error would leave ~0, the relaxed tasks weighing RELAX_WEIGHT)."""
+    leaves the hand a residual (measured ≥ 0.55 m/s² over 118 infeasible states below 1e7, ≥ 0.055
+    in a wide search; a spurious error would leave ~1e-5, the relaxed tasks weighing RELAX_WEIGHT)."""
     rng = np.random.default_rng(seed)
     ctrl = binding_controller(panda, solver=solver, on_infeasible="relax" if relax else "raise")
     q = panda.q_rest + rng.uniform(-0.8, 0.8, 7)
@@ -128,7 +128,7 @@ def test_every_returned_answer_is_finite_and_within_its_bounds(panda, solver, se
         assert not relax, f"relax gave no answer at |q̇| ~ 1e{log_speed:.2f} rad/s: {exc}"[:400]
         assert isinstance(exc, gaussqp.InfeasibleProblemError), exc
         relaxed = binding_controller(panda, solver=solver, on_infeasible="relax").compute(q, v, 0.0)
-        assert relaxed.relaxed and relaxed.residuals["panda_hand"] > 0.1, relaxed.residuals
+        assert relaxed.relaxed and relaxed.residuals["panda_hand"] > 1e-3, relaxed.residuals
         return
     assert finite_command(cmd)
     assert np.all(np.abs(cmd.u) <= panda.u_max * (1 + 1e-6) + 1e-9), (cmd.path, cmd.u)

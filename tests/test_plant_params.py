@@ -141,3 +141,42 @@ def test_fell_is_reported_when_the_robot_falls(talos):
     on = gaussqp.simulate(standing_controller(talos, q0), 0.4, plant=plant)
     report = contact_report(on, plant)
     assert not report["fell"] and report["min_base_height_m"] > 0.995 * q0[2]
+
+
+def test_contact_report_reads_forces_and_motion_as_defined(talos):
+    """contact_report on a hand-made run (three ticks; the corner forces and the base's motion
+    chosen here): each sole's smallest loaded normal force, loaded share, centre of pressure
+    margin (half-size minus |CoP|, from the corner forces by hand) and slip of its frame; and
+    'fell' for a base below 60 % of its start height, or a tick with no sole loaded."""
+    from gaussqp.sim import SimulationResult
+
+    plant = Floor().attach(talos, SOLES)
+    offsets = np.array([c.offset for c in plant.frictional_contacts])
+    q = np.tile(talos.q_rest, (3, 1))
+    q[1:, 0] += 0.004  # the whole robot slides 4 mm in x after the first tick
+    fz = np.array([[100.0, 100, 100, 100, 200, 200, 200, 200],   # both soles loaded, CoPs centred
+                   [150.0, 150, 50, 50, 0, 0, 0, 0.5],           # right unloaded (0.5 N < 1 N)
+                   [300.0, 0, 0, 0, 100, 100, 100, 100]])       # left's CoP at its front-left corner
+    forces = np.zeros((3, 8, 3))
+    forces[:, :, 2] = fz
+    res = SimulationResult(np.arange(3) * 1e-3, q, np.zeros((3, talos.nv)), np.zeros((3, talos.nu)), {}, {}, 1.0,
+                           constraint_forces=forces.reshape(3, 24), closure_gap=np.zeros((3, 8)))
+    report = contact_report(res, plant)
+    left, right = report["soles"]["left_sole_link"], report["soles"]["right_sole_link"]
+    assert left["min_normal_force_n"] == 300.0 and left["loaded_share"] == 1.0
+    assert right["min_normal_force_n"] == 400.0 and right["loaded_share"] == pytest.approx(2 / 3)
+    # CoP by hand: tick 1, left: (150 (c0 + c1) + 50 (c2 + c3)) / 400 along x; tick 2: at corner 0
+    cop1 = (fz[1, :4] @ offsets[:4, :2]) / fz[1, :4].sum()
+    half = np.array([0.10, 0.065])
+    assert left["min_cop_margin_m"] == pytest.approx(min(np.min(half - np.abs(cop1)), 0.0), abs=1e-12)
+    assert right["min_cop_margin_m"] == pytest.approx(np.min([0.11, 0.06]), abs=1e-12)  # centred: the half-width
+    assert left["max_slip_m"] == pytest.approx(0.004, abs=1e-12) and right["max_slip_m"] == pytest.approx(0.004, abs=1e-12)
+    assert not report["fell"] and report["min_base_height_m"] == pytest.approx(talos.q_rest[2])
+    dropped = res.q.copy()
+    dropped[2, 2] = 0.59 * talos.q_rest[2]
+    assert contact_report(SimulationResult(res.t, dropped, res.v, res.u, {}, {}, 1.0,
+                                           constraint_forces=res.constraint_forces), plant)["fell"]
+    airborne = forces.copy()
+    airborne[1, :, 2] = 0.1  # 0.8 N in all: no sole loaded at that tick
+    assert contact_report(SimulationResult(res.t, res.q, res.v, res.u, {}, {}, 1.0,
+                                           constraint_forces=airborne.reshape(3, 24)), plant)["fell"]
