@@ -221,8 +221,10 @@ class Controller:
                                   f"bounds ({[c.name for c in self.contacts.contacts]}): its answer would be returned "
                                   "with forces outside them; use solver='auto' or a QP backend")
         self._closed_form_first = solver in SOLVERS
+        #: Theorem 3 alone answers whenever no contact is in the set (checked per tick: the set
+        #: changes with add_contact / remove_contact)
         self._theorem3 = (self._closed_form_first and all(self._hard) and not self.contacts.closures
-                          and not self.contacts.contacts and not any(t.priority is not None for t in self.tasks))
+                          and not any(t.priority is not None for t in self.tasks))
         self._bound_active = False  # "auto": an inequality was active at the last QP answer
         self.exact = bool(exact)
         self.rcond = as_rcond(rcond)
@@ -255,7 +257,7 @@ class Controller:
         rows = [con.rows(state) for con in self.constraints] + force_rows
         # "auto" tries the closed form first, except right after a tick whose QP answer had an
         # active inequality: bounds bind on streaks of ticks, and the answer is the same either way.
-        if self._theorem3 and not self._bound_active:
+        if self._theorem3 and not self._bound_active and not self.contacts.contacts:
             A = eqs[0].A if len(eqs) == 1 else np.vstack([e.A for e in eqs])
             b = eqs[0].b if len(eqs) == 1 else np.concatenate([e.b for e in eqs])
             try:  # the kernel checks its answer finite: a NaN anywhere upstream surfaces here
@@ -295,8 +297,7 @@ class Controller:
             name = getattr(contact, "name", contact)
             raise DefinitionError(f"add_contact({name!r:.80}): solver='closed-form' cannot honour a contact's friction "
                                   "cone and normal-force bounds; build the controller with solver='auto' or a QP backend")
-        self.contacts.add(contact, t, duration)
-        self._theorem3 = False  # Theorem 3 alone no longer holds the contacts: the problem has forces now
+        self.contacts.add(contact, t, duration)  # (the tick then leaves Theorem 3's fast path: forces are unknowns)
 
     def _u1(self, state: RobotState, closures, activities) -> np.ndarray:
         """The joint law's ``τ1`` on the actuators (:func:`gaussqp.stack.to_actuators`)."""

@@ -183,6 +183,11 @@ def test_add_contact_on_a_controller_built_without_contacts(panda):
     assert cmd.constraint_forces.size == 3 and "touch" in cmd.closure_residuals
     np.testing.assert_allclose(cmd.u, reference.u, rtol=1e-7, atol=1e-7)
     np.testing.assert_allclose(cmd.constraint_forces, reference.constraint_forces, rtol=1e-7, atol=1e-7)
+    ctrl.remove_contact("touch", 0.5, duration=0.1)
+    ctrl.compute(q, v, 0.7)  # the ramp is over: the contact goes, and Theorem 3 answers again
+    free, again = hand(panda).compute(q, v, 0.8), ctrl.compute(q, v, 0.8)
+    assert again.path == "closed-form" and again.constraint_forces.size == 0
+    np.testing.assert_allclose(again.u, free.u, rtol=1e-9, atol=1e-9)
     closed = hand(panda, solver="closed-form")
     with pytest.raises(gaussqp.DefinitionError, match="add_contact.*closed-form.*friction cone"):
         closed.add_contact(PointContact("panda_hand", name="touch"), 0.0)
