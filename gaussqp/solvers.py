@@ -50,9 +50,11 @@ _DEADLINE: ContextVar[float | None] = ContextVar("gaussqp_solve_deadline", defau
 SETTINGS: dict[str, dict] = {
     # DAQP's default primal_tol (1e-6) accepts answers that leave a bound by 1e-6: tightened
     "daqp": {"iter_limit": MAX_ITER, "primal_tol": 1e-10, "time_limit": TIME_LIMIT_S},
-    # a finite dual active-set method (Goldfarb–Idnani) with neither an iteration nor a time limit:
-    # each step adds or drops one row, so it ends after finitely many (in practice a few, ≤ 2 × rows
-    # on the shipped problems); it has no cap to set — it is the fallback, never the tick's only try
+    # a finite dual active-set method (Goldfarb–Idnani) with neither an iteration nor a time limit
+    # to set: each step adds or drops one row, so a call ends after finitely many (in practice a
+    # few, ≤ 2 × rows on the shipped problems). It is the weighted problem's fallback, never a
+    # prioritised stack's (whose cascade makes many calls); chosen by name, its calls are cut by
+    # the solve's budget (SOLVE_BUDGET_S), a single call is not
     "quadprog": {},
     # proxqp is called on its own dense API (qpsolvers' route takes no inner-iteration cap)
     "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": PROXSUITE_MAX_ITER,
@@ -164,7 +166,6 @@ class QpsolversBackend(Backend):
         found = bool(sol.found) and sol.x is not None and bool(np.all(np.isfinite(sol.x)))
         self._last = sol.x if found else None
         return BackendResult(sol.x if found else None, found, _status(sol), _iterations(sol))
-
 
     def _proxqp(self, P, c, E, e, G, lo, hi) -> BackendResult:
         """A fresh proxsuite dense QP per call (as qpsolvers makes one), two-sided rows as they are,
