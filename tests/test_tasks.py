@@ -198,3 +198,26 @@ def test_force_tasks_pick_their_contact_block():
     ctrl.contacts.equations(state, 0.0)
     eq = press.evaluate(state, 0.0)
     assert eq.on_forces and eq.A.shape == (1, 3) and np.array_equal(eq.A[0], wall.normal) and eq.b[0] == 10.0
+
+
+@pytest.mark.parametrize("kind,axes", [(CoMTask, "xz"), (CoMTask, "y"), (FramePositionTask, "zy"),
+                                       (FramePositionTask, "x")], ids=lambda x: getattr(x, "__name__", x))
+def test_axes_select_the_rows_of_the_full_task(kind, axes):
+    """A task on some axes (in the order given) is those rows of the full 3-D task: A, b, the error
+    and the position, for the same target and gains."""
+    robot, q, v = _state("talos" if kind is CoMTask else "panda")
+    target = np.array([0.31, -0.12, 0.74])
+    rows = ["xyz".index(a) for a in axes]
+    if kind is CoMTask:
+        full, part = CoMTask(target, kp=30.0, kd=7.0), CoMTask(target[rows], kp=30.0, kd=7.0, axes=axes)
+    else:
+        full = FramePositionTask(HAND, target, kp=30.0, kd=7.0)
+        part = FramePositionTask(HAND, target[rows], kp=30.0, kd=7.0, axes=axes)
+    for task in (full, part):
+        task.bind(robot)
+    state = robot.update(q, v)
+    a, b = full.evaluate(state, 0.0), part.evaluate(state, 0.0)
+    np.testing.assert_array_equal(b.A, a.A[rows])
+    np.testing.assert_allclose(b.b, a.b[rows], rtol=0, atol=1e-14)
+    np.testing.assert_allclose(b.error, a.error[rows], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(b.position, a.position[rows], rtol=0, atol=1e-15)
