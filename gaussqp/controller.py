@@ -226,6 +226,7 @@ class Controller:
         self._theorem3 = (self._closed_form_first and all(self._hard) and not self.contacts.closures
                           and not any(t.priority is not None for t in self.tasks))
         self._bound_active = False  # "auto": an inequality was active at the last QP answer
+        self._last_t: float | None = None  # time of the last compute()
         self.exact = bool(exact)
         self.rcond = as_rcond(rcond)
         self._D = None if robot.fully_actuated else robot.D
@@ -243,6 +244,7 @@ class Controller:
         robot = self.robot
         if type(t) is not float or not math.isfinite(t):
             t = as_scalar(t, "t")
+        self._last_t = t  # (a contact made or broken before it would skip its ramp)
         q = robot.configuration(q)
         v = as_vector(v, robot.nv, "v")
         state = robot.update(q, v)
@@ -288,7 +290,9 @@ class Controller:
         return self._build(state, eqs, self.metric.factor(state), u1, rows, closures)
 
     def remove_contact(self, name: str, t: float, duration: float = 0.1) -> None:
-        """Break contact ``name`` from time ``t`` [s], its force ramped to zero over ``duration`` [s]."""
+        """Break contact ``name`` from time ``t`` [s], its force ramped to zero over ``duration`` [s]
+        (``t`` not before the last tick: a ramp already under way would be skipped, the force dropped at once)."""
+        self._not_past(t, f"remove_contact({name!r:.80})")
         self.contacts.remove(name, t, duration)
 
     def add_contact(self, contact, t: float, duration: float = 0.1) -> None:
@@ -297,7 +301,15 @@ class Controller:
             name = getattr(contact, "name", contact)
             raise DefinitionError(f"add_contact({name!r:.80}): solver='closed-form' cannot honour a contact's friction "
                                   "cone and normal-force bounds; build the controller with solver='auto' or a QP backend")
+        self._not_past(t, f"add_contact({getattr(contact, 'name', contact)!r:.80})")
         self.contacts.add(contact, t, duration)  # (the tick then leaves Theorem 3's fast path: forces are unknowns)
+
+    def _not_past(self, t, what: str) -> None:
+        """:class:`DefinitionError` if ``t`` is before the last tick's time (its ramp would be skipped)."""
+        if self._last_t is not None and isinstance(t, (int, float)) and not isinstance(t, bool) and \
+                t < self._last_t - 1e-9:
+            raise DefinitionError(f"{what}: t = {t:g} s is before the last tick (t = {self._last_t:g} s): the ramp "
+                                  "would already be under way and its force would jump at once; give the current time")
 
     def _u1(self, state: RobotState, closures, activities) -> np.ndarray:
         """The joint law's ``τ1`` on the actuators (:func:`gaussqp.stack.to_actuators`)."""

@@ -205,6 +205,19 @@ def _add_before_zero(p, t):
     ctrl.add_contact(SoleContact(SOLES[1], name="right"), -1.0)
 
 
+def _remove_in_the_past(p, t):
+    """At t = 2 s, a removal from t = 0.5 s over 0.1 s would drop the contact at once, unramped."""
+    ctrl = standing(t)
+    ctrl.compute(t.q_rest, np.zeros(t.nv), 2.0)
+    ctrl.remove_contact("right", 0.5, 0.1)
+
+
+def _add_in_the_past(p, t):
+    ctrl = standing(t, contacts=feet()[:1])
+    ctrl.compute(t.q_rest, np.zeros(t.nv), 2.0)
+    ctrl.add_contact(SoleContact(SOLES[1], name="right"), 1.0, 0.1)
+
+
 def _sole_size(size):
     def edit(data):
         data["environment"]["sole_size"] = size
@@ -241,6 +254,8 @@ SILENT = {
     "SurfaceContact on a frame fixed to the world": (
         lambda p, t: hand(p, contacts=[gaussqp.SurfaceContact("panda_link0", [0, 0, 1])]), "fixed to the world"),
     "remove_contact before t = 0": (_remove_before_zero, "'right'.*removal time.*>= 0"),
+    "remove_contact before the last tick": (_remove_in_the_past, "'right'.*before the last tick.*ramp"),
+    "add_contact before the last tick": (_add_in_the_past, "'right'.*before the last tick.*ramp"),
     "add_contact before t = 0": (_add_before_zero, "'right'.*time t.*>= 0"),
     "an event at negative time": (
         lambda p, t: gaussqp.simulate(hand(p), 0.003, events=[(-1.0, lambda c, now: None)]), r"events\[0\] time.*>= 0"),
