@@ -226,13 +226,30 @@ def test_bad_input_is_a_gaussqp_error(panda, case):
 @given(value=st.one_of(st.none(), st.booleans(), st.text(max_size=5), st.complex_numbers(),
                        st.lists(st.floats(allow_nan=True), max_size=9), st.floats(allow_nan=True)))
 def test_any_state_is_an_answer_or_a_gaussqp_error(panda, value):
+    """Any value for q, v or t: an answer or a GaussQPError — and an answer whenever the value is
+    a valid one (7 finite numbers within ±10 for q and v, any finite float for t: this controller
+    has no bound to break), so an error is never the easy way out."""
     ctrl = gaussqp.Controller(panda, [hand()], metric="M^-1", joint_law=gaussqp.GravityCompensation())
-    for args in ((value, np.zeros(7), 0.0), (panda.q_rest, value, 0.0), (panda.q_rest, np.zeros(7), value)):
+    vector = (isinstance(value, list) and len(value) == 7
+              and all(isinstance(x, float) and math.isfinite(x) and abs(x) <= 10.0 for x in value))
+    scalar = type(value) is float and math.isfinite(value)
+    for args, valid in (((value, np.zeros(7), 0.0), vector), ((panda.q_rest, value, 0.0), vector),
+                        ((panda.q_rest, np.zeros(7), value), scalar)):
         try:
             cmd = ctrl.compute(*args)
-        except gaussqp.GaussQPError:
+        except gaussqp.GaussQPError as exc:
+            assert not valid, f"a valid {value!r:.80} was refused: {exc}"
             continue
         assert finite_command(cmd)
+
+
+@pytest.mark.parametrize("q_scale,v_scale,t", [(0.0, 0.0, 0.0), (3.0, 0.0, 1e9), (10.0, 10.0, -7.5), (0.5, 1e-300, 1e-300)])
+def test_valid_states_are_answered(panda, q_scale, v_scale, t):
+    """The deterministic side of the test above: valid states, each answered (finite command)."""
+    rng = np.random.default_rng(0)
+    ctrl = gaussqp.Controller(panda, [hand()], metric="M^-1", joint_law=gaussqp.GravityCompensation())
+    cmd = ctrl.compute(list(q_scale * rng.uniform(-1, 1, 7)), list(v_scale * rng.uniform(-1, 1, 7)), t)
+    assert finite_command(cmd) and cmd.residuals["panda_hand"] < 1e-9
 
 
 def test_unknown_frame_suggests_the_closest_names(panda):
