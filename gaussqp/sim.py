@@ -395,6 +395,7 @@ def simulate(
     qp_ticks = 0  # ticks whose command came from a QP backend, not the closed form
     start = time.perf_counter()
     pending = sorted(_checked_events(events), key=lambda ev: ev[0])
+    controller._last_t = None  # a new run: its clock starts again (events at its times are not "in the past")
     for k in ticks:
         t = k * control_dt
         while pending and pending[0][0] <= t + 1e-12:
