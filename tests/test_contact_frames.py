@@ -220,3 +220,19 @@ def test_a_sole_made_later_at_a_yaw_uses_the_sole_axes_it_lands_with(talos):
     state = robot.update(q, v)
     closures, _, _ = ctrl.contacts.equations(state, 0.05)
     np.testing.assert_allclose(closures[1].J, J, atol=1e-9)
+
+
+def test_a_sole_made_later_on_a_robot_whose_rest_posture_has_the_yaw(talos):
+    """The same sole made later, on a robot whose rest posture already yaws it 0.3 rad: its rows
+    are the LOCAL frame Jacobian there (what the test above asks for any posture)."""
+    robot = talos_at(talos, 13, 0.3)
+    q, v = robot.q_rest, np.random.default_rng(4).normal(0, 0.3, robot.nv)
+    robot.update(q, np.zeros(robot.nv))
+    ctrl = gaussqp.Controller(robot, [CoMTask(robot.com().copy()), PostureTask(weight=1e-3)], metric="torque-limited",
+                              contacts=[SoleContact("left_sole_link", name="left")])
+    ctrl.add_contact(SoleContact("right_sole_link", name="right"), 0.0, 0.1)
+    J, drift, R, *_ = local_terms(robot, q, v, "right_sole_link")
+    assert np.isclose(np.arctan2(R[1, 0], R[0, 0]), 0.3, atol=1e-9)
+    closures, _, _ = ctrl.contacts.equations(robot.update(q, v), 0.05)
+    np.testing.assert_allclose(closures[1].J, J, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(closures[1].gamma, -drift, rtol=0, atol=1e-10)
