@@ -98,8 +98,10 @@ def test_identity_metric_needs_armature_reaction_wheel():
     """equations.md: without rotor inertia N = I spins the Panda's wrist away; with it, it does not."""
     geared, bare = evaluation.reaction_wheel_case(duration=1.0)
     assert (geared["armature_kg_m2"], bare["armature_kg_m2"]) == (0.1, 0.0)
-    assert bare.get("max_abs_v7", np.inf) > 5.0
-    assert geared["max_abs_v7"] < 1.0
+    # measured over 1 s: 13.3 rad/s bare (the wrist 2.43 rad away), 0.235 rad/s geared
+    assert bare.get("max_abs_v7", np.inf) > 8.0 and bare["final_q7_offset"] > 1.5
+    assert geared["max_abs_v7"] < 0.5 and abs(geared["final_q7_offset"]) < 0.2
+    assert geared["rms_m"] < 3e-5  # the hand tracks either way (measured 1.42e-5 m)
 
 
 def test_example1_internal_motion():
