@@ -202,7 +202,9 @@ def test_removing_a_contact_ramps_its_force_to_zero_without_a_jump(talos):
     assert du[window].max() < 2.0 * force_step, (du[window].max(), force_step)
     report = contact_report(res, plant)
     assert not report["fell"]
-    assert report["soles"]["left_sole_link"]["max_slip_m"] < 1e-3
+    # measured: torque steps 1.27 × the ramp's force step, slip 1.5e-4 m, CoM RMS 4.3e-5 m
+    assert report["soles"]["left_sole_link"]["max_slip_m"] < 5e-4
+    assert res.rms_errors["com"] < 1.5e-4
 
 
 def test_a_contact_made_later_ramps_its_force_in_and_out(talos):
@@ -364,11 +366,14 @@ def test_shift_and_step(tmp_path):
     report = contact_report(result, scenario.plant)
     stance, swing = report["soles"]["left_sole_link"], report["soles"]["right_sole_link"]
     assert not report["fell"]
-    assert stance["max_slip_m"] < 1e-3 and stance["min_normal_force_n"] >= 5.0
-    assert 0.2 < 1.0 - swing["loaded_share"] < 0.4  # in the air for about 1.9 s of 6
+    # measured: stance slip 8e-6 m, 365 N at least; the foot 1.9 s of 6 in the air, up to
+    # 0.049999 m; CoM RMS 1.16e-5 m, the foot's 1.27e-4 m
+    assert stance["max_slip_m"] < 3e-5 and stance["min_normal_force_n"] >= 300.0
+    assert 0.30 < 1.0 - swing["loaded_share"] < 0.335  # in the air for about 1.9 s of 6
     foot = result.task_position["right foot"][:, 2]
-    assert foot.max() == pytest.approx(0.05, abs=2e-3)
-    assert result.rms_errors["com"] < 1e-3
+    assert foot.max() == pytest.approx(0.05, abs=1e-4)
+    assert result.rms_errors["com"] < 4e-5
+    assert result.rms_errors["right foot"] < 4e-4
     # strict priorities without chatter: the largest one-tick torque change outside the contact
     # events (each a 0.2 s ramp) — measured 0.39 N·m with the certified cascade; a non-lexicographic
     # level (DAQP's hierarchy accepted on any positive exit flag) made 388 jumps above 2 N·m, up to 29
