@@ -307,7 +307,7 @@ def test_lower_levels_never_worsen_higher_ones_with_bounds(problem):
         assert head.found, head.status
         lv = levels[j]
         r_full, r_head = np.linalg.norm(lv.C @ full.z - lv.e), np.linalg.norm(lv.C @ head.z - lv.e)
-        assert abs(r_full - r_head) <= 1e-6 * (1 + r_head), j
+        assert abs(r_full - r_head) <= 1e-10 * (1 + r_head), j  # measured ≤ 7e-14 over 150 random problems
 
 
 def test_levels_follow_their_priority_numbers_not_the_list_order(talos):

@@ -185,3 +185,23 @@ def test_one_step_of_each_integrator_is_its_formula(panda):
     q4, v4_lib = _step_rk4(plant, q, v, tau, h)
     np.testing.assert_allclose(v4_lib, v_ref, rtol=0, atol=1e-13)
     np.testing.assert_allclose(q4, q_ref, rtol=0, atol=1e-14)
+
+
+def test_sensor_noise_has_the_requested_size_on_q_and_on_v(panda):
+    """What the controller is given, against the plant's true state: Gaussian noise of standard
+    deviation σ_q = 1e-3 rad on q and σ_v = 2e-2 rad/s on q̇, each its own (measured 0.4 % and 0.04 %
+    off over 300 ticks × 7 joints, whose sampling error is 1.5 %; a σ swapped or dropped is off by 20×)."""
+    seen = []
+
+    class Recording(gaussqp.Controller):
+        def compute(self, q, v, t, external_force=None):
+            seen.append((np.array(q, dtype=float), np.array(v, dtype=float)))
+            return super().compute(q, v, t, external_force)
+
+    ctrl = Recording(panda, [gaussqp.JointTrajectoryTask(panda.q_rest, kp=100)], metric="M^-1")
+    res = gaussqp.simulate(ctrl, 0.3, sensor_noise=(1e-3, 2e-2), seed=3)
+    dq = np.array([s[0] for s in seen]) - res.q
+    dv = np.array([s[1] for s in seen]) - res.v
+    assert dq.std() == pytest.approx(1e-3, rel=0.05) and abs(dq.mean()) < 1e-4
+    assert dv.std() == pytest.approx(2e-2, rel=0.05) and abs(dv.mean()) < 2e-3
+    assert abs(np.corrcoef(dq.ravel(), dv.ravel())[0, 1]) < 0.1
