@@ -65,7 +65,7 @@ def controller(talos, tasks, **kw):
 
 
 def test_com_error_and_velocity_are_reduced(talos):
-    """CoM 6 mm off target: c̈ = K_P δ − K_D ċ exactly (the stack is feasible; measured to 2.2e-14 m/s², with K_D ċ = 0.47 m/s²),
+    """CoM δ = (4, −3, 2) mm off target: c̈ = K_P δ − K_D ċ exactly (the stack is feasible; measured to 2.2e-14 m/s², with K_D ċ = 0.47 m/s²),
     and c̈ points towards the target when at rest."""
     q, v = standing_state(talos)
     c, _, _ = com_terms(talos, q, v, np.zeros(talos.nv))
