@@ -65,8 +65,8 @@ def controller(talos, tasks, **kw):
 
 
 def test_com_error_and_velocity_are_reduced(talos):
-    """CoM δ = (4, −3, 2) mm off target: c̈ = K_P δ − K_D ċ exactly (the stack is feasible; measured to 2.2e-14 m/s², with K_D ċ = 0.47 m/s²),
-    and c̈ points towards the target when at rest."""
+    """CoM δ = (4, −3, 2) mm off target: c̈ = K_P δ − K_D ċ exactly (the stack is feasible;
+    measured to 2.2e-14 m/s², with K_D ċ = 0.47 m/s²), and c̈ points towards the target at rest."""
     q, v = standing_state(talos)
     c, _, _ = com_terms(talos, q, v, np.zeros(talos.nv))
     delta = np.array([0.004, -0.003, 0.002])
@@ -75,7 +75,8 @@ def test_com_error_and_velocity_are_reduced(talos):
         cmd = ctrl.compute(q, vel, 0.0)
         _, cdot, cddot = com_terms(talos, q, vel, cmd.qdd)
         np.testing.assert_allclose(cddot, KP * delta - KD * cdot, rtol=0, atol=1e-12)
-        assert cddot @ delta > 0.9 * KP * delta @ delta or vel.any()
+        if not vel.any():
+            assert cddot @ delta > 0.99 * KP * delta @ delta
     assert np.linalg.norm(com_terms(talos, q, v, np.zeros(talos.nv))[1]) > 0.01  # the damping term was tested
 
 
