@@ -205,3 +205,17 @@ def test_sensor_noise_has_the_requested_size_on_q_and_on_v(panda):
     assert dq.std() == pytest.approx(1e-3, rel=0.05) and abs(dq.mean()) < 1e-4
     assert dv.std() == pytest.approx(2e-2, rel=0.05) and abs(dv.mean()) < 2e-3
     assert abs(np.corrcoef(dq.ravel(), dv.ravel())[0, 1]) < 0.1
+
+
+def test_rms_errors_are_the_root_mean_square_of_the_error_norms():
+    """SimulationResult.rms_errors on hand-made logs: √(mean over ticks of ‖x_d − x‖²), per task,
+    and rms_task_error the first task's (errors of norm 3, 4, 0: √(25/3); a mean of norms would
+    give 7/3, a per-axis RMS 2.04)."""
+    t = np.arange(3) * 1e-3
+    target = np.zeros((3, 2))
+    position = np.array([[3.0, 0.0], [0.0, 4.0], [0.0, 0.0]])
+    res = gaussqp.SimulationResult(t, np.zeros((3, 1)), np.zeros((3, 1)), np.zeros((3, 1)),
+                                   {"a": position, "b": position[:, :1]}, {"a": target, "b": target[:, :1]}, 1.0)
+    assert res.rms_errors["a"] == pytest.approx(np.sqrt(25.0 / 3.0), rel=1e-15)
+    assert res.rms_errors["b"] == pytest.approx(np.sqrt(9.0 / 3.0), rel=1e-15)
+    assert res.rms_task_error == res.rms_errors["a"]
