@@ -17,7 +17,7 @@ from gaussqp.contacts import PointContact, SoleContact
 from gaussqp.environment import Table
 from gaussqp.tasks import CoMTask, ContactWrenchTask, PostureTask
 
-LENGTH, WIDTH, MU = 0.20, 0.13, 0.3
+LENGTH, WIDTH, MU = 0.22, 0.12, 0.4  # not the defaults (0.20 × 0.13 m, μ = 0.3): each must reach the cone
 HIP_YAW, ANKLE_ROLL = 7, 12  # q indices of leg_left_1_joint (RZ) and leg_left_6_joint (RX)
 
 
@@ -72,7 +72,7 @@ def corner_lp(wrench, mu=MU, half=(0.5 * LENGTH, 0.5 * WIDTH)):
 
 def one_foot_controller(robot, contact):
     """Talos on its left sole alone, its CoM asked to accelerate at (2, 8, 0) m/s² (kp = 100 on a
-    (2, 8) cm offset): more than the sole's friction (μ = 0.3) allows, so the cone binds and the
+    (2, 8) cm offset): more than the sole's friction (μ = 0.4) allows, so the cone binds and the
     relaxed CoM task does what the cone allows."""
     robot.update(robot.q_rest, np.zeros(robot.nv))
     tasks = [CoMTask(robot.com() + [0.02, 0.08, 0.0], kp=100, kd=20), PostureTask(kp=10, weight=1e-3)]
@@ -116,7 +116,8 @@ def test_sole_wrench_is_in_the_rectangle_cone_of_the_sole_frame_and_on_its_edge(
     """Talos on its yawed or tilted left sole alone: the controller's wrench λ, put through the
     dynamics (M q̈ + h = S u + J_localᵀ λ, Pinocchio's terms: measured 1.7e-15 relative), is a sole-
     frame wrench; it is made by corner forces in their friction pyramids (LP), and the cone binds
-    (the same LP with the sole and μ 0.5 % smaller has no answer; measured: none at 0.1 % smaller) — so a cone expressed in
+    both in friction and in the centre of pressure (the same LP with μ, or with the sole, 0.5 %
+    smaller has no answer) — so a cone expressed in
     other axes than the sole's would put it outside or inside, not on the edge."""
     robot = talos_at(talos, index, angle)
     robot.update(robot.q_rest, np.zeros(robot.nv))
@@ -132,7 +133,10 @@ def test_sole_wrench_is_in_the_rectangle_cone_of_the_sole_frame_and_on_its_edge(
     assert np.linalg.norm(lhs - rhs) <= 1e-12 * np.linalg.norm(lhs)
     assert lam[2] > 100.0  # it carries the robot
     assert corner_lp(lam)
-    assert not corner_lp(lam, mu=0.995 * MU, half=(0.4975 * LENGTH, 0.4975 * WIDTH))
+    # friction binds at this μ and the centre of pressure at this size: each shrunk alone by 0.5 %,
+    # no corner forces make λ (a cone built with another μ or size binds elsewhere)
+    assert not corner_lp(lam, mu=0.995 * MU)
+    assert not corner_lp(lam, half=(0.4975 * LENGTH, 0.4975 * WIDTH))
 
 
 def test_point_contact_on_a_tilted_plane_rows_forces_and_pyramid(panda):
