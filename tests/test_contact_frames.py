@@ -149,7 +149,7 @@ def test_point_contact_on_a_tilted_plane_rows_forces_and_pyramid(panda):
     t1 = np.array([1.0, 0.0, 0.0]) - n[0] * n
     t1 /= np.linalg.norm(t1)
     axes = np.column_stack([t1, np.cross(n, t1), n])
-    contact = PointContact("panda_hand", normal=n, mu=0.5, f_min=2.0, name="hand")
+    contact = PointContact("panda_hand", normal=n, mu=0.6, f_min=2.0, name="hand")  # μ not the default 0.5
     hold = gaussqp.JointTrajectoryTask(panda.q_rest, kp=10, name="posture", weight=1e-2)
     model, data = panda.model, panda.model.createData()
     fid = panda.frame_id("panda_hand")
@@ -177,8 +177,8 @@ def test_point_contact_on_a_tilted_plane_rows_forces_and_pyramid(panda):
         fn, ft1, ft2 = f_w @ n, f_w @ axes[:, 0], f_w @ axes[:, 1]
         if not binding:  # met exactly, in the tilted axes
             np.testing.assert_allclose([ft1, ft2, fn], reference, atol=1e-8)
-        else:  # 10 N asked along t1 with μ f_n ≈ 4 N allowed: on the face f_t1 = μ f_n
-            assert ft1 == pytest.approx(0.5 * fn, rel=1e-6) and abs(ft2) <= 0.5 * fn + 1e-9 and fn >= 2.0 - 1e-9
+        else:  # 10 N asked along t1 with μ f_n ≈ 5 N allowed: on the face f_t1 = μ f_n
+            assert ft1 == pytest.approx(0.6 * fn, rel=1e-6) and abs(ft2) <= 0.6 * fn + 1e-9 and fn >= 2.0 - 1e-9
 
 
 def test_pressing_on_a_tilted_table_pushes_along_its_normal(panda):
