@@ -358,14 +358,17 @@ def test_whole_body_answers_are_finite_and_bounded_or_errors(talos_controllers, 
     assert np.all(np.abs(cmd.u) <= talos.u_max * (1 + 1e-7))
 
 
-@pytest.mark.parametrize("seed,log_speed", [(153, -2.0), (186, -0.5)])
+@pytest.mark.parametrize("seed,log_speed", [(153, -2.0), (186, -0.5), (122, -2.0), (176, -2.0), (101, -1.0),
+                                            (122, -0.5)])
 def test_prioritised_relax_answers_wherever_the_weighted_relax_does(talos_controllers, seed, log_speed):
     """The two controllers share their contacts (cones, f_min) and torque bounds; relaxed, only
     those must hold. Where the weighted stack finds a point meeting them (checked here against the
     bounds and, independently, against each sole's friction and centre-of-pressure faces), the
     set is not empty, so the prioritised stack must answer too — not claim that "the inequalities
     contradict each other". States found by a sweep of 100 random ones per speed (joints spread
-    up to 1 rad): seed 153 at |q̇| ~ 0.01 rad/s, 186 at 0.3 rad/s (2 of the 300)."""
+    up to 1 rad): seeds 153 and 186 (the first sweep's 2 of 300, answered since), then 122, 176
+    and 101 (6 of 300 after the answer check changed) — DAQP exit flag −2 on level 0, its
+    proximal retry and Clarabel not certified, and the message blaming contradicting bounds."""
     talos, (weighted, prioritised) = talos_controllers
     q, v = hostile_talos_state(talos, seed, log_speed)
     w = weighted.compute(q, v, 0.0)
