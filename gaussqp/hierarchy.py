@@ -330,7 +330,8 @@ def _level_qp(backend, lv: Level, CZ, r, Z, z, kept):
         x0[dim:] = np.maximum(np.maximum(g0 - lv.hi, lv.lo - g0), 0.0) / S[dim:]
     stat, strong = kkt_certificate(Hs, fs, As, lq, uq, x0)
     if stat <= KKT_TOL:  # where it stands is already the level's optimum (a degenerate vertex, often)
-        return np.zeros(dim), 0, stat, AZ[strong[:AZ.shape[0]]]
+        xs, stat, strong = polish(Hs, fs, As, lq, uq, x0, stat, strong)
+        return (S * xs)[:dim], 0, stat, AZ[strong[:AZ.shape[0]]]
     notes = []
     for attempt in _attempts(backend):
         xs, its = attempt(Hs, fs, As, lq, uq)
@@ -339,6 +340,7 @@ def _level_qp(backend, lv: Level, CZ, r, Z, z, kept):
             continue
         stat, strong = kkt_certificate(Hs, fs, As, lq, uq, xs)
         if stat <= KKT_TOL:
+            xs, stat, strong = polish(Hs, fs, As, lq, uq, xs, stat, strong)
             return (S * xs)[:dim], int(its), stat, AZ[strong[:AZ.shape[0]]]
         notes.append(f"an answer that is not the level's optimum (KKT stationarity {stat:.2e} > {KKT_TOL:g})")
     raise LevelFailure(f"level {lv.priority} ({', '.join(lv.tasks)}): " + "; then ".join(notes))
@@ -394,9 +396,10 @@ def _strict_qp(backend, H, f, A, lo, hi):
     one with two nearly parallel active rows infeasible at its tightened primal tolerance); on
     another backend, that backend. Raises
     :class:`LevelFailure`."""
-    stat, _ = kkt_certificate(H, f, A, lo, hi, np.zeros(H.shape[0]))
+    x0 = np.zeros(H.shape[0])
+    stat, strong = kkt_certificate(H, f, A, lo, hi, x0)
     if stat <= KKT_TOL:  # where it stands is already the least effort (a degenerate vertex, often)
-        return np.zeros(H.shape[0]), 0
+        return polish(H, f, A, lo, hi, x0, stat, strong)[0], 0
     daqp = backend is None or backend.name in (DAQP_NATIVE, "daqp")
     notes = []
     for solver in ((None, _CLARABEL) if daqp else (backend,)):
@@ -408,9 +411,9 @@ def _strict_qp(backend, H, f, A, lo, hi):
         if x is None:
             notes.append(f"no answer ({its})")
             continue
-        stat, _ = kkt_certificate(H, f, A, lo, hi, x)
+        stat, strong = kkt_certificate(H, f, A, lo, hi, x)
         if stat <= KKT_TOL:
-            return x, int(its)
+            return polish(H, f, A, lo, hi, x, stat, strong)[0], int(its)
         notes.append(f"an answer that is not its optimum (KKT stationarity {stat:.2e} > {KKT_TOL:g})")
     raise LevelFailure("effort level: " + "; then ".join(notes))
 
@@ -458,6 +461,35 @@ def kkt_certificate(H, f, A, lo, hi, x) -> tuple[float, np.ndarray]:
         pinned[np.flatnonzero(at_hi)] = strong[:int(at_hi.sum())]
         pinned[np.flatnonzero(at_lo)] |= strong[int(at_hi.sum()):]
     return _norm(g + push) / size, pinned
+
+
+def polish(H, f, A, lo, hi, x, stat: float, pinned: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+    """A certified ``x`` moved exactly onto the bounds its certificate counts active — the optimum
+    of the QP with that active set as equalities, by the least change ``d``:
+    ``[H Bᵀ; B 0] [d; ν] = [−(H x + f); b − B x]`` (least squares: ``H`` may be semi-definite) —
+    kept if it meets every row, costs no more and is certified no worse (``(x, stat, pinned)``
+    otherwise). Rows within :data:`CERTIFICATE_ACTIVE_TOL` of a bound count as active, so a
+    certified point may sit that far inside one and lose ``gradient × gap`` of its cost to the
+    point on it (1.3e-7 relative, seen on random boxes); the polish takes that back (as OSQP's
+    polishing does, Stellato et al. 2020, §5.2)."""
+    ax = A @ x
+    tol = CERTIFICATE_ACTIVE_TOL * (1.0 + np.abs(ax))
+    at_hi, at_lo = ax >= hi - tol, ax <= lo + tol
+    active = at_hi | at_lo
+    gap = np.where(at_hi, hi - ax, np.where(at_lo, lo - ax, 0.0))[active]
+    if not active.any() or not np.any(gap):
+        return x, stat, pinned
+    B, n = A[active], x.size
+    K = np.block([[H, B.T], [B, np.zeros((B.shape[0], B.shape[0]))]])
+    d = np.linalg.lstsq(K, np.concatenate([-(H @ x + f), gap]), rcond=None)[0][:n]
+    xp = x + d
+    cost = lambda y: 0.5 * float(y @ H @ y) + float(f @ y)  # noqa: E731
+    axp = A @ xp
+    inside = np.all(axp <= hi + tol) and np.all(axp >= lo - tol)
+    if not (np.all(np.isfinite(xp)) and inside and cost(xp) <= cost(x) + 1e-15 * (1.0 + abs(cost(x)))):
+        return x, stat, pinned
+    stat_p, pinned_p = kkt_certificate(H, f, A, lo, hi, xp)
+    return (xp, stat_p, pinned_p) if stat_p <= max(stat, KKT_TOL) else (x, stat, pinned)
 
 
 def _violation(lv: Level, z) -> float:

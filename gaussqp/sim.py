@@ -252,6 +252,10 @@ class _FrictionalPlant:
         return np.array([self._gap(i, c) for i, c in enumerate(self.contacts)])
 
 
+#: Times closer than this are the same instant [s] (step times are ``k · dt`` in floating point).
+TIME_EPS = 1e-9
+
+
 @dataclass
 class Push:
     """An external force ``force`` [N, world axes] on the origin of ``frame`` from ``start`` for
@@ -270,8 +274,9 @@ class Push:
         self.duration = as_scalar(self.duration, f"push on {self.frame!r}: duration [s]", lo=0.0, lo_open=True)
 
     def torque(self, plant: Robot, data, q: np.ndarray, t: float) -> np.ndarray | None:
-        """``Jᵀ F`` while the push acts at ``t``, else None."""
-        if not self.start <= t < self.start + self.duration:
+        """``Jᵀ F`` while the push acts at ``t`` (``start ≤ t < start + duration``, each side to
+        :data:`TIME_EPS`: step times ``k·dt`` land on the ends only up to rounding), else None."""
+        if not self.start - TIME_EPS <= t < self.start + self.duration - TIME_EPS:
             return None
         J = pin.computeFrameJacobian(plant.model, data, q, plant.frame_id(self.frame), pin.LOCAL_WORLD_ALIGNED)
         return J[:3].T @ self.force

@@ -46,6 +46,7 @@ class ContactSet:
             closure.bind(robot)
         self.contacts: list = []
         self._ramps: dict[int, _Ramp] = {}
+        self._placed: set[int] = set()  # contacts placed (Contact.place) at the first tick they were active
         for contact in contacts:
             self._check(contact)
             contact.bind(robot)
@@ -103,6 +104,7 @@ class ContactSet:
             for contact in done:
                 self.contacts.remove(contact)
                 del self._ramps[id(contact)]
+                self._placed.discard(id(contact))
                 self._version += 1
         out: list[tuple[object, float]] = [(c, 1.0) for c in self.closures]
         for contact in self.contacts:
@@ -120,6 +122,11 @@ class ContactSet:
         if not self.closures and not self.contacts:  # an arm in free space: nothing to do per tick
             return _NONE
         active = self.update(t, commit)
+        if commit:  # a contact made since the last tick takes the pose it is made in (SoleContact's axes)
+            for item, _ in active:
+                if isinstance(item, Contact) and id(item) not in self._placed:
+                    item.place(state)
+                    self._placed.add(id(item))
         n_forces = sum(item.size for item, _ in active)
         offset = 0
         for item, _ in active:

@@ -94,6 +94,7 @@ def test_sole_rows_are_the_frame_jacobian_in_the_sole_axes(talos, index, angle, 
     assert np.isclose(np.arccos(R0[2, 2]), angle if tilted else 0.0, atol=1e-6)
     contact = SoleContact("left_sole_link", normal=R0[:, 2], name="left")
     contact.bind(robot)
+    contact.place(robot.update(robot.q_rest, np.zeros(robot.nv)))  # put down at the rest posture
     rng = np.random.default_rng(0)
     q = pin.integrate(robot.model, robot.q_rest, rng.normal(0, 0.05, robot.nv))
     v = rng.normal(0, 0.5, robot.nv)

@@ -77,15 +77,28 @@ def test_local_cluster_results_do_not_depend_on_the_workers(tmp_path):
     assert m2["metrics"]["rms_m"]["std"] == pytest.approx(np.std(values, ddof=1), rel=1e-12)
 
 
-def test_statistics_against_scipy():
-    from scipy import stats
-
+def test_statistics_against_a_bootstrap_written_here():
+    """The mean's interval is the percentile bootstrap: against one written here with numpy's own
+    resampling (a different random stream: agreement to the Monte-Carlo error, measured 4e-4
+    relative at 9999 resamples); the spread of the runs and the median exactly."""
     x = np.random.default_rng(0).normal(1.0, 0.1, 50)
     s = sweep._stats(list(x))
-    lo, hi = stats.t.interval(0.95, 49, loc=x.mean(), scale=stats.sem(x))
-    assert s["ci95_mean"] == pytest.approx([lo, hi], rel=1e-12)
+    means = x[np.random.default_rng(1).integers(0, x.size, (20000, x.size))].mean(axis=1)
+    assert s["ci95_mean"] == pytest.approx(list(np.percentile(means, [2.5, 97.5])), rel=2e-3)
     assert s["range95"] == pytest.approx(list(np.percentile(x, [2.5, 97.5])), rel=1e-12)
-    assert s["median"] == np.median(x)
+    assert s["median"] == np.median(x) and s["std"] == pytest.approx(x.std(ddof=1), rel=1e-12)
+
+
+def test_the_interval_of_a_positive_quantity_stays_positive():
+    """Three skewed seeds (one bad run): Student's mean ± t·s/√n goes below zero; the bootstrap
+    interval stays within the runs' range."""
+    from scipy import stats
+
+    x = [0.001, 0.002, 0.05]
+    assert stats.t.interval(0.95, 2, loc=np.mean(x), scale=stats.sem(x))[0] < 0
+    lo, hi = sweep._stats(x)["ci95_mean"]
+    assert min(x) <= lo < np.mean(x) < hi <= max(x) * (1 + 1e-12)  # (the mean of three equal values, rounded)
+    assert sweep._stats([0.003, 0.003])["ci95_mean"] == [0.003, 0.003]  # no spread: nothing to resample
 
 
 def test_separate_scheduler_and_worker_through_the_cli(tmp_path):

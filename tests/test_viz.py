@@ -109,7 +109,9 @@ def test_humanoid_view_every_frame_finite_with_forces_and_the_com(tmp_path, name
         expected = np.maximum(0.001 * np.linalg.norm(force[::step], axis=1), viz.MIN_LENGTH)
         np.testing.assert_allclose(length, expected, rtol=1e-9, atol=1e-12)
     total = sum(f[:, 2] for f in arrows.values())
-    assert np.all(total > 600.0)  # the arrows carry the weight (≈ 886 N; the step's push-off and landing dip)
+    # the arrows carry the weight, 886 N; measured lows: sway 885, push 882, step 838 (push-off and
+    # landing), reach 592 (the arm swung at an unreachable target, the body thrown back)
+    assert np.all(total > (500.0 if "reach" in name else 800.0))
     if name == "talos_step":  # the right foot is lifted for a while: its arrow vanishes, the left one carries all
         right = tracks[("/meshcat/overlays/force right_sole_link", "scale")][1][:, 1]
         assert right.min() == viz.MIN_LENGTH and np.mean(right == viz.MIN_LENGTH) > 0.1

@@ -70,6 +70,10 @@ class Contact(ABC):
             raise DefinitionError(f"contact {self.name!r}: frame {self.frame!r} of robot {robot.name!r} is fixed to "
                                   "the world (no joint moves it): it cannot make or break a contact")
 
+    def place(self, state: RobotState) -> None:
+        """Fix what the contact takes from the pose it is made in (called by the contact set once,
+        at the first tick the contact is active). Here nothing: the axes come from the normal."""
+
     @abstractmethod
     def equation(self, state: RobotState) -> ClosureEquation:
         """``J_c q̈ = γ`` (``γ = −J̇_c q̇``), rows in the contact axes (``size × nv``)."""

@@ -67,10 +67,17 @@ class SoleContact(Contact):
                                   f"{self.frame!r} is not a foot of a floating base; a sole contact holds a legged "
                                   "robot's foot flat on the ground (an arm's hand on a surface: PointContact or "
                                   "SurfaceContact)")
-        robot.update(robot.q_rest, np.zeros(robot.nv))
-        forward = robot.frame_placement(self._fid).rotation[:, 0]
-        self.axes = contact_axes(self.normal, forward)
+        self._rotation: np.ndarray | None = None  # set by place(), at the first tick the sole is down
+
+    def place(self, state: RobotState) -> None:
+        """The contact axes of the sole as it is put down: ``n`` the surface normal, ``t1`` the
+        sole's forward axis (its frame's x) at this pose projected on the surface — the axes of
+        the rectangle the wrench cone is written in, fixed while the contact lasts."""
+        self.axes = self._axes_at(state)
         self._rotation = np.kron(np.eye(2), self.axes.T)
+
+    def _axes_at(self, state: RobotState) -> np.ndarray:
+        return contact_axes(self.normal, state.robot.frame_placement(self._fid).rotation[:, 0])
 
     def corners(self) -> np.ndarray:
         """The four corners in the sole frame (4 × 3)."""
@@ -81,6 +88,8 @@ class SoleContact(Contact):
         """``J q̈ = −J̇ q̇`` for the sole's 6-D velocity (linear rows, then angular, in the sole's axes)."""
         robot = state.robot
         R = self._rotation  # blockdiag(axesᵀ, axesᵀ): linear and angular rows in the contact axes
+        if R is None:  # a look before the sole is placed (Controller.problem): the axes it would take here
+            R = np.kron(np.eye(2), self._axes_at(state).T)
         return ClosureEquation(R @ robot.frame_jacobian(self._fid), -(R @ robot.frame_drift(self._fid)), self.name)
 
     def cone(self):
