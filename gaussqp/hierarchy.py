@@ -232,7 +232,8 @@ def _cascade(backend, P, E, e, G, lo, hi, levels: list[Level], rcond: float, G_o
     reports = [qp_reports.get(i + hard) or LevelReport(lv.priority, lv.tasks, float(residuals[i + hard]), 0.0,
                                                        int(ranks[i + hard]), False, 0.0, 0)
                for i, lv in enumerate(levels)]
-    return Solution(z, True, "optimal (every level certified)", iterations, reports, int(ranks[0]) if hard else 0)
+    return Solution(z, True, "optimal (every level certified)", iterations, levels=reports,
+                    hard_rank=int(ranks[0]) if hard else 0)
 
 
 def _on_null_space(A, lo, hi, o, z, Z):
@@ -362,9 +363,11 @@ def _attempts(backend):
 def _interior_point(H, f, A, lo, hi):
     """The last attempt on a level DAQP could not settle: Clarabel's interior-point method, which
     takes the semi-definite ``H`` as it is and does not mind degenerate vertices (its answer is
-    certified like any other)."""
+    certified like any other — also one Clarabel calls only "AlmostSolved": measured on a Talos
+    state where DAQP called level 0 infeasible, certified to 4e-16)."""
     res = run(_CLARABEL, H, f, None, None, A, lo, hi)
-    return (res.z, res.iterations or 0) if res.found and res.z is not None else (None, f"clarabel: {res.status}")
+    x = res.z if res.found else res.candidate  # (an "AlmostSolved" point is certified like any other)
+    return (x, res.iterations or 0) if x is not None else (None, f"clarabel: {res.status}")
 
 
 def _proximal_passes(backend, H, f, A, lo, hi):
@@ -407,7 +410,8 @@ def _strict_qp(backend, H, f, A, lo, hi):
             x, its = _daqp(H, f, A, lo, hi, 0.0)
         else:
             res = run(solver, H, f, None, None, A, lo, hi)
-            x, its = (res.z, res.iterations or 0) if res.found else (None, f"{solver.name}: {res.status}")
+            x = res.z if res.found else res.candidate  # (certified below, whatever the backend said)
+            its = (res.iterations or 0) if x is not None else f"{solver.name}: {res.status}"
         if x is None:
             notes.append(f"no answer ({its})")
             continue

@@ -85,6 +85,9 @@ class BackendResult:
     found: bool
     status: str
     iterations: int | None
+    #: when not found: the finite point the backend stopped at short of its own tolerances
+    #: (Clarabel's "AlmostSolved"), for a caller that certifies answers itself (:mod:`gaussqp.hierarchy`)
+    candidate: np.ndarray | None = None
 
 
 class Backend(ABC):
@@ -163,9 +166,11 @@ class QpsolversBackend(Backend):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # status is reported through BackendResult instead
             sol = solve_problem(problem, solver=self.name, initvals=self._last, **SETTINGS.get(self.name, {}))
-        found = bool(sol.found) and sol.x is not None and bool(np.all(np.isfinite(sol.x)))
+        finite = sol.x is not None and bool(np.all(np.isfinite(sol.x)))
+        found = bool(sol.found) and finite
         self._last = sol.x if found else None
-        return BackendResult(sol.x if found else None, found, _status(sol), _iterations(sol))
+        return BackendResult(sol.x if found else None, found, _status(sol), _iterations(sol),
+                             sol.x if finite and not found else None)
 
     def _proxqp(self, P, c, E, e, G, lo, hi) -> BackendResult:
         """A fresh proxsuite dense QP per call (as qpsolvers makes one), two-sided rows as they are,

@@ -350,15 +350,16 @@ def hostile_talos_state(talos, seed, log_speed, spread=None):
        which=st.integers(0, 1))
 def test_whole_body_answers_are_finite_and_bounded_or_errors(talos_controllers, seed, log_speed, spread, which):
     """Hostile states: an answer within the bounds, or a GaussQPError — and, up to |q̇| ~ 0.3 rad/s,
-    an answer (relax: only the contacts and the bounds must hold; measured on the weighted stack:
-    100 of 100 random states at |q̇| ~ 0.01, 0.1 and 0.3 rad/s, 35 of 40 at 3 rad/s, 0 of 18 at
-    100 rad/s, where the contacts' drift needs more torque than the bounds allow)."""
+    an answer, weighted or prioritised (relax: only the contacts and the bounds must hold;
+    measured on fresh controllers: 300 of 300 random states at |q̇| ~ 0.01, 0.1 and 0.3 rad/s on
+    both stacks; on the weighted stack 35 of 40 at 3 rad/s, 0 of 18 at 100 rad/s, where the
+    contacts' drift needs more torque than the bounds allow)."""
     talos, controllers = talos_controllers
     q, v = hostile_talos_state(talos, seed, log_speed, spread)
     try:
         cmd = controllers[which].compute(q, v, 0.0)
     except gaussqp.GaussQPError as exc:
-        assert log_speed > -0.5 or which == 1, f"no answer at |q̇| ~ 1e{log_speed:.2f} rad/s: {exc}"[:400]
+        assert log_speed > -0.5, f"no answer at |q̇| ~ 1e{log_speed:.2f} rad/s: {exc}"[:400]
         return
     assert finite_command(cmd)
     assert np.all(np.abs(cmd.u) <= talos.u_max * (1 + 1e-7))
@@ -372,9 +373,8 @@ def test_prioritised_relax_answers_wherever_the_weighted_relax_does(talos_contro
     set is not empty, so the prioritised stack must answer too — not claim that "the inequalities
     contradict each other". States found by a sweep of 100 random ones per speed (joints spread
     up to 1 rad), each on fresh controllers: seeds 153 and 186 (the first sweep's 2 of 300,
-    answered since), 176 (2 of 300 now: DAQP exit flag −2 on level 0, its proximal retry and
-    Clarabel not certified, and the message blaming contradicting bounds). On one controller
-    reused across the 300 states, 101 and 122 fail too: the outcome depends on earlier ticks."""
+    answered since), 176 (DAQP exit flag −2 on level 0, its proximal retry and Clarabel
+    "AlmostSolved" — that point is now certified, to 4e-16, and taken)."""
     talos = talos_controllers[0]
     weighted, prioritised = make_talos_controllers(talos)  # fresh: no warm start from another test
     q, v = hostile_talos_state(talos, seed, log_speed)
