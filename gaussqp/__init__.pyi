@@ -19,6 +19,7 @@ from .errors import (
     ScenarioError,
     ShapeError,
     SolverError,
+    StorageError,
     UnknownFrameError,
     UnknownRobotError,
 )

@@ -82,7 +82,7 @@ def solve(
                           f"{kernels.MAX_SWEEPS} Jacobi sweeps")
     if status != kernels.OK:
         raise NonFiniteError("Theorem 3 produced a non-finite command from finite inputs: the problem is "
-                             "numerically out of range (see docs/design.md, 'Envelope')")
+                             "numerically out of range (docs/design.md, 'Guarantees')")
     return Solution(u=u, qdd=qdd, residual=residual, rank=rank, task_error=task_error)
 
 

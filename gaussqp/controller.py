@@ -117,7 +117,7 @@ class Controller:
     constraints: inequalities (:mod:`gaussqp.constraints`), e.g. ``[TorqueBounds()]``; hard,
         or at a priority level (``TorqueBounds().at_level(k)``).
     solver: ``"auto"`` (closed form first; if it violates an inequality, the QP with
-        ``qp_backend``, warm-started), ``"closed-form"`` (refuses inequalities), or a backend
+        ``qp_backend``; the default, daqp-native, is not warm-started), ``"closed-form"`` (refuses inequalities), or a backend
         name (``"daqp"``, ``"quadprog"``, ``"proxqp"``, ``"osqp"``, ``"clarabel"`` through
         qpsolvers; ``"proxsuite"`` native and warm-started; ``"daqp-native"``), which always
         solves the QP. ``qp_backend`` is the one ``"auto"`` falls back to. A prioritised stack
@@ -141,7 +141,8 @@ class Controller:
         ``M q̈ = D u − h − Jᵀ F_C``, and impedance tasks read it.
     exact: raise :class:`InfeasibleTaskError` when the hard stack can only be met in the
         least-squares sense, instead of returning that answer with its residuals.
-    rcond: pseudo-inverse cut-off (relative to the largest singular value).
+    rcond: pseudo-inverse cut-off, relative to ``max(σ_max, the matrix's size without
+        cancellation)`` (:data:`gaussqp.linalg.RCOND`).
     """
 
     def __init__(self, robot: Robot, tasks: list[Task] | Task, metric: MetricLike = "M^-1",
@@ -477,7 +478,7 @@ class Controller:
         for name, x in (("torques u", u), ("accelerations qdd", qdd), ("constraint forces", forces)):
             if x.size and not all_finite(x):
                 raise NonFiniteError(f"controller produced non-finite {name} (path {path!r}) from finite inputs: "
-                                     "the problem is numerically out of range (see docs/design.md, 'Envelope')")
+                                     "the problem is numerically out of range (docs/design.md, 'Guarantees')")
         if not math.isfinite(sum(residuals.values())):
             bad = [k for k, r in residuals.items() if not math.isfinite(r)]
             raise NonFiniteError(f"controller produced non-finite residuals for task(s) {bad} (path {path!r})")

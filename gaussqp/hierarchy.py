@@ -65,9 +65,8 @@ ACTIVE_TOL = 1e-7
 #: A level's QP answer is accepted when its KKT stationarity residual is at most this, relative
 #: to the size of the gradient's terms (:func:`kkt_certificate`); rows within
 #: ``CERTIFICATE_ACTIVE_TOL (1 + |a·x|)`` of a bound may carry a multiplier there (the size of
-#: the controller's feasibility tolerance, :data:`gaussqp.qp.FEASIBILITY_TOL`). Measured on the
-#: tests' Talos stacks: ≤ 1e-9, mostly ~1e-15; a level with inequality rows of its own on a
-#: hostile state (bounds at a level, 0.3 rad off the posture) needed 3e-7.
+#: the controller's feasibility tolerance, :data:`gaussqp.qp.FEASIBILITY_TOL`). (The tests'
+#: certificates are checked against it: tests/test_priorities_whole_body.py.)
 KKT_TOL, CERTIFICATE_ACTIVE_TOL = 1e-6, 1e-7
 #: Proximal weight of a level's semi-definite QP, relative to its Hessian's largest diagonal
 #: entry; at most this many passes (backends other than DAQP, whose own loop iterates); and the

@@ -80,7 +80,8 @@ def as_rcond(rcond) -> float:
     """A pseudo-inverse cut-off: a finite number in ``[0, 1)`` (relative to ``σ_max``)."""
     value = as_scalar(rcond, "rcond", lo=0.0)
     if value >= 1.0:
-        raise DefinitionError(f"rcond is relative to the largest singular value and must be < 1, got {value:g}")
+        raise DefinitionError(f"rcond is relative to the largest singular value (or the matrix's size) and must be "
+                              f"< 1, got {value:g}")
     return value
 
 

@@ -1,4 +1,5 @@
-"""Bad input: every error is a GaussQPError naming the culprit; never NaN torques."""
+"""Bad input through the controller, tasks and loaders: each case raises a GaussQPError naming the
+culprit, never NaN torques (more classes in test_bad_input.py)."""
 
 import numpy as np
 import pytest

@@ -141,7 +141,7 @@ def test_with_bounds_the_case_the_wide_search_found(name):
 
 
 def test_the_published_toy():
-    """toolchain.md (DAQP's example): x0 + x1 = 1; then x0 = 2; then x1 = 2 (conflicting) gives (2, −1)."""
+    """DAQP's published hierarchical example: x0 + x1 = 1; then x0 = 2; then x1 = 2 (conflicting) gives (2, −1)."""
     levels = [Level(0, np.array([[1.0, 1.0]]), np.array([1.0]), ["a"]),
               Level(1, np.array([[1.0, 0.0]]), np.array([2.0]), ["b"]),
               Level(2, np.array([[0.0, 1.0]]), np.array([2.0]), ["c"])]

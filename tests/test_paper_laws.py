@@ -1,4 +1,4 @@
-"""Each specialised law written out as the paper prints it (corrected per equations.md) equals
+"""Each specialised law written out as the paper prints it (corrected as docs/derivations.md says) equals
 the generic controller (Theorem 3) to 1e-8 relative, on real robots at random states."""
 
 import numpy as np
@@ -55,12 +55,27 @@ def test_eq18_inverse_dynamics_any_metric(panda, rng, metric):
         assert_rel(ctrl.compute(q, v, t).u, printed)
 
 
-def test_eq17_printed_sign_is_unstable():
-    """The printed (17), b = ... − K_P(q_d − q), pushes away from the target (a positive eigenvalue)."""
-    # error dynamics ë = −K_D ė + K_P e for the printed sign: characteristic s² + K_D s − K_P
-    roots = np.roots([1.0, KD, -KP])
-    assert roots.real.max() > 0
-    assert np.roots([1.0, KD, KP]).real.max() < 0
+def test_eq17_gaussqp_sign_is_stable_and_the_printed_one_is_not():
+    """Eq. (17) through gaussqp's JointTrajectoryTask: its ``b`` read at states around the target
+    (finite differences, exact here: ``b`` is affine in the error and the velocity) gives the
+    error dynamics ë = −K_D ė − K_P e — both characteristic roots of s² + K_D s + K_P in the left
+    half plane; the printed sign, b = … − K_P(q_d − q), puts one in the right half plane."""
+    robot = gaussqp.load_robot("double_pendulum")
+    qd = np.array([0.3, -0.2])
+    task = gaussqp.JointTrajectoryTask(qd, kp=KP, kd=KD)
+    task.bind(robot)
+
+    def b(e, edot):  # the task's b at q = q_d − e, q̇ = −ė (a constant target: ė = −q̇)
+        return task.evaluate(robot.update(qd - e, -edot), 0.0).b
+
+    zero = np.zeros(2)
+    Kp = np.column_stack([b(np.eye(2)[i], zero) - b(zero, zero) for i in range(2)])  # ∂b/∂e
+    Kd = np.column_stack([b(zero, np.eye(2)[i]) - b(zero, zero) for i in range(2)])  # ∂b/∂ė
+    np.testing.assert_allclose(Kp, KP * np.eye(2), rtol=1e-12)  # b = K_P e + K_D ė (ė = −q̇)
+    np.testing.assert_allclose(Kd, KD * np.eye(2), rtol=1e-12)
+    kp, kd = Kp[0, 0], Kd[0, 0]  # q̈ = b and ë = −q̈: ë = −kp e − kd ė
+    assert np.roots([1.0, kd, kp]).real.max() < 0
+    assert np.roots([1.0, kd, -kp]).real.max() > 0  # the printed sign: ë = +kp e − kd ė
 
 
 def test_eq22_overactuated_muscles_identity_metric(rng):

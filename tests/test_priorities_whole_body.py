@@ -5,7 +5,8 @@ exactly feasible point that keeps the levels above at the answer's values (an ac
 explicit null space). Level 0 is checked outright, so by induction the whole answer is.
 
 States: joint perturbations up to 0.3 rad, base and joint velocities, one or two feet on the
-ground, friction from 0.05 to 1, three or four levels, torque bounds hard or at a level."""
+ground, friction from 0.05 to 1, two, three or four task levels (three to five with the effort), torque
+bounds hard or at a level."""
 
 import lexref  # the independent reference (tests/lexref.py)
 import numpy as np
@@ -41,7 +42,7 @@ def hostile_case(talos, seed):
     feet = [gaussqp.SoleContact("left_sole_link", name="left", mu=mu)]
     if both:
         feet.append(gaussqp.SoleContact("right_sole_link", name="right", mu=mu))
-    kind = seed % 3  # 3, 3 or 4 levels (with the effort, 3 to 5)
+    kind = seed % 3  # 2, 3 or 4 task levels (with the effort, 3 to 5)
     middle = [[], [gaussqp.FramePositionTask("gripper_right_base_link", com + rng.normal(0.0, 0.4, 3), kp=30,
                                             name="hand", priority=1)],
               [gaussqp.FramePositionTask("gripper_right_base_link", com + rng.normal(0.0, 0.4, 3), kp=30,

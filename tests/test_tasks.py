@@ -1,6 +1,8 @@
 """Every task type against its own kinematics: shapes, zero error at the target, ``A`` and
-``J̇ q̇`` against finite differences (translational and angular rows), and a closed loop that
-converges. A new Task subclass fails :func:`test_every_task_type_is_covered` until it is added."""
+``J̇ q̇`` against finite differences (translational and angular rows), and — for the five arm
+tasks — a closed loop that converges (on Talos, test_gain_signs.py checks the CoM's closed-loop
+decay and the CoM, orientation and posture gains' signs). A new Task subclass fails
+:func:`test_every_task_type_is_covered` until it is added."""
 
 import numpy as np
 import pinocchio as pin
