@@ -78,6 +78,7 @@ COMMANDS = [
     ["bench", "solvers", "--states", "5", "--repeats", "1", "--json", "solvers.json"],
     ["bench", "whole-body", "--variant", "weighted", "--states", "5", "--repeats", "1", "--json", "wb.json"],
     ["bench", "startup", "--repeats", "1", "--json", "startup.json"],
+    ["bench", "sweep", "--runs", "2", "--seconds", "0.5", "--repeats", "1", "--json", "bench_sweep.json"],
 ]
 
 

@@ -154,7 +154,7 @@ def _bench(args: argparse.Namespace) -> int:
         _write_json(args.json, report)
         return 0
     elif args.what == "sweep":
-        report = bench.bench_sweep(repeats=args.repeats)
+        report = bench.bench_sweep(n_runs=args.runs, duration=args.seconds, repeats=args.repeats)
         print(bench.format_sweep(report))
         _write_json(args.json, report)
         return 0
@@ -374,6 +374,8 @@ def build_parser() -> argparse.ArgumentParser:
     ben.add_argument("--json", metavar="PATH", help="write the rows as JSON")
     ben.add_argument("--states", type=_count, default=400, help="states sampled from a closed-loop run")
     ben.add_argument("--repeats", type=_count, default=3, help="timing passes over the states (median reported)")
+    ben.add_argument("--runs", type=_count, default=12, help="sweep: simulations timed each way")
+    ben.add_argument("--seconds", type=_positive, default=12.0, help="sweep: simulated seconds per run")
     ben.set_defaults(func=_bench)
     return parser
 
