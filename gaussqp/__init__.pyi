@@ -20,10 +20,12 @@ from .errors import (
     ShapeError,
     SolverError,
     StorageError,
+    UnknownEntryError,
     UnknownFrameError,
     UnknownRobotError,
 )
 from .joint_laws import GravityCompensation, JointLaw, RestPosture, paper_joint_law
+from .log import Log, load_log
 from .metrics import Metric, as_metric, torque_limited
 from .robot import Robot, RobotState, load_robot
 from .sim import SimulationResult, simulate

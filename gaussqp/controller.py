@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 import math
 import time
 from collections.abc import Sequence
@@ -97,6 +98,33 @@ class Command:
     #: configuration: a stretched leg, a loop at a dead point) — then the least-squares answer is
     #: returned with its residual here, or :class:`~gaussqp.InfeasibleTaskError` raised with ``exact=True``
     closure_residuals: dict[str, float] = field(default_factory=dict)
+    #: the tick's inequality rows, read by :attr:`active` when asked (not on the tick's clock)
+    rows: list[Rows] = field(default_factory=list, repr=False)
+    #: the tick's closures and contacts with their offsets in ``constraint_forces``, read by
+    #: :attr:`wrenches` when asked (:meth:`gaussqp.stack.ContactSet.layout`)
+    layout: list = field(default_factory=list, repr=False)
+
+    @property
+    def wrenches(self) -> dict[str, np.ndarray]:
+        """Each contact's (and loop closure's) wrench on the robot at the answer, by name: world
+        axes, force first, about the contact frame's origin (6; a point contact's torque is zero)."""
+        f = self.constraint_forces
+        return {item.name: item.wrench(f[offset:offset + item.size]) for item, offset in self.layout
+                if f.size >= offset + item.size}
+
+    @property
+    def active(self) -> list[str]:
+        """The inequality rows that hold with equality at the answer, by label and side
+        (``"actuator 'leg_left_4_joint' [N·m] max"``, ``"friction of contact 'left' (μ = 0.3) #2 max"``;
+        :func:`gaussqp.qp.active_rows`, worked out when read) — empty when none is."""
+        return qpmod.active_rows(self.rows, self.qdd, self.u, self.constraint_forces)
+
+    def wrench(self, name: str) -> np.ndarray:
+        """:attr:`wrenches` ``[name]``, or a :class:`~gaussqp.DefinitionError` listing the names."""
+        wrenches = self.wrenches
+        if name not in wrenches:
+            raise DefinitionError(f"no contact or closure {name!r} at this tick; there are {sorted(wrenches)}")
+        return wrenches[name]
 
 
 class Controller:
@@ -258,6 +286,12 @@ class Controller:
         u1 = None if self.joint_law is None else self._u1(state, closures, activities)
         L = self.metric.factor(state)
         rows = [con.rows(state) for con in self.constraints] + force_rows
+        cmd = self._answer(state, eqs, L, u1, rows, closures, t, start)
+        cmd.rows, cmd.layout = rows, self.contacts.layout(state)
+        return cmd
+
+    def _answer(self, state, eqs, L, u1, rows, closures, t: float, start: float) -> Command:
+        """Theorem 3 where it is the answer (no contacts, no bound binding), else the QP."""
         # "auto" tries the closed form first, except right after a tick whose QP answer had an
         # active inequality: bounds bind on streaks of ticks, and the answer is the same either way.
         if self._theorem3 and not self._bound_active and not self.contacts.contacts:
@@ -289,6 +323,17 @@ class Controller:
         u1 = None if self.joint_law is None else self._u1(state, closures, activities)
         rows = [con.rows(state) for con in self.constraints] + force_rows
         return self._build(state, eqs, self.metric.factor(state), u1, rows, closures)
+
+    def task(self, name: str) -> Task:
+        """The task called ``name`` — to change its target or gains between ticks
+        (:meth:`Task.set_target`, :meth:`Task.set_gains`); a :class:`~gaussqp.DefinitionError`
+        with the close names otherwise."""
+        for task in self.tasks:
+            if task.name == name:
+                return task
+        close = difflib.get_close_matches(str(name), [t.name for t in self.tasks], n=3, cutoff=0.5)
+        hint = f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
+        raise DefinitionError(f"no task {name!r:.80}{hint} (the tasks are {[t.name for t in self.tasks]})")
 
     def remove_contact(self, name: str, t: float, duration: float = 0.1) -> None:
         """Break contact ``name`` from time ``t`` [s], its force ramped to zero over ``duration`` [s]

@@ -28,6 +28,13 @@ class UnknownFrameError(GaussQPError, KeyError):
         return str(self.args[0]) if self.args else ""
 
 
+class UnknownEntryError(GaussQPError, KeyError):
+    """A name a gaussqp mapping does not hold (a log entry)."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
 class DefinitionError(GaussQPError, ValueError):
     """A bad argument to the API: wrong type, out-of-range value, an object used before it is bound."""
 

@@ -344,8 +344,28 @@ def row_tolerance(qp: CondensedQP, z: np.ndarray, val: np.ndarray) -> np.ndarray
     up to a fixed amount in the row's units, to its terms (never so loose that, at an extreme
     state, a negative normal force or a torque beyond its limit passes)."""
     assert qp.G is not None and qp.G_offset is not None  # called only with rows
-    terms = np.abs(qp.G) @ np.abs(z) + np.abs(qp.G_offset)
+    return _tolerance(val, np.abs(qp.G) @ np.abs(z) + np.abs(qp.G_offset))
+
+
+def _tolerance(val: np.ndarray, terms: np.ndarray) -> np.ndarray:
     return FEASIBILITY_TOL * (1.0 + np.abs(val)) + np.minimum(ROUNDING_TOL * terms, ROUNDING_CAP)
+
+
+def active_rows(rows: list[Rows], qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None = None) -> list[str]:
+    """The labels of the inequality rows that hold with equality at ``(q̈, u, f)`` — within the
+    tolerance an answer is checked to (:func:`row_tolerance`, from the rows' own terms) — each
+    with the side it is at, ``"… max"`` or ``"… min"``, and, where several rows share a label (a
+    cone's faces), the face's number among them: ``"friction of contact 'left' (μ = 0.3) #2 max"``."""
+    out: list[str] = []
+    for r in rows:
+        val = r.evaluate(qdd, u, f)
+        tol = _tolerance(val, r.magnitude(qdd, u, f))
+        at_hi, at_lo = val >= r.hi - tol, val <= r.lo + tol  # (an infinite side is never reached)
+        for i in np.flatnonzero(at_hi | at_lo):  # few rows: their labels only
+            label = r.labels[i]
+            name = label if r.labels.count(label) == 1 else f"{label} #{r.labels[:i + 1].count(label)}"
+            out.append(f"{name} {'max' if at_hi[i] else 'min'}")
+    return out
 
 
 def satisfies(rows: list[Rows], qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None = None) -> bool:

@@ -14,7 +14,6 @@ kinematics), evaluated again on the plant otherwise.
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from collections.abc import Callable
@@ -27,8 +26,9 @@ import pinocchio as pin
 from . import kernels
 from .controller import Controller
 from .environment import body_of, contacts_of
-from .errors import DefinitionError, GaussQPError, PlantError, ScenarioError, ShapeError, StorageError
+from .errors import DefinitionError, GaussQPError, PlantError, ScenarioError, ShapeError
 from .linalg import all_finite, as_scalar, as_vector
+from .log import Log, Recorder, load_log
 from .robot import Robot
 
 INTEGRATORS = ("euler", "rk4")
@@ -50,6 +50,8 @@ class SimulationResult:
     meta: dict = field(default_factory=dict)
     constraint_forces: np.ndarray | None = None  #: plant's closure / contact forces on the robot per tick (3 each)
     closure_gap: np.ndarray | None = None  #: per tick: each closure's frame distance, or each contact's gap [m]
+    #: each tick's command fields (:class:`~gaussqp.log.Recorder`; empty for a result made otherwise)
+    ticks: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def rms_errors(self) -> dict[str, float]:
@@ -67,43 +69,50 @@ class SimulationResult:
         """Simulated seconds per wall-clock second."""
         return float(self.t[-1] - self.t[0]) / self.wall_s if self.wall_s > 0 else float("inf")
 
-    def save(self, path: str | Path) -> Path:
-        """Write every log to ``path`` (``.npz``), with ``meta`` and RMS errors as JSON inside."""
-        path = Path(path)
-        arrays = {"t": self.t, "q": self.q, "v": self.v, "u": self.u}
-        for key in ("constraint_forces", "closure_gap"):
-            if getattr(self, key) is not None:
-                arrays[key] = getattr(self, key)
+    @property
+    def log(self) -> Log:
+        """Everything this run logged as one :class:`~gaussqp.log.Log` (named arrays with units):
+        ``t, q, v, u``, each tick's command (``qdd``, ``residual/<task>``, ``level_residual/<k>``,
+        ``wrench/<contact>``, ``active_count``, ``iterations``, ``relaxed``, ``qp``,
+        ``tick_time_s``), the tasks' positions and targets, and the plant's contact or closure
+        forces and gaps; :meth:`Log.save` / :func:`gaussqp.load_log` round-trip it."""
+        arrays: dict[str, np.ndarray] = {"t": self.t, "q": self.q, "v": self.v, "u": self.u, **self.ticks}
+        task_units = self.meta.get("task_units", {})
+        units = {"t": "s", "q": "rad or m (the configuration)", "v": "rad/s or m/s", "u": self.meta.get("actuator_unit", ""),
+                 "qdd": "rad/s² or m/s²", "tick_time_s": "s", "active_count": "", "iterations": "", "relaxed": "",
+                 "qp": "", "path_index": "index into meta['paths']"}
         for k in self.task_position:
-            arrays[f"task_position/{k}"] = self.task_position[k]
-            arrays[f"task_target/{k}"] = self.task_target[k]
-        info = dict(self.meta, rms_errors=self.rms_errors, wall_s=self.wall_s)
-        try:
-            np.savez_compressed(path, meta=np.array(json.dumps(info)), **arrays)  # type: ignore[arg-type]
-        except OSError as exc:
-            raise StorageError(f"cannot write the simulation's logs to {path}: {exc.strerror or exc}") from exc
-        return path if path.suffix == ".npz" else path.with_suffix(path.suffix + ".npz")
+            arrays[f"task_position/{k}"], arrays[f"task_target/{k}"] = self.task_position[k], self.task_target[k]
+            units[f"task_position/{k}"] = units[f"task_target/{k}"] = task_units.get(k, "")
+            units[f"residual/{k}"] = f"({task_units.get(k, 'task units')})/s²"
+        for key, name, unit in (("constraint_forces", "plant_force", "N"), ("closure_gap", "gap", "m")):
+            if getattr(self, key) is not None:
+                arrays[name], units[name] = getattr(self, key), unit
+        units.update({k: "N (force), N·m (torque)" for k in arrays if k.startswith("wrench/")})
+        units.update({k: "(task units)/s²" for k in arrays if k.startswith("level_residual/")})
+        return Log(arrays, units, dict(self.meta, rms_errors=self.rms_errors, wall_s=self.wall_s))
+
+    def save(self, path: str | Path) -> Path:
+        """Write :attr:`log` to ``path`` (``.npz``); the path written."""
+        return self.log.save(path)
 
     @classmethod
     def load(cls, path: str | Path) -> SimulationResult:
-        """Read a result written by :meth:`save` (a :class:`~gaussqp.errors.StorageError` naming the
+        """The result written by :meth:`save` (a :class:`~gaussqp.errors.StorageError` naming the
         file if it cannot be read or is not one)."""
-        try:
-            return cls._load(path)
-        except OSError as exc:
-            raise StorageError(f"cannot read simulation logs from {path}: {exc.strerror or exc}") from exc
-        except (KeyError, ValueError, json.JSONDecodeError) as exc:
-            raise StorageError(f"{path} is not a file written by SimulationResult.save ({exc})") from exc
+        return cls.from_log(load_log(path))
 
     @classmethod
-    def _load(cls, path):
-        with np.load(path) as z:
-            info = json.loads(str(z["meta"]))
-            pos = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("task_position/")}
-            tgt = {k.split("/", 1)[1]: z[k] for k in z.files if k.startswith("task_target/")}
-            extra = {k: z[k] for k in ("constraint_forces", "closure_gap") if k in z.files}
-            return cls(z["t"], z["q"], z["v"], z["u"], pos, tgt, info.pop("wall_s"),
-                       {k: v for k, v in info.items() if k != "rms_errors"}, **extra)
+    def from_log(cls, log: Log) -> SimulationResult:
+        """A result from its :class:`~gaussqp.log.Log`."""
+        meta = {k: v for k, v in log.meta.items() if k not in ("rms_errors", "wall_s")}
+        ticks = {k: log[k] for k in log if k in _TICK_KEYS or k.split("/", 1)[0] in ("residual", "level_residual",
+                                                                                     "wrench")}
+        return cls(log["t"], log["q"], log["v"], log["u"], log.group("task_position"), log.group("task_target"),
+                   float(log.meta.get("wall_s", 0.0)), meta, log.get("plant_force"), log.get("gap"), ticks)
+
+
+_TICK_KEYS = ("qdd", "active_count", "iterations", "relaxed", "qp", "tick_time_s", "path_index")
 
 
 #: Largest ADMM residual (primal/dual feasibility, complementarity; m/s) accepted when the solver
@@ -397,6 +406,7 @@ def simulate(
     from_commands = sq == 0 and sv == 0 and same_kinematics(controller.robot, body)
     sensed = None  # contact force F_C the robot exerts (last closure = the environment), one tick old
     logged: list = []
+    recorder = Recorder(n_ticks, controller.tasks, controller.robot.nv)
     qp_ticks = 0  # ticks whose command came from a QP backend, not the closed form
     start = time.perf_counter()
     pending = sorted(_checked_events(events), key=lambda ev: ev[0])
@@ -420,6 +430,7 @@ def simulate(
             exc.t = t  # when, in simulated time, the controller gave up
             raise
         u = cmd.u
+        recorder.record(k, cmd)
         qp_ticks += cmd.path != "closed-form"
         log_t[k], log_q[k], log_v[k], log_u[k] = t, q, v, u
         if from_commands:
@@ -456,9 +467,11 @@ def simulate(
     meta = {"robot": plant.name, "controller_model": controller.robot.name, "metric": controller.metric.name,
             "duration": duration, "dt": dt, "control_dt": control_dt, "integrator": integrator,
             "sensor_noise": [sq, sv], "seed": seed, "qp_share": qp_ticks / n_ticks,
-            "task_units": {task.name: task.unit for task in controller.tasks}}
+            "task_units": {task.name: task.unit for task in controller.tasks},
+            "actuator_unit": controller.robot.actuator_unit, "paths": recorder.paths,
+            "active_ticks": recorder.active, "u_min": controller.robot.u_min.tolist(), "u_max": controller.robot.u_max.tolist()}
     return SimulationResult(log_t, log_q, log_v, log_u, pos, tgt, wall, meta, log_f if closed else None,
-                            log_gap if closed else None)
+                            log_gap if closed else None, recorder.arrays)
 
 
 def _checked_events(events) -> list[tuple[float, Callable]]:

@@ -138,6 +138,12 @@ class ContactSet:
                 for item, activity in active if hasattr(item, "force_rows")]
         return closures, rows, [activity for _, activity in active]
 
+    def layout(self, state) -> list[tuple[Any, int]]:
+        """The closures and contacts of the tick ``state`` was made for, each with the offset of its
+        force in the stacked ``f`` (``state.contact_slices``): what :attr:`Command.wrenches` reads."""
+        slices = state.contact_slices
+        return [(item, slices[id(item)][0]) for item in self.closures + self.contacts if id(item) in slices]
+
     @property
     def version(self) -> int:
         """Changes whenever the set of equalities changes (offsets into ``f`` move then)."""

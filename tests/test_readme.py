@@ -34,8 +34,8 @@ def run(args: list[str], cwd: Path, timeout: float = 600) -> subprocess.Complete
     return out
 
 
-def test_readme_has_its_three_blocks():
-    assert len(BLOCKS) == 3
+def test_readme_has_its_four_blocks():
+    assert len(BLOCKS) == 4
     assert all(b.lstrip().startswith("import gaussqp") for b in BLOCKS)  # each block imports what it uses
 
 
@@ -45,7 +45,10 @@ def test_readme_block_runs_pasted_alone(index, tmp_path):
     script.write_text(BLOCKS[index])
     out = run([sys.executable, str(script)], tmp_path).stdout.strip().splitlines()
     assert out
-    if "talos" in BLOCKS[index]:
+    if "load_log" in BLOCKS[index]:  # looking into a tick: the left sole carries the robot, the right is lifted
+        assert "contacts now ['left']" in out[0] and out[-1].startswith("['left', 'right']")
+        assert (tmp_path / "step.npz").exists()
+    elif "talos" in BLOCKS[index]:
         assert 0.0 < float(out[-1]) < 2e-3  # metres: the CoM follows its 3 cm sway (measured 1.0e-5)
     else:
         assert "N·m" in out[-1]  # torques are printed with their unit
@@ -91,10 +94,16 @@ def test_command_runs_from_a_clean_folder(argv, tmp_path):
             assert written.exists() or written.with_suffix(written.suffix + ".npz").exists(), option
 
 
+def test_plot_runs_from_a_clean_folder(tmp_path):
+    run(GAUSSQP + ["run", "talos_com_sway", "--duration", "0.1", "--save", "sway.npz", "--no-progress"], tmp_path)
+    out = run(GAUSSQP + ["plot", "sway.npz", "--out", "sway.png"], tmp_path).stdout
+    assert "100 ticks" in out and (tmp_path / "sway.png").read_bytes()[:4] == b"\x89PNG"
+
+
 def test_readme_table_names_every_command():
     text = (ROOT / "README.md").read_text()
     table = {" ".join(line.split("`")[1].split()[1:3]) for line in text.splitlines() if line.startswith("| `gaussqp ")}
-    ran = {" ".join(a[:2]) for a in COMMANDS}
+    ran = {" ".join(a[:2]) for a in COMMANDS} | {"plot sway.npz"}
     for row in table:  # each row's command (first word and, for bench, its target) has a run above
         word = row.split()[0]
         assert any(r.split()[0] == word for r in ran), row

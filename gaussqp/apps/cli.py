@@ -1,6 +1,6 @@
 """The ``gaussqp`` command line: ``reproduce`` (the paper's evaluation, Example 1, Table 1 over seeds),
-``run`` (a scenario file), ``sweep`` (a scenario over varied keys and seeds, on Dask), ``view``
-(Meshcat scenes) and ``bench`` (tick cost, QP backends, whole-body, the sweep's overhead)."""
+``run`` (a scenario file), ``sweep`` (a scenario over varied keys and seeds, on Dask), ``plot``
+(a saved run), ``view`` (Meshcat scenes) and ``bench`` (tick cost, QP backends, whole-body, the sweep's overhead)."""
 
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ def _write_json(path: str | None, payload) -> None:
 
 def _outputs(args: argparse.Namespace) -> dict[str, tuple[str, bool]]:
     """The paths this command will write, by option: ``{option: (path, is_folder)}``."""
-    out = {f"--{key}": (getattr(args, key), False) for key in ("json", "save", "html", "plot")
+    out = {f"--{key}": (getattr(args, key), False) for key in ("json", "save", "html", "plot", "out")
            if getattr(args, key, None)}
     if args.command == "sweep" or (args.command == "reproduce" and args.seeds is not None):
         out["--store"] = (args.store, False)
@@ -213,6 +213,15 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plot(args: argparse.Namespace) -> int:
+    from ..log import load_log
+    from .plots import log_overview
+
+    log = load_log(args.log)
+    print(f"wrote {log_overview(log, args.out)} ({len(log['t'])} ticks of {args.log})")
+    return 0
+
+
 def _view(args: argparse.Namespace) -> int:
     import time
 
@@ -343,6 +352,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-progress", action="store_true",
                      help="no progress bar (off anyway when stderr is not a terminal)")
     run.set_defaults(func=_run)
+    plot = sub.add_parser("plot", formatter_class=fmt, help="plot a saved run (gaussqp run NAME --save LOG)",
+                          description="The first pictures of a run saved by `gaussqp run NAME --save LOG` (or "
+                          "SimulationResult.save / Log.save): each task's error, every actuator's command over its "
+                          "bound, each contact's normal force, the active rows and each tick's compute time.")
+    plot.add_argument("log", metavar="LOG", help="a .npz log")
+    plot.add_argument("--out", metavar="PNG", required=True, help="the figure to write")
+    plot.set_defaults(func=_plot)
     view = sub.add_parser("view", formatter_class=fmt, help="simulate a scene and watch it in Meshcat",
                           description="Simulate a scene, then serve it in Meshcat's live viewer (the URL is printed; "
                           "Ctrl-C stops it) or, with --html, write a standalone page with the motion animated.")

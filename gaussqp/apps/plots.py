@@ -92,3 +92,49 @@ def solver_bars(rows: list[dict], path: Path) -> Path:
     ax.legend(fontsize=8, ncol=len(names), loc="upper center", bbox_to_anchor=(0.5, -0.1))
     ax.grid(alpha=0.3, axis="y")
     return save(fig, path)
+
+
+def log_overview(log, path: str | Path, title: str | None = None) -> Path:
+    """``gaussqp plot``: the first pictures of a run (:class:`gaussqp.log.Log`), four panels over
+    time — each task's error ``‖x_d − x‖`` (log scale, in its units); every actuator's command
+    as a fraction of its bound ``u / u_max`` (±1: the bound); each contact's normal force
+    (``wrench/<name>``'s vertical force, world z) where there are contacts; and the number of
+    active inequality rows with the tick's compute time (µs)."""
+    import numpy as np
+
+    t = log["t"]
+    contacts = log.group("wrench")
+    fig, axes = plt.subplots(4 if contacts else 3, 1, figsize=(9.0, 10.0 if contacts else 7.8), sharex=True)
+    err = axes[0]
+    units = log.meta.get("task_units", {})
+    for name, pos in log.group("task_position").items():
+        e = np.linalg.norm(log[f"task_target/{name}"] - pos, axis=1)
+        err.semilogy(t, np.maximum(e, 1e-16), label=f"{name} [{units.get(name, '')}]")
+    err.set_ylabel("task error ‖x_d − x‖")
+    err.legend(fontsize=8, loc="upper right")
+    u_max = np.asarray(log.meta.get("u_max", np.full(log["u"].shape[1], np.inf)), dtype=float)
+    u_min = np.asarray(log.meta.get("u_min", -u_max), dtype=float)
+    ratio = np.where(log["u"] >= 0, log["u"] / np.where(np.isfinite(u_max) & (u_max > 0), u_max, np.inf),
+                     -log["u"] / np.where(np.isfinite(u_min) & (u_min < 0), u_min, -np.inf))
+    axes[1].plot(t, ratio, lw=0.6)
+    axes[1].axhline(1.0, color="k", lw=0.8, ls="--")
+    axes[1].axhline(-1.0, color="k", lw=0.8, ls="--")
+    axes[1].set_ylabel(f"u / bound ({log.meta.get('actuator_unit', '')} over its limit)")
+    row = 2
+    if contacts:
+        for name, w in contacts.items():
+            axes[row].plot(t, w[:, 2], label=name)
+        axes[row].set_ylabel("normal force [N] (world z)")
+        axes[row].legend(fontsize=8, loc="upper right")
+        row += 1
+    ax = axes[row]
+    if "active_count" in log:
+        ax.step(t, log["active_count"], where="post", color="tab:red", label="active rows")
+    ax.set_ylabel("active inequality rows")
+    if "tick_time_s" in log:
+        ax2 = ax.twinx()
+        ax2.plot(t, 1e6 * log["tick_time_s"], color="tab:gray", lw=0.5)
+        ax2.set_ylabel("tick compute [µs]", color="tab:gray")
+    ax.set_xlabel("t [s]")
+    axes[0].set_title(title or f"{log.meta.get('robot', '')}, metric {log.meta.get('metric', '')}")
+    return save(fig, path)

@@ -33,6 +33,14 @@ class Rows:
             out = out + term
         return out
 
+    def magnitude(self, qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None = None) -> np.ndarray:
+        """``|G_q| |q̈| + |G_u| |u| + |G_f| |f|``: the size of what each row sums (its rounding's scale)."""
+        out = np.zeros(self.lo.size)
+        for G, x in ((self.G_q, qdd), (self.G_u, u), (self.G_f, f)):
+            if G is not None and x is not None:
+                out = out + (np.abs(x) if isinstance(G, str) else np.abs(G) @ np.abs(x))
+        return out
+
 
 class Constraint(ABC):
     """Base class: ``bind(robot)`` once, then ``rows(state)`` every tick.

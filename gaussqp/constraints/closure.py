@@ -43,6 +43,13 @@ class LoopClosure:
         drift = robot.frame_drift(self._a)[:3] - robot.frame_drift(self._b)[:3]
         return ClosureEquation(J, -drift, self.name)
 
+    def wrench(self, lam: np.ndarray) -> np.ndarray:
+        """The loop's force on ``frame_a`` (``−`` of it on ``frame_b``), world axes, as a wrench
+        (force first, no torque: the loop joint transmits none)."""
+        w = np.zeros(6)
+        w[:3] = lam
+        return w
+
     def gap(self, robot: Robot) -> float:
         """Distance between the two origins at the robot's last update (the loop's drift)."""
         return float(np.linalg.norm(robot.frame_placement(self._a).translation

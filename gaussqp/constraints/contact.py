@@ -66,6 +66,13 @@ class SurfaceContact:
             return ClosureEquation(self.normal[None, :] @ J, -np.array([self.normal @ drift]), self.name)
         return ClosureEquation(J, -drift, self.name)
 
+    def wrench(self, lam: np.ndarray) -> np.ndarray:
+        """The surface's force on the hand, world axes, as a wrench (force first, no torque): ``λ``
+        itself (sticking), or ``λ n`` (sliding: the normal force alone)."""
+        w = np.zeros(6)
+        w[:3] = self.normal * lam[0] if self.sliding else lam
+        return w
+
     def force_rows(self, offset: int, n_forces: int, activity: float = 1.0) -> Rows:
         """Friction pyramid and minimum normal force on this contact's block of the stacked forces
         (``activity`` is accepted for the contact-set interface; a surface contact is never ramped)."""

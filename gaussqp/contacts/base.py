@@ -78,6 +78,15 @@ class Contact(ABC):
     def equation(self, state: RobotState) -> ClosureEquation:
         """``J_c q̈ = γ`` (``γ = −J̇_c q̇``), rows in the contact axes (``size × nv``)."""
 
+    def wrench(self, lam: np.ndarray) -> np.ndarray:
+        """The wrench the surface exerts on the robot at the frame origin, world axes, force first
+        (6): ``λ``'s components in the contact axes rotated to the world's (no torque from a point)."""
+        w = np.zeros(6)
+        w[:3] = self.axes @ lam[:3]
+        if lam.size == 6:
+            w[3:] = self.axes @ lam[3:]
+        return w
+
     @abstractmethod
     def cone(self) -> tuple[np.ndarray, np.ndarray, list[str]]:
         """The cone ``K λ ≤ 0`` (rows ``K``, zeros) without the normal-force bounds, and a label per row."""

@@ -128,6 +128,23 @@ class Task(ABC):
                     ("velocity", velocity), ("drift", drift))]
         return kernels.attractor(*vectors[:3], self.Kp, self.Kd, *vectors[3:])
 
+    def set_target(self, target) -> None:
+        """A new target from the next tick on: a :class:`~gaussqp.Trajectory` or a constant value of
+        the task's size (checked now: a :class:`~gaussqp.ShapeError` naming the task). Here, for
+        the tasks that follow a trajectory ``self.trajectory``; tasks with another kind of target
+        (a rotation, a configuration, a reference wrench) override it."""
+        current = getattr(self, "trajectory", None)
+        if not isinstance(current, Trajectory):
+            raise DefinitionError(f"task {self.name!r} ({type(self).__name__}) has no target to set")
+        self.trajectory: Trajectory = as_trajectory(target, current.dim, self.name)
+
+    def set_gains(self, kp, kd=None) -> None:
+        """New gains from the next tick on: ``kp`` and ``kd`` as the constructor takes them (a number,
+        one per row, or a matrix; ``kd=None``: critical damping ``2 √K_P``), checked now."""
+        Kp = gain_matrix(kp, self.dim, f"task {self.name!r} kp")
+        self.Kd = gain_matrix(2.0 * np.sqrt(np.diag(Kp)) if kd is None else kd, self.dim, f"task {self.name!r} kd")
+        self.Kp = Kp
+
     @property
     def hard(self) -> bool:
         """Met exactly, above every priority level (no weight, no priority)."""

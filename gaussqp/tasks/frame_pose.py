@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from ..errors import DefinitionError
 from ..robot import Robot, RobotState
 from ..trajectories import Sample
 from .base import Task, TaskEquation, as_trajectory, frame_name, named
@@ -34,6 +35,18 @@ class FramePoseTask(Task):
     def bind(self, robot: Robot) -> None:
         """Resolve the frame."""
         self._fid = robot.frame_id(self.frame)
+
+    def set_target(self, target) -> None:
+        """A new pose: a ``pinocchio.SE3``, or ``(position, rotation)`` with the position a
+        :class:`~gaussqp.Trajectory` or 3 numbers and the rotation 3 × 3 — checked now."""
+        if isinstance(target, pin.SE3):
+            target = (target.translation.copy(), target.rotation)
+        if not (isinstance(target, tuple) and len(target) == 2):
+            raise DefinitionError(f"task {self.name!r}: a pose target is a pinocchio.SE3 or (position, rotation), "
+                                  f"got {type(target).__name__}")
+        trajectory = as_trajectory(target[0], 3, self.name)
+        self.rotation = as_rotation(target[1], f"task {self.name!r} rotation")
+        self.trajectory = trajectory
 
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
         """``A = J`` (6 rows), ``b`` of eq. (9) with the error ``(x_d − x, log(R_d Rᵀ))`` minus ``J̇ q̇``."""

@@ -50,6 +50,10 @@ class OrientationTask(Task):
             self._rotation = robot.frame_placement(self._fid).rotation.copy()
         self.rotation = self._rotation
 
+    def set_target(self, target) -> None:
+        """A new desired rotation ``R_d`` (3 × 3, or a ``pinocchio.SE3``'s), checked orthonormal now."""
+        self.rotation = self._rotation = as_rotation(target, f"task {self.name!r} rotation")
+
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
         """``A`` = the angular rows of ``J``, ``b = K_P log(R_d Rᵀ) − K_D ω − J̇_ω q̇``."""
         robot, fid = state.robot, self._fid

@@ -43,9 +43,26 @@ class PostureTask(Task):
         self.q_target = robot.q_rest.copy() if self._target is None else robot.configuration(
             self._target, f"task {self.name!r} target")
         self._first = first
+        self._configuration = robot.configuration
         self._A = np.eye(robot.nv)[first:]
         self._model = robot.model
         self._zero = np.zeros(self.dim)
+
+    def set_target(self, target) -> None:
+        """A new target configuration (``nq`` numbers; a base quaternion is normalised), checked
+        against the robot the task is bound to; before ``bind``, kept for it."""
+        if hasattr(self, "_configuration"):
+            self.q_target = self._configuration(target, f"task {self.name!r} target")
+        else:
+            as_vector(target, None, f"task {self.name!r} target")
+        self._target = target
+
+    def set_gains(self, kp, kd=None) -> None:
+        """New gains (a number or one per actuated joint; ``kd=None``: critical damping), checked
+        against the robot the task is bound to; before ``bind``, kept for it."""
+        if hasattr(self, "_configuration"):
+            super().set_gains(kp, kd)
+        self._kp, self._kd = kp, kd
 
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
         """``A`` selects the actuated joints, ``b = K_P (q_d ⊖ q) − K_D q̇``."""

@@ -31,6 +31,10 @@ class ContactWrenchTask(Task):
     def bind(self, robot: Robot) -> None:
         """The controller checks that the contact is among its contacts."""
 
+    def set_target(self, target) -> None:
+        """A new reference wrench (the contact's ``size`` numbers, in its axes), checked now."""
+        self.reference = as_vector(target, self.dim, f"task {self.name!r} reference")
+
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
         """``A`` picks the contact's force block of ``f``, ``b`` = the desired wrench (``A f = b``)."""
         offset, n_forces = state.contact_slices.get(id(self.contact), (None, state.n_forces))

@@ -1,0 +1,176 @@
+"""What a tick decided, by name (issue 17): each contact's wrench against Newton–Euler on
+Pinocchio's centroidal dynamics, the active rows against the torques and forces themselves, a
+task found by name and steered between ticks, and a run's log saved, read back and plotted."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import gaussqp
+from gaussqp.constraints import TorqueBounds
+
+
+@pytest.fixture(scope="module")
+def talos():
+    return gaussqp.load_robot("talos")
+
+
+def standing(talos, offset=(0.0, 0.05, 0.0), q=None, mu=0.3):
+    q = talos.q_rest if q is None else q
+    talos.update(q, np.zeros(talos.nv))
+    feet = [gaussqp.SoleContact("left_sole_link", name="left", mu=mu),
+            gaussqp.SoleContact("right_sole_link", name="right", mu=mu)]
+    tasks = [gaussqp.CoMTask(talos.com() + np.asarray(offset), kp=100, kd=20, priority=0),
+             gaussqp.PostureTask(kp=10, priority=1)]
+    return gaussqp.Controller(talos, tasks, metric="torque-limited", joint_law=gaussqp.GravityCompensation(),
+                              contacts=feet, constraints=[TorqueBounds()])
+
+
+@pytest.mark.parametrize("spread", [0.0, 0.1])
+def test_wrenches_are_what_the_floor_exerts_by_newton_euler(talos, spread):
+    """Σ f_i = m (c̈ − g) and Σ (p_i − c) × f_i + τ_i = L̇_c, with c̈ and L̇_c from Pinocchio's
+    centroidal dynamics at the command's q̈ (computeCentroidalMomentumTimeVariation), p_i each
+    sole frame's origin: the wrenches are in world axes, force first, torque about the sole's
+    origin — also with the feet yawed and tilted by a perturbed posture (measured 2e-9 N)."""
+    rng = np.random.default_rng(3)
+    q = pin.integrate(talos.model, talos.q_rest, np.concatenate([np.zeros(6), rng.normal(0, spread, talos.nv - 6)]))
+    v = rng.normal(0.0, 0.1 * spread, talos.nv)
+    ctrl = standing(talos, q=q)
+    cmd = ctrl.compute(q, v, 0.0)
+    assert set(cmd.wrenches) == {"left", "right"} and np.array_equal(cmd.wrench("left"), cmd.wrenches["left"])
+    model, data = talos.model, talos.model.createData()
+    dh = pin.computeCentroidalMomentumTimeVariation(model, data, q, v, cmd.qdd)
+    pin.framesForwardKinematics(model, data, q)
+    c = data.com[0]
+    mass = pin.computeTotalMass(model)
+    force = sum(cmd.wrenches[n][:3] for n in ("left", "right"))
+    moment = sum(np.cross(data.oMf[model.getFrameId(f)].translation - c, cmd.wrenches[n][:3]) + cmd.wrenches[n][3:]
+                 for n, f in (("left", "left_sole_link"), ("right", "right_sole_link")))
+    np.testing.assert_allclose(force, dh.linear - mass * model.gravity.linear, atol=1e-6)
+    np.testing.assert_allclose(moment, dh.angular, atol=1e-6)
+    assert force[2] > 0.9 * mass * 9.81  # the floor holds the robot up (the CoM accelerates)
+    with pytest.raises(gaussqp.DefinitionError, match="there are"):
+        cmd.wrench("middle")
+
+
+def test_active_rows_are_the_bounds_that_hold_with_equality(talos):
+    """A 5 cm CoM shift on both soles: a normal force sits at its f_min and torques at their
+    limits — ``Command.active`` names exactly those actuators (their |u| at u_max, read off
+    ``cmd.u`` here) and the normal force (read off the sole's wrench), each with its side."""
+    ctrl = standing(talos)
+    cmd = ctrl.compute(talos.q_rest, np.zeros(talos.nv), 0.0)
+    u, hi, lo = cmd.u, talos.u_max, talos.u_min
+    names = talos.actuator_names
+    tol = 1e-6 * (1 + np.abs(u))
+    at_limit = {f"actuator '{n}' [N·m] max" for n, x, h in zip(names, u, hi) if x >= h - tol[names.index(n)]} | \
+               {f"actuator '{n}' [N·m] min" for n, x, lw in zip(names, u, lo) if x <= lw + tol[names.index(n)]}
+    reported = {a for a in cmd.active if a.startswith("actuator")}
+    assert at_limit and reported == at_limit
+    fz = {n: cmd.wrenches[n] @ np.array([0, 0, 1.0, 0, 0, 0]) for n in ("left", "right")}
+    for n in ("left", "right"):  # the feet are flat: the contact normal is world z
+        assert (f"normal force of contact {n!r} [N] min" in cmd.active) == (abs(fz[n] - 5.0) < 1e-6)
+    assert any(abs(f - 5.0) < 1e-6 for f in fz.values())
+    free = standing(talos, offset=(0.0, 0.0, 0.0)).compute(talos.q_rest, np.zeros(talos.nv), 0.0)
+    assert free.active == []  # standing still: nothing binds (the closed form answered)
+
+
+def test_a_task_is_found_by_name_and_steered_between_ticks():
+    """``Controller.task(name)``; ``set_target`` and ``set_gains`` take effect at the next tick:
+    the hand task's ``b`` at rest is exactly ``K_P (x_d − x)`` for the new target and gains
+    (x from Pinocchio); bad values are refused at the call, naming the task."""
+    panda = gaussqp.load_robot("panda")
+    panda.update(panda.q_rest)
+    x0 = panda.frame_placement(panda.frame_id("panda_hand")).translation.copy()
+    hand = gaussqp.FramePositionTask("panda_hand", x0, kp=100, name="hand")
+    ctrl = gaussqp.Controller(panda, [hand, gaussqp.JointTrajectoryTask(panda.q_rest, kp=5, weight=1e-3)],
+                              metric="M^-1")
+    assert ctrl.task("hand") is hand
+    with pytest.raises(gaussqp.DefinitionError, match="did you mean 'hand'"):
+        ctrl.task("hnad")
+    zero = np.zeros(panda.nv)
+    goal = x0 + [0.02, -0.01, 0.03]
+    ctrl.task("hand").set_target(goal)
+    ctrl.task("hand").set_gains(kp=[50, 60, 70])
+    eq = ctrl.compute(panda.q_rest, zero, 0.0).equations[0]
+    np.testing.assert_allclose(eq.target, goal)
+    data = panda.model.createData()
+    pin.forwardKinematics(panda.model, data, panda.q_rest, zero, zero)
+    drift = pin.getFrameClassicalAcceleration(panda.model, data, panda.frame_id("panda_hand"),
+                                              pin.LOCAL_WORLD_ALIGNED).linear
+    np.testing.assert_allclose(eq.b, np.array([50, 60, 70]) * (goal - x0) - drift, atol=1e-12)
+    with pytest.raises(gaussqp.ShapeError, match="'hand'"):
+        hand.set_target([0.1, 0.2])
+    with pytest.raises(gaussqp.DefinitionError, match="'hand' kp"):
+        hand.set_gains(kp=-1.0)
+    np.testing.assert_allclose(ctrl.compute(panda.q_rest, zero, 0.0).equations[0].target, goal)  # unchanged
+
+
+def test_every_target_kind_can_be_set(talos):
+    """CoM, posture, orientation and pose targets: the next tick's equation holds the new target;
+    a wrong kind or size is refused, naming the task."""
+    ctrl = standing(talos, offset=(0.0, 0.0, 0.0))
+    c_new = talos.com() + [0.01, 0.0, -0.02]
+    ctrl.task("com").set_target(c_new)
+    q_new = talos.q_rest.copy()
+    q_new[10] += 0.1
+    ctrl.task("posture").set_target(q_new)
+    cmd = ctrl.compute(talos.q_rest, np.zeros(talos.nv), 0.0)
+    np.testing.assert_allclose(cmd.equations[0].target, c_new)
+    np.testing.assert_allclose(cmd.equations[1].error, pin.difference(talos.model, talos.q_rest, q_new)[6:])
+    with pytest.raises(gaussqp.DefinitionError, match="'posture'"):
+        ctrl.task("posture").set_target(np.zeros(5))
+    torso = gaussqp.OrientationTask("torso_2_link", np.eye(3))
+    yaw = pin.utils.rpyToMatrix(0.0, 0.0, 0.2)
+    torso.set_target(yaw)
+    assert np.array_equal(torso.rotation, yaw)
+    with pytest.raises(gaussqp.DefinitionError):
+        torso.set_target(np.ones((3, 3)))
+    pose = gaussqp.FramePoseTask("torso_2_link", [0, 0, 1], np.eye(3), name="pose")
+    pose.set_target(pin.SE3(yaw, np.array([0.1, 0.0, 1.0])))
+    assert np.array_equal(pose.rotation, yaw) and np.allclose(pose.trajectory(0.0).pos, [0.1, 0.0, 1.0])
+    with pytest.raises(gaussqp.DefinitionError, match="'pose'"):
+        pose.set_target([0.1, 0.0, 1.0])
+
+
+def test_a_run_logs_every_tick_and_the_log_round_trips(tmp_path):
+    """The step scenario's first 2.2 s: the log holds t, q, v, u and each tick's command (q̈ =
+    the controller's, wrenches by contact — the lifted foot's zero once its contact is gone — the
+    active-row count, the path), saved and read back exactly; the plot is written."""
+    from gaussqp.apps.cli import main
+    from gaussqp.apps.scenario import load_scenario
+
+    res = load_scenario("talos_shift_and_step").run(duration=2.2)
+    log = res.log
+    for key in ("t", "q", "v", "u", "qdd", "wrench/left", "wrench/right", "active_count", "residual/com",
+                "level_residual/0", "tick_time_s", "plant_force"):
+        assert key in log and log[key].shape[0] == res.t.size, key
+    assert log.units["wrench/left"].startswith("N") and log.units["t"] == "s"
+    right = log["wrench/right"][:, 2]
+    assert right[0] > 300 and np.all(right[res.t > 2.0] == 0.0)  # the right sole removed by 1.8 s
+    total = log["wrench/left"][:, 2] + right
+    assert np.all(total > 800)  # the weight (886 N) is always carried
+    assert log["active_count"].max() > 0 and log.meta["paths"]
+    path = res.save(tmp_path / "step.npz")
+    back = gaussqp.load_log(path)
+    assert set(back) == set(log)
+    for key in log:
+        assert np.array_equal(back[key], log[key]), key
+    assert back.units == log.units and back.meta["paths"] == log.meta["paths"]
+    with pytest.raises(KeyError, match="no log entry 'nope'"):
+        back["nope"]
+    again = gaussqp.SimulationResult.load(path)
+    assert np.array_equal(again.q, res.q) and again.rms_errors == pytest.approx(res.rms_errors)
+    (tmp_path / "not_a_log.npz").write_bytes(b"PK\x03\x04 not really")
+    with pytest.raises(gaussqp.StorageError, match="not_a_log"):
+        gaussqp.load_log(tmp_path / "not_a_log.npz")
+    png = tmp_path / "step.png"
+    assert main(["plot", str(path), "--out", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_to_pandas_has_a_column_per_component(tmp_path):
+    pytest.importorskip("pandas")
+    panda = gaussqp.load_robot("panda")
+    ctrl = gaussqp.Controller(panda, [gaussqp.JointTrajectoryTask(panda.q_rest)], metric="I")
+    frame = gaussqp.simulate(ctrl, 0.01).log.to_pandas()
+    assert len(frame) == 10 and "q[6]" in frame.columns and "residual/joints" in frame.columns
