@@ -191,6 +191,11 @@ def _run(args: argparse.Namespace) -> int:
     print("  RMS error of each task: over time, of its error vector's norm ‖x_d − x‖ (all its axes or joints together)")
     for task in ctrl.tasks:
         print(f"  task {task.name!r}: RMS error {result.rms_errors[task.name]:.4g} {task.unit}")
+    relaxed = result.ticks.get("relaxed")
+    if relaxed is not None and relaxed.any():
+        where = result.t[relaxed]
+        print(f"  relaxed (hard tasks made soft: the bounds could not all be met with them) on {int(relaxed.sum())} "
+              f"ticks, from t = {where[0]:.3f} s to {where[-1]:.3f} s")
     unit = scenario.controller.robot.actuator_unit
     print(f"  |u| max {np.abs(result.u).max():.4g} {unit}, u in [{result.u.min():.4g}, {result.u.max():.4g}] {unit}")
     report = None
