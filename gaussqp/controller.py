@@ -5,6 +5,7 @@ from __future__ import annotations
 import difflib
 import math
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -12,7 +13,7 @@ import numpy as np
 
 from . import hierarchy, solvers
 from . import qp as qpmod
-from .closed_form import RESIDUAL_TOL
+from .closed_form import RESIDUAL_TOL, TaskResidualWarning
 from .closed_form import solve as theorem3
 from .constraints import Constraint, Rows, SurfaceContact
 from .contacts import Contact
@@ -226,7 +227,6 @@ class Controller:
         #: Asked when the chosen backend fails or returns an answer that violates a row.
         self._fallback = None if self._backend is None else solvers.backend(solvers.fallback_for(self._backend.name))
         self._level_fallback: solvers.Backend | None = None  # a prioritised stack's (DAQP), made on first need
-        self._hard = [t.hard for t in self.tasks]
         #: Equalities with reaction forces — the robot's loop closures, then the contacts; their
         #: forces are eliminated from the problem (qp.build) and stacked in this order.
         self.contacts = ContactSet(robot, contacts)
@@ -238,22 +238,12 @@ class Controller:
         #: constraints placed at a priority level (their violation minimised there), apart from the hard ones
         self._level_constraints = [c for c in self.constraints if c.priority is not None]
         self.constraints = [c for c in self.constraints if c.priority is None]
-        self._levels = sorted({t.priority for t in self.tasks if t.priority is not None}
-                              | {c.priority for c in self._level_constraints})
-        if self._levels:
-            loose = [t.name for t in self.tasks if t.weight is not None and t.priority is None]
-            if loose:
-                raise ScenarioError(f"tasks {loose} have a weight but no priority: in a prioritised stack every "
-                                    "soft task needs a level (priority=k; its weight then counts within the level)")
         if solver == "closed-form" and self.contacts.contacts:
             raise DefinitionError(f"solver='closed-form' cannot honour the contacts' friction cones and normal-force "
                                   f"bounds ({[c.name for c in self.contacts.contacts]}): its answer would be returned "
                                   "with forces outside them; use solver='auto' or a QP backend")
         self._closed_form_first = solver in SOLVERS
-        #: Theorem 3 alone answers whenever no contact is in the set (checked per tick: the set
-        #: changes with add_contact / remove_contact)
-        self._theorem3 = (self._closed_form_first and all(self._hard) and not self.contacts.closures
-                          and not any(t.priority is not None for t in self.tasks))
+        self._stack()
         self._bound_active = False  # "auto": an inequality was active at the last QP answer
         self._last_t: float | None = None  # time of the last compute()
         self.exact = bool(exact)
@@ -274,6 +264,8 @@ class Controller:
         if type(t) is not float or not math.isfinite(t):
             t = as_scalar(t, "t")
         self._last_t = t  # (a contact made or broken before it would skip its ramp)
+        if self._signature != [(task.weight, task.priority) for task in self.tasks]:
+            self._stack()  # a task's weight or priority changed since the last tick
         q = robot.configuration(q)
         v = as_vector(v, robot.nv, "v")
         state = robot.update(q, v)
@@ -324,6 +316,22 @@ class Controller:
         rows = [con.rows(state) for con in self.constraints] + force_rows
         return self._build(state, eqs, self.metric.factor(state), u1, rows, closures)
 
+    def _stack(self) -> None:
+        """The stack's structure from its tasks' weights and priorities: which tasks are hard, the
+        levels, whether Theorem 3 alone can answer (whenever no contact is in the set, checked per
+        tick). Rebuilt at the next tick after a task's ``set_weight`` / ``set_priority``."""
+        self._signature = [(t.weight, t.priority) for t in self.tasks]
+        self._hard = [t.hard for t in self.tasks]
+        self._levels = sorted({t.priority for t in self.tasks if t.priority is not None}
+                              | {c.priority for c in self._level_constraints})
+        if self._levels:
+            loose = [t.name for t in self.tasks if t.weight is not None and t.priority is None]
+            if loose:
+                raise ScenarioError(f"tasks {loose} have a weight but no priority: in a prioritised stack every "
+                                    "soft task needs a level (priority=k; its weight then counts within the level)")
+        self._theorem3 = (self._closed_form_first and all(self._hard) and not self.contacts.closures
+                          and not any(t.priority is not None for t in self.tasks))
+
     def task(self, name: str) -> Task:
         """The task called ``name`` — to change its target or gains between ticks
         (:meth:`Task.set_target`, :meth:`Task.set_gains`); a :class:`~gaussqp.DefinitionError`
@@ -366,13 +374,17 @@ class Controller:
         return to_actuators(tau, self.robot, closures, activities)
 
     def matching_velocity(self, q, t: float = 0.0) -> np.ndarray:
-        """The least-squares joint velocity that moves every hard task with its target and keeps
-        the loop closures closed — a start "on the path" for a simulation."""
+        """The least-squares joint velocity that moves every hard task (or, without one, every
+        motion task) with its target and keeps the loop closures closed — a start "on the path"
+        for a simulation."""
         q = self.robot.configuration(q)
         t = as_scalar(t, "t")
         state = self.robot.update(q, np.zeros(self.robot.nv))
         closures, _, _ = self.contacts.equations(state, t, commit=False)
-        eqs = [e for e, h in zip((task.evaluate(state, t) for task in self.tasks), self._hard) if h and not e.on_forces]
+        motion = [(e, h) for e, h in zip((task.evaluate(state, t) for task in self.tasks), self._hard) if not e.on_forces]
+        eqs = [e for e, h in motion if h] or [e for e, _ in motion]
+        if not eqs and not closures:
+            return np.zeros(self.robot.nv)
         A = np.vstack([e.A for e in eqs] + [c.J for c in closures])
         rhs = np.concatenate([e.velocity_target for e in eqs] + [np.zeros(c.J.shape[0]) for c in closures])
         return np.linalg.lstsq(A, rhs, rcond=None)[0]
@@ -541,17 +553,22 @@ class Controller:
                        levels or [], missed)
 
     def _check_exact(self, eqs: list[TaskEquation], residuals: dict[str, float], rank: int, t: float) -> None:
-        """With ``exact=True``, raise unless every hard task is met (relative to ``1 + ‖b‖``)."""
-        if not self.exact:
-            return
+        """Unless every hard task is met (relative to ``1 + ‖b‖``): with ``exact=True`` an
+        :class:`InfeasibleTaskError`, else a :class:`~gaussqp.TaskResidualWarning` (the
+        least-squares answer is returned, its residuals on the command) — naming the task."""
         hard = [(task.name, e) for task, e, h in zip(self.tasks, eqs, self._hard) if h]
+        if not hard:
+            return
         residual = math.sqrt(sum(residuals[name] ** 2 for name, _ in hard))
         scale = 1.0 + math.sqrt(sum(float(e.b @ e.b) for _, e in hard))
         if residual > RESIDUAL_TOL * scale:
             worst = max((name for name, _ in hard), key=lambda name: residuals[name])
-            raise InfeasibleTaskError(
-                f"tasks cannot all be met at t = {t:g}: rank {rank} for {sum(e.b.size for _, e in hard)} rows; "
-                f"largest residual in task {worst!r}: {residuals[worst]:.3e}", residual)
+            message = (f"tasks cannot all be met at t = {t:g}: rank {rank} for {sum(e.b.size for _, e in hard)} rows; "
+                       f"largest residual in task {worst!r}: {residuals[worst]:.3e}")
+            if self.exact:
+                raise InfeasibleTaskError(message, residual)
+            warnings.warn(TaskResidualWarning(message + " (the least-squares answer is returned; exact=True raises)"),
+                          stacklevel=3)
 
     def _residuals(self, eqs: list[TaskEquation], qdd: np.ndarray, f: np.ndarray) -> dict[str, float]:
         """``‖A_i q̈ − b_i‖`` per task at the answer's acceleration (``‖A_i f − b_i‖`` for force tasks)."""

@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .errors import DefinitionError, ScenarioError, ShapeError, UnknownFrameError, UnknownRobotError
-from .linalg import SPDSolver, as_matrix, as_real, as_scalar, as_vector
+from .errors import DefinitionError, NonFiniteError, ScenarioError, ShapeError, UnknownFrameError, UnknownRobotError
+from .linalg import SPDSolver, all_finite, as_matrix, as_real, as_scalar, as_vector
 
 _HERE = Path(__file__).resolve().parent
 #: Largest ``|‖quaternion‖ − 1|`` (or of a (cos, sin) pair) that :meth:`Robot.configuration`
@@ -270,10 +270,21 @@ class Robot:
 
     @property
     def actuator_unit(self) -> str:
-        """The unit of ``u``: N·m on revolute joints, N on prismatic ones or muscles."""
-        if not (self.fully_actuated or (self.floating and self.nu == self.nv - 6)):
-            return "N"
-        kinds = {self.model.joints[j].shortname() for j in range(1, self.model.njoints)}
+        """The unit of ``u``: N·m on revolute joints, N on prismatic ones or muscles (an actuator
+        whose column of ``D`` drives more than one joint, or not one-to-one)."""
+        D = np.eye(self.nv) if self.fully_actuated else self.D
+        driven = []
+        for column in D.T:
+            nonzero = np.flatnonzero(column)
+            if nonzero.size != 1 or abs(abs(column[nonzero[0]]) - 1.0) > 1e-12:
+                return "N"  # a muscle: its force moves several joints through lever arms
+            driven.append(int(nonzero[0]))
+        by_index = {}
+        for j in range(1, self.model.njoints):
+            joint = self.model.joints[j]
+            for i in range(joint.idx_v, joint.idx_v + joint.nv):
+                by_index[i] = joint.shortname()
+        kinds = {by_index[i] for i in driven}
         prismatic = any("JointModelP" in k for k in kinds)
         revolute = any("JointModelR" in k for k in kinds)
         return "N·m" if revolute and not prismatic else "N" if prismatic and not revolute else "N·m or N"
@@ -327,6 +338,9 @@ class Robot:
             v = np.zeros(model.nv)
         elif type(v) is not np.ndarray or v.shape != (model.nv,) or v.dtype != np.float64:
             v = as_vector(v, model.nv, "v")
+        if not (all_finite(q) and all_finite(v)):
+            raise NonFiniteError(f"robot {self.name!r}: the {'configuration q' if not all_finite(q) else 'velocity v'} "
+                                 "contains NaN or inf")
         pin.computeAllTerms(model, data, q, v)
         pin.updateFramePlacements(model, data)
         # Pinocchio 4.1 fills M whole and exactly symmetric; older releases only the upper

@@ -261,6 +261,8 @@ class _FrictionalPlant:
         return np.array([self._gap(i, c) for i, c in enumerate(self.contacts)])
 
 
+#: How far a contact point may start inside its surface [m] (rounding of a start "on the floor").
+START_PENETRATION = 1e-3
 #: Times closer than this are the same instant [s] (step times are ``k · dt`` in floating point).
 TIME_EPS = 1e-9
 
@@ -381,6 +383,13 @@ def simulate(
         dynamics = _Plant(plant)
     q = plant.q_rest.copy() if q0 is None else plant.configuration(q0, "q0").copy()
     v = np.zeros(plant.nv) if v0 is None else as_vector(v0, plant.nv, "v0").copy()
+    if isinstance(dynamics, _FrictionalPlant):  # a start inside the floor or table: refused, not held there
+        gaps = dynamics.gaps(q)
+        if gaps.size and gaps.min() < -START_PENETRATION:
+            worst = contacts_of(plant)[int(np.argmin(gaps))]
+            raise DefinitionError(f"simulate: at the start, contact point {worst.offset.round(3).tolist()} of "
+                                  f"{worst.group or worst.frame!r} is {-gaps.min():.3g} m inside the surface it rests on "
+                                  f"(at most {START_PENETRATION:g} m): raise the surface or the robot (q0)")
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise DefinitionError(f"simulate: seed must be a whole number >= 0, got {seed!r:.80}")
     rng = np.random.default_rng(seed)

@@ -480,3 +480,26 @@ def test_problem_is_side_effect_free(talos, look, later):
     np.testing.assert_array_equal(again.constraint_forces, before.constraint_forces)
     assert again.constraint_forces.size == 12 and again.constraint_forces[8] > 1.0
     np.testing.assert_array_equal(ctrl.problem(q, v, 0.02).P, ctrl.problem(q, v, 0.02).P)
+
+
+def test_what_a_hostile_pass_found_next(panda, talos):
+    """Each once a raw error, a wrong unit, a misplaced blame or a silent answer."""
+    panda.update(panda.q_rest)
+    centre = panda.frame_placement(panda.frame_id("panda_hand")).translation.copy()
+    soft = gaussqp.Controller(panda, [gaussqp.FramePositionTask("panda_hand", centre, weight=1.0)])
+    v = soft.matching_velocity(panda.q_rest)  # no hard task: every motion task is matched instead
+    assert v.shape == (panda.nv,) and np.all(np.isfinite(v))
+    assert gaussqp.load_robot("five_bar").actuator_unit == "N·m"  # revolute joints selected by D
+    assert gaussqp.load_robot("muscle_arm").actuator_unit == "N"
+    for q, v, what in ((panda.q_rest * np.nan, None, "configuration q"), (panda.q_rest, np.full(7, np.nan), "velocity v")):
+        with pytest.raises(gaussqp.NonFiniteError, match=what):
+            panda.update(q, v)
+    with pytest.raises(gaussqp.DefinitionError, match="got None"):
+        gaussqp.FramePositionTask("panda_hand", None)
+    feet = {"left_sole_link": (0.2, 0.13), "right_sole_link": (0.2, 0.13)}
+    talos.update(talos.q_rest)
+    ctrl = gaussqp.Controller(talos, [CoMTask(talos.com().copy())], metric="torque-limited",
+                              joint_law=GravityCompensation(),
+                              contacts=[SoleContact(f, name=f) for f in feet])
+    with pytest.raises(gaussqp.DefinitionError, match="0.05 m inside the surface"):
+        gaussqp.simulate(ctrl, 0.01, plant=Floor(height=0.05).attach(talos, feet))

@@ -1,6 +1,7 @@
 """The command line, end to end on the quick settings."""
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -154,3 +155,40 @@ def test_help_shows_percent_signs_once(capsys):
         main(["sweep", "--help"])
     text = capsys.readouterr().out
     assert "95 %" in text and "%%" not in text
+
+
+@pytest.mark.parametrize("argv,fragment", [
+    (["run", "figure_eight", "--duration", "-1"], "must be a finite number > 0"),
+    (["sweep", "figure_eight", "--set", "tasks.hand.kp=1", "--scheduler", "nonsense"], "--scheduler nonsense"),
+    (["sweep", "figure_eight", "--set", "tasks.hand.kp=1,1"], "given twice"),
+    (["sweep", "figure_eight", "--set", "simulation.duration=0.05", "--plot", "p.txt"], "a figure is written as"),
+    (["sweep", "figure_eight", "--set", "simulation.duration=0.05", "--store", "foreign.sqlite"],
+     "not a gaussqp sweep store"),
+    (["sweep", "figure_eight", "--seeds", "100000000", "--set", "robot.perturbed.mass=0.1"], "at most 10000 seeds"),
+    (["run", "--list", "extra"], "takes no scenario"),
+    (["run", "figure_eight", "--json", ""], "an empty path"),
+    (["reproduce", "--seeds", "2", "--quick"], "--quick does not apply"),
+    (["run", "figure_eight", "--duration", "0.002", "--json", "/dev/full"], "No space left"),
+    ([], "required: COMMAND"),
+])
+def test_every_refusal_is_one_line_with_exit_code_2(argv, fragment, tmp_path, monkeypatch, capsys):
+    """Found by a hostile pass: each once a traceback, a silent no-op or a multi-line usage dump."""
+    import sqlite3
+
+    monkeypatch.chdir(tmp_path)
+    sqlite3.connect("foreign.sqlite").execute("CREATE TABLE runs (x)").connection.commit()
+    if argv and argv[-1] == "/dev/full" and not Path("/dev/full").exists():
+        pytest.skip("no /dev/full here")
+    try:
+        code = main(argv)
+    except SystemExit as done:  # argparse's own refusals
+        code = done.code
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith("gaussqp") and fragment in err, err
+
+
+def test_a_list_value_in_set_is_a_vector_gain(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["sweep", "figure_eight", "--set", "tasks.hand.kp=[50, 60, 70],100", "--set",
+                 "simulation.duration=0.02", "--workers", "1", "--no-progress"]) == 0
+    assert capsys.readouterr().out.count("runs ok") == 2

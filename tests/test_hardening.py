@@ -145,7 +145,8 @@ def test_an_inconsistent_hard_stack_has_one_answer_on_every_backend(panda, solve
     q, v = panda.q_rest, np.zeros(7)
     reference = gaussqp.Controller(panda, two_conflicting_tasks(), metric="M^-1",
                                    joint_law=gaussqp.GravityCompensation(), solver="closed-form")
-    expected = reference.compute(q, v, 0.0)
+    with pytest.warns(gaussqp.TaskResidualWarning, match="'here'"):  # said, not silent
+        expected = reference.compute(q, v, 0.0)
     assert expected.residuals["here"] > 1.0  # really inconsistent
     ctrl = gaussqp.Controller(panda, two_conflicting_tasks(), metric="M^-1", joint_law=gaussqp.GravityCompensation(),
                               constraints=[TorqueBounds(u_max=1e4)], solver=solver)

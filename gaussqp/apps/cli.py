@@ -22,10 +22,25 @@ def _write_json(path: str | None, payload) -> None:
         print(f"wrote {path}")
 
 
+#: The figure formats ``--plot`` and ``--out`` write (matplotlib's, by the file's suffix).
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def _unused(args: argparse.Namespace) -> None:
+    """A one-line error for an option the command would ignore."""
+    if args.command == "reproduce":
+        if args.seeds is not None and args.quick:
+            raise ScenarioError("--quick does not apply with --seeds (each seed runs two full cycles); drop one")
+        if args.case == "example1" and (args.plot or args.seeds is not None):
+            raise ScenarioError("example1 takes --quick and --json; --plot and --seeds are for table1")
+    if args.command == "run" and args.list and args.scenario is not None:
+        raise ScenarioError(f"run --list takes no scenario (got {args.scenario!r})")
+
+
 def _outputs(args: argparse.Namespace) -> dict[str, tuple[str, bool]]:
     """The paths this command will write, by option: ``{option: (path, is_folder)}``."""
     out = {f"--{key}": (getattr(args, key), False) for key in ("json", "save", "html", "plot", "out")
-           if getattr(args, key, None)}
+           if getattr(args, key, None) is not None}
     if args.command == "sweep" or (args.command == "reproduce" and args.seeds is not None):
         out["--store"] = (args.store, False)
     if args.command == "reproduce" and args.seeds is None and args.case == "table1" and not args.no_figures:
@@ -41,6 +56,10 @@ def _check_writable(outputs: dict[str, tuple[str, bool]]) -> None:
     import tempfile
 
     for option, (name, folder) in outputs.items():
+        if not str(name).strip():
+            raise ScenarioError(f"{option}: an empty path")
+        if option in ("--plot", "--out") and Path(name).suffix.lower() not in FIGURE_SUFFIXES:
+            raise ScenarioError(f"{option} {name}: a figure is written as {', '.join(FIGURE_SUFFIXES)}")
         path = Path(name)
         if path.exists() and path.is_dir() != folder:
             raise ScenarioError(f"{option} {name}: is a {'file' if folder else 'folder'}, "
@@ -65,11 +84,11 @@ def _reproduce(args: argparse.Namespace) -> int:
     if args.case == "example1":
         rows = evaluation.example1(duration=3.0 if args.quick else 10.0)
         print("Example 1: two prismatic links, task x = q1 + q2; internal coordinate s = (q1 - q2)/2")
-        print(f"{'target':<13} {'start':<22} {'N':<5} {'law':<20} {'s final [m]':>12} {'max |s|':>9} {'ṡ final':>9} "
+        print(f"{'target':<13} {'start':<22} {'N':<5} {'law':<20} {'s final [m]':>12} {'max |s| [m]':>11} {'ṡ final [m/s]':>13} "
               f"{'task RMS [m]':>13}")
         for r in rows:
             print(f"{r['target']:<13} {r['start']:<22} {r['metric']:<5} {r['law']:<20} "
-                  f"{r['internal_final_m']:>12.4g} {r['internal_max_abs_m']:>9.3g} {r['internal_velocity_final']:>9.3g} "
+                  f"{r['internal_final_m']:>12.4g} {r['internal_max_abs_m']:>11.3g} {r['internal_velocity_final']:>13.3g} "
                   f"{r['task_rms_m']:>13.3g}")
         _write_json(args.json, rows)
         return 0
@@ -204,7 +223,7 @@ def _run(args: argparse.Namespace) -> int:
 
         report = contact_report(result, scenario.plant)
         for sole, r in report["soles"].items():
-            margin = "—" if r["min_cop_margin_m"] is None else f"{1e3 * r['min_cop_margin_m']:.1f} mm"
+            margin = "—" if r["min_cop_margin_m"] is None else f"{round(1e3 * r['min_cop_margin_m'], 1) + 0.0:.1f} mm"
             print(f"  sole {sole!r}: loaded {r['loaded_share']:.0%} of the run, min normal force "
                   f"{r['min_normal_force_n']:.1f} N, max slip {1e3 * r['max_slip_m']:.3f} mm, min CoP margin {margin}")
         print(f"  fell: {'YES' if report['fell'] else 'no'} (lowest base height {report['min_base_height_m']:.3f} m)")
@@ -280,6 +299,17 @@ def _view_arg(text: str) -> str:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+#: The most runs one ``--seeds`` may ask for (a plan is made and checked before anything runs).
+MAX_SEEDS = 10_000
+
+
+def _seeds(text: str) -> int:
+    value = _count(text)
+    if value > MAX_SEEDS:
+        raise argparse.ArgumentTypeError(f"at most {MAX_SEEDS} seeds per command, got {value}")
+    return value
+
+
 def _count(text: str) -> int:
     try:
         value = int(text)
@@ -298,14 +328,22 @@ def _cluster_options(parser: argparse.ArgumentParser, store: str) -> None:
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its usage errors in one line, as every other error: ``gaussqp run: error: …
+    (gaussqp run --help)``, exit code 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} ({self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``gaussqp`` argument parser (every sub-command, its options and their defaults)."""
     from .. import __version__
 
     fmt = argparse.ArgumentDefaultsHelpFormatter
-    parser = argparse.ArgumentParser(prog="gaussqp", description=DESCRIPTION, formatter_class=fmt)
+    parser = _Parser(prog="gaussqp", description=DESCRIPTION, formatter_class=fmt)
     parser.add_argument("--version", action="version", version=f"gaussqp {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
     rep = sub.add_parser("reproduce", formatter_class=fmt, help="re-run the paper's evaluation or its Example 1",
                          description="table1: the figure-eight at 8 s and 4 s per cycle, laws (29) N = M^-2, (30) "
                          "N = M^-1 and (31) N = I, perfect and perturbed model; prints Table 1 in millimetres beside "
@@ -319,7 +357,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     rep.add_argument("--no-progress", action="store_true",
                      help="no progress bars (they are off anyway when stderr is not a terminal)")
-    rep.add_argument("--seeds", type=_count, metavar="N",
+    rep.add_argument("--seeds", type=_seeds, metavar="N",
                      help="table1 over N model-error seeds (3 metrics x 2 cycles x N runs on Dask, "
                      "tasks/table1.toml): distributions, the paper's ordering's frequency, paired tests")
     _cluster_options(rep, "reproduce.sqlite")
@@ -337,7 +375,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "paired comparisons (Wilcoxon signed-rank) on the same seeds.")
     swp.add_argument("scenario", help="a .toml file, or the name of a shipped scenario (gaussqp run --list)")
     swp.add_argument("--set", action="append", metavar="KEY=V1,V2", help="a key and its values (repeatable)")
-    swp.add_argument("--seeds", type=_count, metavar="N", help="vary the model-error seed over 0..N-1")
+    swp.add_argument("--seeds", type=_seeds, metavar="N", help="vary the model-error seed over 0..N-1")
     _cluster_options(swp, "sweep.sqlite")
     swp.add_argument("--json", metavar="PATH", help="write the summary as JSON")
     swp.add_argument("--no-progress", action="store_true",
@@ -407,6 +445,7 @@ def main(argv: list[str] | None = None) -> int:
     output piped into a reader that stops early (``gaussqp run --list | head``) ends quietly."""
     args = build_parser().parse_args(argv)
     try:
+        _unused(args)
         _check_writable(_outputs(args))
         return args.func(args)
     except GaussQPError as exc:
@@ -418,6 +457,22 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
         return 0
+    except OSError as exc:  # writing an output after the run (a full disk, a vanished folder)
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"gaussqp: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+
+
+def console() -> None:
+    """The ``gaussqp`` program: :func:`main`, and after Ctrl-C an exit that skips the interpreter's
+    shutdown hooks (a Dask cluster interrupted while starting leaves one that would print a
+    traceback after the one-line note)."""
+    code = main()
+    if code == 130:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)
+    sys.exit(code)
 
 
 def _resume_note(args: argparse.Namespace) -> str:
@@ -434,4 +489,4 @@ def _resume_note(args: argparse.Namespace) -> str:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    console()

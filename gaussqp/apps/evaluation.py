@@ -146,12 +146,13 @@ def table(runs: list[Run]) -> str:
     for model_name in dict.fromkeys(r.model for r in runs):
         lines.append(f"Model: {model_name}" + (" (controller's model: ±20 % mass and inertia, ±1 cm CoM per link, "
                                                 f"seed {PERTURB_SEED})" if model_name == "perturbed" else ""))
-        lines.append(f"{'Metric':<8} {'8 s cycle [mm]':>15} {'4 s cycle [mm]':>15}   {'paper 8 s':>10} {'paper 4 s':>10}")
+        lines.append(f"{'Metric':<8} {'8 s cycle [mm]':>15} {'4 s cycle [mm]':>15}   "
+                     f"{'paper 8 s [mm]':>15} {'paper 4 s [mm]':>15}")
         for metric in METRICS:
             cells = {r.cycle_s: r.result.rms_task_error for r in runs if r.model == model_name and r.metric == metric}
             paper = PAPER_TABLE1[metric]
             lines.append(f"N = {metric:<4} {1e3 * cells.get(8.0, float('nan')):>15.4g} "
-                         f"{1e3 * cells.get(4.0, float('nan')):>15.4g}   {1e3 * paper[0]:>10.1f} {1e3 * paper[1]:>10.1f}")
+                         f"{1e3 * cells.get(4.0, float('nan')):>15.4g}   {1e3 * paper[0]:>15.1f} {1e3 * paper[1]:>15.1f}")
         lines.append("")
     lines.append("Why ours are smaller than the paper's: a simulated Panda (rigid, no friction, no sensor noise, no "
                  "actuator dynamics) against a real Sarcos Master Arm; the perturbed rows have only the stated "

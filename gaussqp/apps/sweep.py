@@ -102,6 +102,10 @@ def parse_set(option: str) -> tuple[str, list]:
     out = [parse_value(v) for v in _split_values(values)]
     if any(v == "" for v in out):
         raise ScenarioError(f"--set {option!r}: an empty value")
+    seen = [json.dumps(v, sort_keys=True) for v in out]
+    twice = sorted({v for v in seen if seen.count(v) > 1})
+    if twice:
+        raise ScenarioError(f"--set {option!r}: value(s) {', '.join(twice)} given twice (each run would be made once)")
     return key, out
 
 
@@ -247,10 +251,17 @@ class RunStore:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         try:
             self._db = sqlite3.connect(self.path)
+            foreign = {name for (name,) in self._db.execute("SELECT name FROM sqlite_master WHERE type='table'")} - {"runs"}
             self._db.execute(self.SCHEMA)
+            columns = [row[1] for row in self._db.execute("PRAGMA table_info(runs)")]
             self._db.commit()
         except sqlite3.DatabaseError as exc:
             raise ScenarioError(f"store {self.path}: not a gaussqp sweep store ({exc})") from None
+        expected = ["key", "scenario", "config", "seed", "status", "error", "metrics", "wall_s", "versions", "finished"]
+        if columns != expected or foreign:
+            self._db.close()
+            raise ScenarioError(f"store {self.path}: not a gaussqp sweep store (tables {sorted(foreign | {'runs'})}, "
+                                f"runs columns {columns}); give another --store")
 
     def keys(self) -> set[str]:
         """Keys of every stored run."""
@@ -326,7 +337,7 @@ def client_for(workers: int | None = None, scheduler: str | None = None):
     if scheduler is not None:
         try:
             return Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:  # (ValueError: a malformed address)
             raise ScenarioError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
     n = workers or os.cpu_count() or 1
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
@@ -457,11 +468,11 @@ def summarise(specs: list[RunSpec], results: dict[str, dict], metrics=tuple(METR
     over the seeds; per varied key, paired comparisons of its values on the seeds both ran."""
     from scipy import stats
 
-    groups: dict[tuple, list[RunSpec]] = {}
-    for s in specs:
-        groups.setdefault(s.group, []).append(s)
+    groups: dict[str, tuple[tuple, list[RunSpec]]] = {}
+    for s in specs:  # (by identity: a value may be a list, a vector gain)
+        groups.setdefault(_ident(s.group), (s.group, []))[1].append(s)
     out_groups = []
-    for group, members in groups.items():
+    for group, members in groups.values():
         ok = [results[s.key] for s in members if s.key in results and results[s.key]["status"] == "ok"]
         failed = [results[s.key]["error"] for s in members if s.key in results and results[s.key]["status"] != "ok"]
         out_groups.append({"set": dict(group), "runs": len(members), "ok": len(ok), "failed": len(failed),

@@ -66,6 +66,8 @@ def frame_name(frame, what: str) -> str:
 
 def as_trajectory(target, dim: int, name: str) -> Trajectory:
     """A :class:`Trajectory` of positions of size ``dim`` (a constant array is wrapped)."""
+    if target is None:
+        raise DefinitionError(f"task {name!r}: a target is a Trajectory or {dim} numbers, got None")
     traj = target if isinstance(target, Trajectory) else Constant(target)
     if traj.dim != dim:
         raise ShapeError(f"task {name!r}: target has dimension {traj.dim}, the task needs {dim}")
@@ -100,12 +102,8 @@ class Task(ABC):
             raise DefinitionError(f"a task name must be a non-empty string, got {name!r}")
         self.name = name
         self.dim = dim
-        self.weight = None if weight is None else as_scalar(weight, f"task {name!r}: weight (None = hard)",
-                                                            lo=0.0, lo_open=True)
-        if priority is not None and (isinstance(priority, bool) or not isinstance(priority, (int, np.integer))
-                                     or priority < 0):
-            raise DefinitionError(f"task {name!r}: priority must be None or an integer level >= 0, got {priority!r}")
-        self.priority = None if priority is None else int(priority)
+        self.set_weight(weight)
+        self.set_priority(priority)
         self.Kp = gain_matrix(kp, dim, f"task {name!r} {gain_names[0]}")
         self.Kd = gain_matrix(2.0 * np.sqrt(np.diag(self.Kp)) if kd is None else kd, dim,
                               f"task {name!r} {gain_names[1]}")
@@ -137,6 +135,22 @@ class Task(ABC):
         if not isinstance(current, Trajectory):
             raise DefinitionError(f"task {self.name!r} ({type(self).__name__}) has no target to set")
         self.trajectory: Trajectory = as_trajectory(target, current.dim, self.name)
+
+    def set_weight(self, weight: float | None) -> None:
+        """``None``: hard (met exactly); a positive weight: soft (``w ‖A q̈ − b‖²``), or its weight
+        within its level. Checked now; the controller rebuilds its stack at the next tick (and
+        refuses one that no longer holds together: a soft task without a level among levels)."""
+        self.weight = None if weight is None else as_scalar(weight, f"task {self.name!r}: weight (None = hard)",
+                                                            lo=0.0, lo_open=True)
+
+    def set_priority(self, priority: int | None) -> None:
+        """``None`` or the level ``k ≥ 0`` of a strict hierarchy (0 first). Checked now; the
+        controller rebuilds its levels at the next tick."""
+        if priority is not None and (isinstance(priority, bool) or not isinstance(priority, (int, np.integer))
+                                     or priority < 0):
+            raise DefinitionError(f"task {self.name!r}: priority must be None or an integer level >= 0, "
+                                  f"got {priority!r}")
+        self.priority = None if priority is None else int(priority)
 
     def set_gains(self, kp, kd=None) -> None:
         """New gains from the next tick on: ``kp`` and ``kd`` as the constructor takes them (a number,
