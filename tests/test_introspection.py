@@ -174,3 +174,29 @@ def test_to_pandas_has_a_column_per_component(tmp_path):
     ctrl = gaussqp.Controller(panda, [gaussqp.JointTrajectoryTask(panda.q_rest)], metric="I")
     frame = gaussqp.simulate(ctrl, 0.01).log.to_pandas()
     assert len(frame) == 10 and "q[6]" in frame.columns and "residual/joints" in frame.columns
+
+
+def test_weights_and_priorities_change_between_ticks():
+    """A hard hand task made soft (weight 1e-6 against a joint task pulling elsewhere): the next
+    tick no longer meets it exactly; made hard again, it does; given a level while another soft
+    task has none, the next tick refuses the stack, naming that task."""
+    panda = gaussqp.load_robot("panda")
+    panda.update(panda.q_rest)
+    x0 = panda.frame_placement(panda.frame_id("panda_hand")).translation.copy()
+    hand = gaussqp.FramePositionTask("panda_hand", x0 + [0.05, 0.0, 0.0], kp=100, name="hand")
+    joints = gaussqp.JointTrajectoryTask(panda.q_rest, kp=100, weight=1.0, name="joints")
+    ctrl = gaussqp.Controller(panda, [hand, joints], metric="M^-1")
+    zero = np.zeros(panda.nv)
+    assert ctrl.compute(panda.q_rest, zero, 0.0).residuals["hand"] < 1e-9
+    hand.set_weight(1e-6)
+    assert ctrl.compute(panda.q_rest, zero, 0.0).residuals["hand"] > 1.0  # the joint task wins now
+    hand.set_weight(None)
+    assert ctrl.compute(panda.q_rest, zero, 0.0).residuals["hand"] < 1e-9
+    with pytest.raises(gaussqp.DefinitionError, match="'hand'"):
+        hand.set_weight(-1.0)
+    hand.set_priority(0)
+    with pytest.raises(gaussqp.ScenarioError, match="joints"):
+        ctrl.compute(panda.q_rest, zero, 0.0)
+    joints.set_priority(1)
+    cmd = ctrl.compute(panda.q_rest, zero, 0.0)
+    assert [lv.tasks for lv in cmd.levels][:2] == [["hand"], ["joints"]] and cmd.residuals["hand"] < 1e-9
