@@ -478,9 +478,14 @@ def simulate(
             "sensor_noise": [sq, sv], "seed": seed, "qp_share": qp_ticks / n_ticks,
             "task_units": {task.name: task.unit for task in controller.tasks},
             "actuator_unit": controller.robot.actuator_unit, "paths": recorder.paths,
-            "active_ticks": recorder.active, "u_min": controller.robot.u_min.tolist(), "u_max": controller.robot.u_max.tolist()}
+            "active_ticks": recorder.active, "u_min": _bounds(controller.robot.u_min), "u_max": _bounds(controller.robot.u_max)}
     return SimulationResult(log_t, log_q, log_v, log_u, pos, tgt, wall, meta, log_f if closed else None,
                             log_gap if closed else None, recorder.arrays)
+
+
+def _bounds(x: np.ndarray) -> list:
+    """Actuator bounds for the run's settings (JSON): numbers, ``None`` for an unbounded side."""
+    return [float(b) if np.isfinite(b) else None for b in x]
 
 
 def _checked_events(events) -> list[tuple[float, Callable]]:

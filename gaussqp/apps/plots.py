@@ -112,8 +112,9 @@ def log_overview(log, path: str | Path, title: str | None = None) -> Path:
         err.semilogy(t, np.maximum(e, 1e-16), label=f"{name} [{units.get(name, '')}]")
     err.set_ylabel("task error ‖x_d − x‖")
     err.legend(fontsize=8, loc="upper right")
-    u_max = np.asarray(log.meta.get("u_max", np.full(log["u"].shape[1], np.inf)), dtype=float)
-    u_min = np.asarray(log.meta.get("u_min", -u_max), dtype=float)
+    nu = log["u"].shape[1]
+    u_max = np.array([np.inf if b is None else b for b in log.meta.get("u_max", [None] * nu)], dtype=float)
+    u_min = np.array([-np.inf if b is None else b for b in log.meta.get("u_min", [None] * nu)], dtype=float)
     ratio = np.where(log["u"] >= 0, log["u"] / np.where(np.isfinite(u_max) & (u_max > 0), u_max, np.inf),
                      -log["u"] / np.where(np.isfinite(u_min) & (u_min < 0), u_min, -np.inf))
     axes[1].plot(t, ratio, lw=0.6)
