@@ -200,3 +200,29 @@ def test_weights_and_priorities_change_between_ticks():
     joints.set_priority(1)
     cmd = ctrl.compute(panda.q_rest, zero, 0.0)
     assert [lv.tasks for lv in cmd.levels][:2] == [["hand"], ["joints"]] and cmd.residuals["hand"] < 1e-9
+
+
+def test_scenario_events_steer_a_task(tmp_path):
+    """``[[events]]`` with ``task = NAME``: the hand's gain raised at 0.1 s and its target moved at
+    0.15 s take effect at those ticks (the target logged from then on); a bad value or name is
+    refused at load, naming the event, and leaves the task as it was."""
+    from gaussqp.apps.names import resolve
+    from gaussqp.apps.scenario import load_scenario
+
+    text = resolve("figure_eight").read_text()
+    good = tmp_path / "steer.toml"
+    good.write_text(text + '\n[[events]]\nt = 0.1\ntask = "hand"\nkp = 50.0\n'
+                    '\n[[events]]\nt = 0.15\ntask = "hand"\ntarget = [0.5, 0.0, 0.6]\n')
+    scenario = load_scenario(good)
+    hand = scenario.controller.task("hand")
+    before = hand.Kp.copy()
+    res = scenario.run(duration=0.2)
+    assert np.allclose(np.diag(hand.Kp), 50.0) and not np.allclose(before, hand.Kp)
+    target = res.task_target["hand"]
+    assert np.allclose(target[res.t >= 0.15 - 1e-9], [0.5, 0.0, 0.6]) and not np.allclose(target[res.t < 0.15], [0.5, 0.0, 0.6])
+    for event, fragment in (('task = "hand"\nkp = -1.0', "kp"), ('task = "hnad"\nkp = 5.0', "did you mean 'hand'"),
+                            ('task = "hand"\ntarget = [1.0]', "dimension"), ('task = "hand"', "changes one thing")):
+        bad = tmp_path / "bad.toml"
+        bad.write_text(text + f"\n[[events]]\nt = 0.1\n{event}\n")
+        with pytest.raises(gaussqp.ScenarioError, match=fragment):
+            load_scenario(bad)

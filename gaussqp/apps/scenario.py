@@ -421,7 +421,8 @@ def _build(data: dict, path: Path) -> Scenario:
     plant = _environment(data.get("environment"), plant, contact_list)
     v0 = _start_velocity(ss.get("v0", "zero"), plant, ctrl, q0, "[simulation].v0")
     sim: dict = {"pushes": [_push(p, f"[[pushes]] #{i + 1}") for i, p in enumerate(data.get("pushes", []))],
-                 "events": [_event(e, contacts, f"[[events]] #{i + 1}") for i, e in enumerate(data.get("events", []))]}
+                 "events": [_event(e, contacts, {t.name: t for t in tasks}, f"[[events]] #{i + 1}")
+                            for i, e in enumerate(data.get("events", []))]}
     for key in ("dt", "control_dt"):
         if key in ss.data:
             sim[key] = ss.number(key, lo=0.0, lo_open=True)
@@ -469,10 +470,16 @@ def _starts_later(name: str, data: dict) -> bool:
     return bool(events) and events[0].get("add_contact") == name
 
 
-def _event(spec, contacts: dict, where: str):
-    """``{ t, remove_contact = NAME, duration }`` or ``{ t, add_contact = NAME, duration }``."""
+def _event(spec, contacts: dict, tasks: dict, where: str):
+    """At time ``t``: ``remove_contact = NAME`` or ``add_contact = NAME`` (with ``duration``, the
+    force ramp [s]); or, for ``task = NAME``, one change that takes effect at that tick —
+    ``target = [...]`` (:meth:`Task.set_target`), ``kp``/``kd`` (:meth:`Task.set_gains`),
+    ``weight`` (a number, or ``"hard"``) or ``priority`` (a level, or ``"none"``). Each value is
+    checked now, on the task itself (and the task left as it was)."""
     s = _Section(spec, where)
     t = s.number("t", required=True, lo=0.0)
+    if "task" in s.data:
+        return t, _task_event(s, tasks, where)
     duration = s.number("duration", 0.1, lo=0.0)
     remove, add = s.string("remove_contact"), s.string("add_contact")
     s.done()
@@ -484,6 +491,39 @@ def _event(spec, contacts: dict, where: str):
     if remove is not None:
         return t, lambda ctrl, now: ctrl.remove_contact(name, now, duration)
     return t, lambda ctrl, now: ctrl.add_contact(contacts[name], now, duration)
+
+
+def _task_event(s: _Section, tasks: dict, where: str):
+    name = s.string("task", required=True)
+    if name not in tasks:
+        raise ScenarioError(f"{where}: no task {name!r}{close_matches(name, tasks)} (the tasks are {sorted(tasks)})")
+    changes = [k for k in ("target", "kp", "weight", "priority") if k in s.data]
+    if len(changes) != 1 or ("kd" in s.data and changes != ["kp"]):
+        raise ScenarioError(f"{where}: a task event changes one thing: target, kp (and kd), weight or priority")
+    if changes == ["target"]:
+        value, setter = s.vector("target", required=True), "set_target"
+        args: tuple = (value,)
+    elif changes == ["kp"]:
+        args, setter = (_gain(s, "kp", None), _gain(s, "kd", None)), "set_gains"
+    elif changes == ["weight"]:
+        raw = s.get("weight")
+        args = (None if raw == "hard" else s.number("weight", lo=0.0, lo_open=True),)
+        setter = "set_weight"
+    else:
+        raw = s.get("priority")
+        args = (None if raw == "none" else s.number("priority", lo=0.0, integer=True),)
+        setter = "set_priority"
+    s.done()
+    task = tasks[name]
+    before = dict(vars(task))
+    try:  # the value checked on the task itself, which is then left as it was
+        getattr(task, setter)(*args)
+    except GaussQPError as exc:
+        raise ScenarioError(f"{where}: {exc}") from None
+    finally:
+        vars(task).clear()
+        vars(task).update(before)
+    return lambda ctrl, now: getattr(ctrl.task(name), setter)(*args)
 
 
 def _start_velocity(spec, plant: Robot, ctrl: Controller, q0: np.ndarray, where: str) -> np.ndarray:
