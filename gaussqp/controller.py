@@ -16,7 +16,7 @@ from . import qp as qpmod
 from .closed_form import RESIDUAL_TOL, TaskResidualWarning
 from .closed_form import solve as theorem3
 from .constraints import Constraint, Rows, SurfaceContact
-from .contacts import Contact
+from .contacts import Contact, SoleContact
 from .errors import (
     DefinitionError,
     InfeasibleProblemError,
@@ -101,9 +101,14 @@ class Command:
     closure_residuals: dict[str, float] = field(default_factory=dict)
     #: the tick's inequality rows, read by :attr:`active` when asked (not on the tick's clock)
     rows: list[Rows] = field(default_factory=list, repr=False)
+    #: wall time of the tick's stages [s]: ``update`` (Pinocchio's reads), ``tasks`` (their
+    #: equations, the metric, the rows), ``solve`` (closed form or QP, the check, the command)
+    stage_times: dict[str, float] = field(default_factory=dict)
     #: the tick's closures and contacts with their offsets in ``constraint_forces``, read by
     #: :attr:`wrenches` when asked (:meth:`gaussqp.stack.ContactSet.layout`)
     layout: list = field(default_factory=list, repr=False)
+    #: each sole contact's frame origin (world) at the tick, where its wrench's torque is taken
+    origins: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
     @property
     def wrenches(self) -> dict[str, np.ndarray]:
@@ -119,6 +124,20 @@ class Command:
         (``"actuator 'leg_left_4_joint' [N·m] max"``, ``"friction of contact 'left' (μ = 0.3) #2 max"``;
         :func:`gaussqp.qp.active_rows`, worked out when read) — empty when none is."""
         return qpmod.active_rows(self.rows, self.qdd, self.u, self.constraint_forces)
+
+    def cop(self, name: str) -> np.ndarray:
+        """The centre of pressure of sole contact ``name`` (world coordinates): the point of its
+        surface about which the wrench has no tangential torque, ``p + n × τ / (n · f)`` (``p`` the
+        sole frame's origin on the surface, ``n`` its normal, ``(f, τ)`` :meth:`wrench`)."""
+        w = self.wrench(name)
+        item = next(item for item, _ in self.layout if item.name == name)
+        if not isinstance(item, SoleContact):
+            raise DefinitionError(f"contact {name!r} is not a sole: a centre of pressure needs a surface contact")
+        n = item.normal
+        fn = float(n @ w[:3])
+        if fn <= 0.0:
+            raise DefinitionError(f"sole {name!r} carries no normal force at this tick: it has no centre of pressure")
+        return self.origins[name] + np.cross(n, w[3:]) / fn
 
     def wrench(self, name: str) -> np.ndarray:
         """:attr:`wrenches` ``[name]``, or a :class:`~gaussqp.DefinitionError` listing the names."""
@@ -269,6 +288,7 @@ class Controller:
         q = robot.configuration(q)
         v = as_vector(v, robot.nv, "v")
         state = robot.update(q, v)
+        read = time.perf_counter()
         closures, force_rows, activities = self.contacts.equations(state, t)
         if external_force is not None:  # the sensor: logged by force tasks, used in eq. (32) with force_frame
             state.external_force = as_vector(external_force, 3, "external_force")
@@ -278,8 +298,12 @@ class Controller:
         u1 = None if self.joint_law is None else self._u1(state, closures, activities)
         L = self.metric.factor(state)
         rows = [con.rows(state) for con in self.constraints] + force_rows
+        posed = time.perf_counter()
         cmd = self._answer(state, eqs, L, u1, rows, closures, t, start)
         cmd.rows, cmd.layout = rows, self.contacts.layout(state)
+        cmd.origins = {item.name: robot.frame_placement(item._fid).translation.copy()
+                       for item, _ in cmd.layout if isinstance(item, SoleContact)}
+        cmd.stage_times = {"update": read - start, "tasks": posed - read, "solve": time.perf_counter() - posed}
         return cmd
 
     def _answer(self, state, eqs, L, u1, rows, closures, t: float, start: float) -> Command:

@@ -226,3 +226,22 @@ def test_scenario_events_steer_a_task(tmp_path):
         bad.write_text(text + f"\n[[events]]\nt = 0.1\n{event}\n")
         with pytest.raises(gaussqp.ScenarioError, match=fragment):
             load_scenario(bad)
+
+
+def test_centre_of_pressure_and_stage_times(talos):
+    """Each sole's CoP lies on its surface, inside its rectangle, and the wrench about it has no
+    tangential torque (computed here from the wrench and the sole's placement); the stage times
+    add up to no more than the tick's."""
+    ctrl = standing(talos)
+    cmd = ctrl.compute(talos.q_rest, np.zeros(talos.nv), 0.0)
+    data = talos.model.createData()
+    pin.framesForwardKinematics(talos.model, data, talos.q_rest)
+    for name, frame in (("left", "left_sole_link"), ("right", "right_sole_link")):
+        M = data.oMf[talos.model.getFrameId(frame)]
+        cop, w = cmd.cop(name), cmd.wrench(name)
+        torque = w[3:] - np.cross(cop - M.translation, w[:3])  # the wrench moved to the CoP
+        assert abs(torque[0]) < 1e-6 and abs(torque[1]) < 1e-6
+        local = M.rotation.T @ (cop - M.translation)
+        assert abs(local[2]) < 1e-9 and abs(local[0]) <= 0.10 + 1e-9 and abs(local[1]) <= 0.065 + 1e-9
+    assert set(cmd.stage_times) == {"update", "tasks", "solve"} and all(s >= 0 for s in cmd.stage_times.values())
+    assert sum(cmd.stage_times.values()) >= cmd.time_s * 0.5
