@@ -283,8 +283,8 @@ class Controller:
         if type(t) is not float or not math.isfinite(t):
             t = as_scalar(t, "t")
         self._last_t = t  # (a contact made or broken before it would skip its ramp)
-        if self._signature != [(task.weight, task.priority) for task in self.tasks]:
-            self._stack()  # a task's weight or priority changed since the last tick
+        if self._signature != [(task.name, task.weight, task.priority) for task in self.tasks]:
+            self._stack()  # a task added or removed, or its weight or priority changed, since the last tick
         q = robot.configuration(q)
         v = as_vector(v, robot.nv, "v")
         state = robot.update(q, v)
@@ -344,7 +344,7 @@ class Controller:
         """The stack's structure from its tasks' weights and priorities: which tasks are hard, the
         levels, whether Theorem 3 alone can answer (whenever no contact is in the set, checked per
         tick). Rebuilt at the next tick after a task's ``set_weight`` / ``set_priority``."""
-        self._signature = [(t.weight, t.priority) for t in self.tasks]
+        self._signature = [(t.name, t.weight, t.priority) for t in self.tasks]
         self._hard = [t.hard for t in self.tasks]
         self._levels = sorted({t.priority for t in self.tasks if t.priority is not None}
                               | {c.priority for c in self._level_constraints})
@@ -355,6 +355,39 @@ class Controller:
                                     "soft task needs a level (priority=k; its weight then counts within the level)")
         self._theorem3 = (self._closed_form_first and all(self._hard) and not self.contacts.closures
                           and not any(t.priority is not None for t in self.tasks))
+
+    def add_task(self, task: Task) -> None:
+        """Add ``task`` to the stack from the next tick on (a name not taken; bound to this robot
+        now, so a wrong frame or size is refused here)."""
+        if not isinstance(task, Task):
+            raise DefinitionError(f"add_task needs a gaussqp Task, got {type(task).__name__}")
+        if any(t.name == task.name for t in self.tasks):
+            raise DefinitionError(f"a task called {task.name!r} is already in the stack {[t.name for t in self.tasks]}")
+        target = getattr(task, "contact", None)
+        if target is not None and not any(c is target for c in self.contacts.contacts):
+            raise DefinitionError(f"task {task.name!r}: its contact {target.name!r} is not among this controller's")
+        claim(self.robot, [task])
+        task.bind(self.robot)
+        claim(self.robot, [task], mark=True)
+        self.tasks.append(task)  # (the stack is rebuilt at the next tick: its signature changed)
+
+    def remove_task(self, name: str) -> Task:
+        """Take task ``name`` out of the stack from the next tick on; returns it (one task at least stays)."""
+        task = self.task(name)
+        if len(self.tasks) == 1:
+            raise DefinitionError(f"task {name!r} is the controller's only one: a controller needs at least one task")
+        self.tasks.remove(task)
+        return task
+
+    def reset(self) -> None:
+        """Start afresh, as before the first tick: the clock (a contact event may come at any time
+        again), the ``"auto"`` memory of a binding bound, the backends' warm starts. The tasks,
+        their targets and the contact set are kept as they are."""
+        self._last_t = None
+        self._bound_active = False
+        for backend in (self._backend, self._fallback, self._level_fallback):
+            if backend is not None:
+                backend.reset()
 
     def task(self, name: str) -> Task:
         """The task called ``name`` — to change its target or gains between ticks

@@ -125,8 +125,8 @@ class Recorder:
         if cmd.path not in self.paths:
             self.paths.append(cmd.path)
         a["path_index"][k] = self.paths.index(cmd.path)
-        for name, r in cmd.residuals.items():
-            a[f"residual/{name}"][k] = r
+        for name, r in cmd.residuals.items():  # (a task added during the run: zeros before it)
+            a.setdefault(f"residual/{name}", np.zeros(self.n))[k] = r
         for i, level in enumerate(cmd.levels):
             a.setdefault(f"level_residual/{i}", np.zeros(self.n))[k] = level.residual
         for name, w in cmd.wrenches.items():  # a contact not made at a tick exerts nothing: zeros

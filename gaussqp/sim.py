@@ -416,10 +416,11 @@ def simulate(
     sensed = None  # contact force F_C the robot exerts (last closure = the environment), one tick old
     logged: list = []
     recorder = Recorder(n_ticks, controller.tasks, controller.robot.nv)
+    names = [t.name for t in controller.tasks]  # (an event may add or remove a task: then re-evaluated below)
     qp_ticks = 0  # ticks whose command came from a QP backend, not the closed form
     start = time.perf_counter()
     pending = sorted(_checked_events(events), key=lambda ev: ev[0])
-    controller._last_t = None  # a new run: its clock starts again (events at its times are not "in the past")
+    controller.reset()  # a new run: its clock starts again (events at its times are not "in the past"), cold
     for k in ticks:
         t = k * control_dt
         while pending and pending[0][0] <= t + 1e-12:
@@ -468,7 +469,8 @@ def simulate(
             blown.t = t + control_dt
             raise blown
     wall = time.perf_counter() - start
-    if from_commands:
+    if from_commands and all(len(eqs) == len(controller.tasks) for eqs in logged) and \
+            [t.name for t in controller.tasks] == names:
         pos = {task.name: np.array([eqs[i].position for eqs in logged]) for i, task in enumerate(controller.tasks)}
         tgt = {task.name: np.array([eqs[i].target for eqs in logged]) for i, task in enumerate(controller.tasks)}
     else:

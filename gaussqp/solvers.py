@@ -108,6 +108,12 @@ class Backend(ABC):
         where open). Returns a :class:`BackendResult` (``found`` False with a status rather than
         raising where the backend allows; the caller checks every answer, :func:`gaussqp.qp.rejection`)."""
 
+    def reset(self) -> None:
+        """Forget what the last solves left behind (warm starts): the next solve starts cold."""
+        for key in ("_last", "_warm"):
+            if hasattr(self, key):
+                setattr(self, key, None)
+
 
 @contextmanager
 def budget(seconds: float = SOLVE_BUDGET_S) -> Iterator[None]:

@@ -245,3 +245,34 @@ def test_centre_of_pressure_and_stage_times(talos):
         assert abs(local[2]) < 1e-9 and abs(local[0]) <= 0.10 + 1e-9 and abs(local[1]) <= 0.065 + 1e-9
     assert set(cmd.stage_times) == {"update", "tasks", "solve"} and all(s >= 0 for s in cmd.stage_times.values())
     assert sum(cmd.stage_times.values()) >= cmd.time_s * 0.5
+
+
+def test_tasks_added_and_removed_between_ticks_and_a_reset(talos):
+    """An orientation task added on the torso shows in the next command (its residual, its
+    equation) and can be removed again; a duplicate name, a wrong frame or the last task are
+    refused at the call; ``reset`` lets a contact event come at an earlier time again and a run
+    added mid-way in a simulation logs the new task's residual from then on."""
+    ctrl = standing(talos, offset=(0.0, 0.0, 0.0))
+    zero = np.zeros(talos.nv)
+    torso = gaussqp.OrientationTask("torso_2_link", np.eye(3), kp=50, name="torso", priority=1)
+    ctrl.add_task(torso)
+    cmd = ctrl.compute(talos.q_rest, zero, 0.0)
+    assert "torso" in cmd.residuals and sorted([lv.tasks for lv in cmd.levels][1]) == ["posture", "torso"]
+    with pytest.raises(gaussqp.DefinitionError, match="already in the stack"):
+        ctrl.add_task(gaussqp.OrientationTask("torso_2_link", name="torso"))
+    with pytest.raises(gaussqp.UnknownFrameError):
+        ctrl.add_task(gaussqp.OrientationTask("no_such_link", name="other"))
+    assert ctrl.remove_task("torso") is torso
+    assert "torso" not in ctrl.compute(talos.q_rest, zero, 0.1).residuals
+    ctrl.remove_task("posture")
+    with pytest.raises(gaussqp.DefinitionError, match="only one"):
+        ctrl.remove_task("com")
+    with pytest.raises(gaussqp.DefinitionError, match="before the last tick"):
+        ctrl.remove_contact("left", 0.05)
+    ctrl.reset()
+    ctrl.remove_contact("left", 0.05)  # the clock starts again
+    fresh = standing(talos, offset=(0.0, 0.0, 0.0))
+    late = gaussqp.OrientationTask("torso_2_link", np.eye(3), kp=50, name="torso", priority=1)
+    res = gaussqp.simulate(fresh, 0.01, events=[(0.005, lambda c, t: c.add_task(late))])
+    r = res.log["residual/torso"]
+    assert np.all(r[res.t < 0.005 - 1e-9] == 0.0) and "torso" in res.task_position
