@@ -101,6 +101,10 @@ class Command:
     closure_residuals: dict[str, float] = field(default_factory=dict)
     #: the tick's inequality rows, read by :attr:`active` when asked (not on the tick's clock)
     rows: list[Rows] = field(default_factory=list, repr=False)
+    #: the condensed problem's variable at the answer — for :meth:`Controller.problem`'s matrices at
+    #: the same state and time (``problem.answer(z)`` gives ``u`` and ``q̈`` back; after a relax, the
+    #: relaxed problem's); ``None`` where Theorem 3 answered without the condensed problem
+    z: np.ndarray | None = None
     #: wall time of the tick's stages [s]: ``update`` (Pinocchio's reads), ``tasks`` (their
     #: equations, the metric, the rows), ``solve`` (closed form or QP, the check, the command)
     stage_times: dict[str, float] = field(default_factory=dict)
@@ -485,7 +489,7 @@ class Controller:
                 residuals = self._residuals(eqs, qdd, f)
                 self._check_exact(eqs, residuals, rank, t)
                 return self._command(u, qdd, residuals, eqs, rank, start, "closed-form", forces=f, closures=closures,
-                                     t=t)
+                                     t=t, z=z)
         res, path, notes = self._solve(problem)
         if res.found and res.z is not None:
             self._bound_active = qpmod.any_active(problem, res.z)
@@ -493,7 +497,7 @@ class Controller:
             u = qpmod.clip_boxes(rows, u)
             f = problem.forces(res.z)
             return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path, res.iterations, forces=f,
-                                 levels=getattr(res, "levels", None), closures=closures, t=t)
+                                 levels=getattr(res, "levels", None), closures=closures, t=t, z=res.z)
         return self._infeasible(state, eqs, L, u1, rows, closures, problem, notes, t, start)
 
     def _solve(self, problem: qpmod.CondensedQP) -> tuple[solvers.BackendResult, str, list[str]]:
@@ -560,7 +564,7 @@ class Controller:
                 f = relaxed.forces(again.z)
                 return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path,
                                      again.iterations, relaxed=True, forces=f, levels=getattr(again, "levels", None),
-                                     closures=closures, t=t)
+                                     closures=closures, t=t, z=again.z)
         elif self.on_infeasible == "relax":
             relaxed_notes = notes
         if not found and not relaxed_notes:
@@ -584,7 +588,7 @@ class Controller:
             raise NonFiniteError(f"joint law {self.joint_law!r} produced a non-finite u1 at t = {t:g}")
 
     def _command(self, u, qdd, residuals, eqs, rank, start, path, iterations=None, relaxed=False,
-                 forces=None, levels=None, closures=None, t: float = 0.0) -> Command:
+                 forces=None, levels=None, closures=None, t: float = 0.0, z=None) -> Command:
         """The tick's :class:`Command`, every field finite (else :class:`NonFiniteError` naming it),
         with each closure's and contact's residual ``‖J_c q̈ − γ‖`` (with ``exact=True``, an
         :class:`InfeasibleTaskError` naming the one missed)."""
@@ -606,8 +610,10 @@ class Controller:
                     f"at t = {t:g}: the equations of {c.name!r} (J_c q̈ = −J̇_c q̇, {c.gamma.size} rows) cannot be met "
                     f"— its rows are dependent at this configuration (a singularity) and ask for an acceleration "
                     f"none gives: residual {missed[c.name]:.3e}", missed[c.name])
-        return Command(u, qdd, residuals, eqs, rank, time.perf_counter() - start, path, iterations, relaxed, forces,
-                       levels or [], missed)
+        cmd = Command(u, qdd, residuals, eqs, rank, time.perf_counter() - start, path, iterations, relaxed, forces,
+                      levels or [], missed)
+        cmd.z = z
+        return cmd
 
     def _check_exact(self, eqs: list[TaskEquation], residuals: dict[str, float], rank: int, t: float) -> None:
         """Unless every hard task is met (relative to ``1 + ‖b‖``): with ``exact=True`` an

@@ -276,3 +276,18 @@ def test_tasks_added_and_removed_between_ticks_and_a_reset(talos):
     res = gaussqp.simulate(fresh, 0.01, events=[(0.005, lambda c, t: c.add_task(late))])
     r = res.log["residual/torso"]
     assert np.all(r[res.t < 0.005 - 1e-9] == 0.0) and "torso" in res.task_position
+
+
+def test_the_solved_problem_and_its_answer(talos):
+    """``Command.z`` with ``Controller.problem`` at the same state: the matrices give the torques
+    back and the answer meets the problem's rows (checked here from G, lo, hi; the answers'
+    optimality against an independent reference: test_priorities_whole_body.py)."""
+    ctrl = standing(talos)
+    q, v = talos.q_rest, np.zeros(talos.nv)
+    problem = ctrl.problem(q, v, 0.0)
+    cmd = ctrl.compute(q, v, 0.0)
+    assert cmd.z is not None and cmd.z.shape == (problem.P.shape[0],)
+    u, _ = problem.answer(cmd.z)
+    np.testing.assert_allclose(u, cmd.u, atol=1e-9)
+    g = problem.G @ cmd.z
+    assert np.all(g <= problem.hi + 1e-6 * (1 + np.abs(g))) and np.all(g >= problem.lo - 1e-6 * (1 + np.abs(g)))
