@@ -5,7 +5,7 @@ from .apps.scenario import load_scenario
 from .closed_form import Solution, TaskResidualWarning, closed_form
 from .constraints import JointLimits, LinearInequality, LoopClosure, SurfaceContact, TorqueBounds
 from .contacts import PointContact, SoleContact
-from .controller import Command, Controller
+from .controller import Command, Controller, SolverOptions
 from .environment import Floor, Surface, Table
 from .errors import (
     DefinitionError,

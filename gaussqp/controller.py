@@ -77,6 +77,24 @@ def claim(robot: Robot, items: list, mark: bool = False) -> None:
             pass
 
 
+@dataclass(frozen=True)
+class SolverOptions:
+    """What a controller's solves may spend and how it relaxes, checked when made:
+
+    ``time_budget_s`` — wall-clock seconds every backend call of one tick's solve shares,
+    fallback included (a call after it is spent is not made; :func:`gaussqp.solvers.budget`);
+    ``relax_weight`` — the weight hard tasks get when ``on_infeasible="relax"`` turns them soft.
+    (The backends' own tolerances and iteration caps, and the answer check's tolerance, are
+    the library's: :data:`gaussqp.solvers.SETTINGS`, :data:`gaussqp.qp.FEASIBILITY_TOL`.)"""
+
+    time_budget_s: float = solvers.SOLVE_BUDGET_S
+    relax_weight: float = qpmod.RELAX_WEIGHT
+
+    def __post_init__(self) -> None:
+        as_scalar(self.time_budget_s, "SolverOptions: time_budget_s [s]", lo=0.0, lo_open=True)
+        as_scalar(self.relax_weight, "SolverOptions: relax_weight", lo=0.0, lo_open=True)
+
+
 @dataclass
 class Command:
     """What one control tick produced."""
@@ -180,7 +198,7 @@ class Controller:
         back level by level inside the cascade (DAQP's passes, Clarabel).
     on_infeasible: ``"raise"`` an :class:`~gaussqp.InfeasibleProblemError` naming the
         conflicting tasks and bounds, or ``"relax"`` the hard tasks into soft ones of weight
-        :data:`~gaussqp.qp.RELAX_WEIGHT` (into a first level of a prioritised stack) and return
+        ``options.relax_weight`` (:class:`SolverOptions`; into a first level of a prioritised stack) and return
         the best bounded answer with its residuals.
     contacts: contacts whose forces are unknowns of the problem: a foot flat on the ground
         (:class:`~gaussqp.contacts.SoleContact`, in its wrench cone), a point in a friction
@@ -195,13 +213,15 @@ class Controller:
         least-squares sense, instead of returning that answer with its residuals.
     rcond: pseudo-inverse cut-off, relative to ``max(σ_max, the matrix's size without
         cancellation)`` (:data:`gaussqp.linalg.RCOND`).
+    options: :class:`SolverOptions` (the solve's time budget, the relax weight); settable between
+        ticks through :attr:`options`.
     """
 
     def __init__(self, robot: Robot, tasks: list[Task] | Task, metric: MetricLike = "M^-1",
                  joint_law: JointLaw | None = None, *, constraints: Sequence[Constraint] | None = None,
                  solver: str = "auto", qp_backend: str = "daqp-native", on_infeasible: str = "raise",
                  contacts: Sequence[Contact | SurfaceContact] | None = None, force_frame: str | None = None,
-                 exact: bool = False, rcond: float = RCOND) -> None:
+                 exact: bool = False, rcond: float = RCOND, options: SolverOptions | None = None) -> None:
         if not isinstance(robot, Robot):
             raise DefinitionError(f"robot must be a gaussqp.Robot (load_robot(...)), got {type(robot).__name__}")
         self.robot = robot
@@ -271,6 +291,7 @@ class Controller:
         self._last_t: float | None = None  # time of the last compute()
         self.exact = bool(exact)
         self.rcond = as_rcond(rcond)
+        self.options = SolverOptions() if options is None else options
         self._D = None if robot.fully_actuated else robot.D
         self.force_frame = force_frame
         self._force_fid = None if force_frame is None else robot.frame_id(force_frame)
@@ -359,6 +380,17 @@ class Controller:
                                     "soft task needs a level (priority=k; its weight then counts within the level)")
         self._theorem3 = (self._closed_form_first and all(self._hard) and not self.contacts.closures
                           and not any(t.priority is not None for t in self.tasks))
+
+    @property
+    def options(self) -> SolverOptions:
+        """The :class:`SolverOptions` of the next tick's solve."""
+        return self._options
+
+    @options.setter
+    def options(self, options: SolverOptions) -> None:
+        if not isinstance(options, SolverOptions):
+            raise DefinitionError(f"options must be a gaussqp.SolverOptions, got {type(options).__name__}")
+        self._options = options
 
     def add_task(self, task: Task) -> None:
         """Add ``task`` to the stack from the next tick on (a name not taken; bound to this robot
@@ -466,7 +498,7 @@ class Controller:
         if relax:  # the hard tasks become soft: heavily weighted, or the first level of a hierarchy
             names = [t.name for t, h in zip(self.tasks, self._hard) if h]
             if levels is None:
-                hard, soft = [], soft + [(qpmod.RELAX_WEIGHT, e) for e in hard]
+                hard, soft = [], soft + [(self._options.relax_weight, e) for e in hard]
             else:
                 hard, levels = [], [(-1, [(n, 1.0, e) for n, e in zip(names, hard)])] + levels
         level_rows = [(c.priority, c.rows(state)) for c in self._level_constraints]
@@ -517,7 +549,7 @@ class Controller:
             if self._level_fallback is None:
                 self._level_fallback = solvers.backend(solvers.DAQP_NATIVE)
             chain = (self._backend, self._level_fallback)
-        with solvers.budget():  # every backend call of this solve, fallback included, within SOLVE_BUDGET_S
+        with solvers.budget(self._options.time_budget_s):  # every backend call of this solve, fallback included
             for backend in chain:
                 assert backend is not None  # the QP path runs only with a backend
                 if problem.levels is None:

@@ -291,3 +291,33 @@ def test_the_solved_problem_and_its_answer(talos):
     np.testing.assert_allclose(u, cmd.u, atol=1e-9)
     g = problem.G @ cmd.z
     assert np.all(g <= problem.hi + 1e-6 * (1 + np.abs(g))) and np.all(g >= problem.lo - 1e-6 * (1 + np.abs(g)))
+
+
+def test_solver_options_per_controller():
+    """The relax weight: a hard hand task past ±10 N·m bounds, relaxed with weight 1e6 and 1e2
+    — the lighter weight, weighed against the effort, leaves the larger task residual, the bounds
+    held; a time budget
+    too small for any call makes the QP tick fail, saying so; bad options are refused."""
+    panda = gaussqp.load_robot("panda")
+    panda.update(panda.q_rest)
+    x0 = panda.frame_placement(panda.frame_id("panda_hand")).translation.copy()
+
+    def ctrl(**options):
+        hand = gaussqp.FramePositionTask("panda_hand", x0 + [0.1, 0.0, 0.0], kp=100, name="hand")
+        return gaussqp.Controller(panda, [hand], metric="M^-1", constraints=[TorqueBounds(u_min=-10.0, u_max=10.0)],
+                                  on_infeasible="relax", options=gaussqp.SolverOptions(**options))
+
+    zero = np.zeros(panda.nv)
+    heavy, light = (ctrl(relax_weight=w).compute(panda.q_rest, zero, 0.0) for w in (1e6, 1e2))
+    assert heavy.relaxed and light.relaxed
+    assert np.all(np.abs(heavy.u) <= 10.0 + 1e-9) and np.all(np.abs(light.u) <= 10.0 + 1e-9)
+    assert light.residuals["hand"] > 5 * heavy.residuals["hand"]  # measured 2.52 against 0.304
+    starved = ctrl(time_budget_s=1e-12)
+    with pytest.raises(gaussqp.GaussQPError, match="time budget"):
+        starved.compute(panda.q_rest, zero, 0.0)
+    starved.options = gaussqp.SolverOptions()
+    assert starved.compute(panda.q_rest, zero, 0.0).relaxed
+    with pytest.raises(gaussqp.DefinitionError, match="time_budget_s"):
+        gaussqp.SolverOptions(time_budget_s=-1.0)
+    with pytest.raises(gaussqp.DefinitionError, match="SolverOptions"):
+        starved.options = {"relax_weight": 1.0}
