@@ -6,7 +6,7 @@ import difflib
 import math
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -77,22 +77,45 @@ def claim(robot: Robot, items: list, mark: bool = False) -> None:
             pass
 
 
+#: The loosest :attr:`SolverOptions.feasibility_tol` accepted (relative to ``1 + |row|``).
+MAX_FEASIBILITY_TOL = 1e-3
+
+
 @dataclass(frozen=True)
 class SolverOptions:
-    """What a controller's solves may spend and how it relaxes, checked when made:
+    """What a controller's solves may spend, how exact they must be and how it relaxes, checked
+    when made (defaults: the library's values):
 
     ``time_budget_s`` — wall-clock seconds every backend call of one tick's solve shares,
     fallback included (a call after it is spent is not made; :func:`gaussqp.solvers.budget`);
-    ``relax_weight`` — the weight hard tasks get when ``on_infeasible="relax"`` turns them soft.
-    (The backends' own tolerances and iteration caps, and the answer check's tolerance, are
-    the library's: :data:`gaussqp.solvers.SETTINGS`, :data:`gaussqp.qp.FEASIBILITY_TOL`.)"""
+    ``relax_weight`` — the weight hard tasks get when ``on_infeasible="relax"`` turns them soft;
+    ``feasibility_tol`` — how far (relative, :func:`gaussqp.qp.row_tolerance`) an answer's rows
+    may leave their bounds and the hard rows their targets and still count as an answer, and
+    within which a row counts as :attr:`Command.active` (at most :data:`MAX_FEASIBILITY_TOL`: an
+    answer past a torque bound by more would reach the motors);
+    ``backend_settings`` — per backend name (``"daqp-native"``, ``"proxsuite"``, ``"osqp"``, …),
+    keyword settings over :data:`gaussqp.solvers.SETTINGS` (tolerances, iteration and time caps),
+    e.g. ``{"osqp": {"eps_abs": 1e-8}}``; DAQP's and proxsuite's names are checked.
+    (A prioritised stack's cascade keeps its own per-level tolerances, :mod:`gaussqp.hierarchy`.)"""
 
     time_budget_s: float = solvers.SOLVE_BUDGET_S
     relax_weight: float = qpmod.RELAX_WEIGHT
+    feasibility_tol: float = qpmod.FEASIBILITY_TOL
+    backend_settings: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         as_scalar(self.time_budget_s, "SolverOptions: time_budget_s [s]", lo=0.0, lo_open=True)
         as_scalar(self.relax_weight, "SolverOptions: relax_weight", lo=0.0, lo_open=True)
+        as_scalar(self.feasibility_tol, "SolverOptions: feasibility_tol", lo=0.0, lo_open=True, hi=MAX_FEASIBILITY_TOL)
+        if not isinstance(self.backend_settings, Mapping):
+            raise DefinitionError("SolverOptions: backend_settings must map a backend name to its settings, got "
+                                  f"{self.backend_settings!r:.80}")
+        known = solvers.available()
+        for name, settings in self.backend_settings.items():
+            if name not in known:
+                raise DefinitionError(f"SolverOptions: backend_settings names {name!r}, not a backend; "
+                                      f"choose among {known}")
+            solvers.check_settings(name, settings)
 
 
 @dataclass
@@ -131,6 +154,11 @@ class Command:
     layout: list = field(default_factory=list, repr=False)
     #: each sole contact's frame origin (world) at the tick, where its wrench's torque is taken
     origins: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    #: the backend's multipliers of all the tick's inequality rows (stacked as :attr:`rows`; the
+    #: convention of :attr:`gaussqp.solvers.BackendResult.duals`), read by :attr:`multipliers`
+    duals: np.ndarray | None = field(default=None, repr=False)
+    #: the tolerance the answer was checked to (:attr:`SolverOptions.feasibility_tol`)
+    feasibility_tol: float = field(default=qpmod.FEASIBILITY_TOL, repr=False)
 
     @property
     def wrenches(self) -> dict[str, np.ndarray]:
@@ -145,7 +173,22 @@ class Command:
         """The inequality rows that hold with equality at the answer, by label and side
         (``"actuator 'leg_left_4_joint' [N·m] max"``, ``"friction of contact 'left' (μ = 0.3) #2 max"``;
         :func:`gaussqp.qp.active_rows`, worked out when read) — empty when none is."""
-        return qpmod.active_rows(self.rows, self.qdd, self.u, self.constraint_forces)
+        return qpmod.active_rows(self.rows, self.qdd, self.u, self.constraint_forces, self.feasibility_tol)
+
+    @property
+    def multipliers(self) -> dict[str, float]:
+        """The multiplier of each :attr:`active` row, by the same label, where the backend that
+        answered gives them (DAQP, proxsuite, the qpsolvers backends; empty after the closed form,
+        which has no active row, and after a prioritised stack's cascade, whose levels each solve
+        their own problem). ``μ`` is the KKT multiplier of the condensed QP, ``P z + c + Eᵀν + Gᵀμ = 0``:
+        the rate at which the tick's optimal cost — the effort ``(u − u1)ᵀ N (u − u1)`` plus the
+        weighted soft tasks — falls per unit (the row's own unit) the bound is moved outward;
+        positive at a ``max``, negative at a ``min``."""
+        if self.duals is None:
+            return {}
+        return {label: float(self.duals[i])
+                for i, label in qpmod.indexed_active_rows(self.rows, self.qdd, self.u, self.constraint_forces,
+                                                          self.feasibility_tol)}
 
     def cop(self, name: str) -> np.ndarray:
         """The centre of pressure of sole contact ``name`` (world coordinates): the point of its
@@ -266,10 +309,8 @@ class Controller:
         solvers.check_name(solver, SOLVERS)
         if solver == "auto":
             solvers.check_name(qp_backend, ())
-        self._backend = None if solver == "closed-form" else solvers.backend(qp_backend if solver == "auto" else solver)
-        #: Asked when the chosen backend fails or returns an answer that violates a row.
-        self._fallback = None if self._backend is None else solvers.backend(solvers.fallback_for(self._backend.name))
-        self._level_fallback: solvers.Backend | None = None  # a prioritised stack's (DAQP), made on first need
+        #: the QP backend's name (None: Theorem 3 only); the backends are made with the options
+        self._backend_name = None if solver == "closed-form" else (qp_backend if solver == "auto" else solver)
         #: Equalities with reaction forces — the robot's loop closures, then the contacts; their
         #: forces are eliminated from the problem (qp.build) and stacked in this order.
         self.contacts = ContactSet(robot, contacts)
@@ -343,7 +384,7 @@ class Controller:
             except NonFiniteError:
                 self._check_inputs(eqs, u1, t)
                 raise
-            if not rows or qpmod.satisfies(rows, sol.qdd, sol.u):
+            if not rows or qpmod.satisfies(rows, sol.qdd, sol.u, tol=self._options.feasibility_tol):
                 residuals = ({self.tasks[0].name: sol.residual} if len(eqs) == 1
                              else self._split_residual(sol.task_error, eqs))
                 self._check_exact(eqs, residuals, sol.rank, t)
@@ -390,7 +431,23 @@ class Controller:
     def options(self, options: SolverOptions) -> None:
         if not isinstance(options, SolverOptions):
             raise DefinitionError(f"options must be a gaussqp.SolverOptions, got {type(options).__name__}")
+        old = getattr(self, "_options", None)
         self._options = options
+        if old is None or old.backend_settings != options.backend_settings:
+            self._backends()  # (their warm starts go with them)
+
+    def _backends(self) -> None:
+        """The chosen backend; the one asked when it fails or returns an answer that violates a
+        row; a prioritised stack's fallback (DAQP, made on first need) — each with
+        :attr:`SolverOptions.backend_settings`' entry for it."""
+        self._backend: solvers.Backend | None = None
+        self._fallback: solvers.Backend | None = None
+        self._level_fallback: solvers.Backend | None = None
+        if self._backend_name is not None:
+            given = self._options.backend_settings
+            self._backend = solvers.backend(self._backend_name, given.get(self._backend_name))
+            fallback = solvers.fallback_for(self._backend_name)
+            self._fallback = solvers.backend(fallback, given.get(fallback))
 
     def add_task(self, task: Task) -> None:
         """Add ``task`` to the stack from the next tick on (a name not taken; bound to this robot
@@ -502,8 +559,10 @@ class Controller:
             else:
                 hard, levels = [], [(-1, [(n, 1.0, e) for n, e in zip(names, hard)])] + levels
         level_rows = [(c.priority, c.rows(state)) for c in self._level_constraints]
-        return qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows, closures, self.rcond, levels,
-                           level_rows)
+        problem = qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows, closures, self.rcond, levels,
+                              level_rows)
+        problem.feasibility_tol = self._options.feasibility_tol
+        return problem
 
     def _solve_qp(self, state: RobotState, eqs, L, u1, rows: list[Rows], closures, t: float, start: float,
                   closed_form_tried: bool = False) -> Command:
@@ -517,7 +576,7 @@ class Controller:
             z, rank = qpmod.equality_optimum(problem, self.rcond)
             u, qdd = problem.answer(z)
             f = problem.forces(z)
-            if self._backend is None or not rows or qpmod.meets_rows(problem, z):
+            if self._backend is None or not rows or qpmod.meets_rows(problem, z):  # (to the options' tolerance)
                 residuals = self._residuals(eqs, qdd, f)
                 self._check_exact(eqs, residuals, rank, t)
                 return self._command(u, qdd, residuals, eqs, rank, start, "closed-form", forces=f, closures=closures,
@@ -529,7 +588,8 @@ class Controller:
             u = qpmod.clip_boxes(rows, u)
             f = problem.forces(res.z)
             return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path, res.iterations, forces=f,
-                                 levels=getattr(res, "levels", None), closures=closures, t=t, z=res.z)
+                                 levels=getattr(res, "levels", None), closures=closures, t=t, z=res.z,
+                                 duals=res.duals)
         return self._infeasible(state, eqs, L, u1, rows, closures, problem, notes, t, start)
 
     def _solve(self, problem: qpmod.CondensedQP) -> tuple[solvers.BackendResult, str, list[str]]:
@@ -547,7 +607,8 @@ class Controller:
             chain = (self._backend,)
         else:
             if self._level_fallback is None:
-                self._level_fallback = solvers.backend(solvers.DAQP_NATIVE)
+                self._level_fallback = solvers.backend(solvers.DAQP_NATIVE,
+                                                       self._options.backend_settings.get(solvers.DAQP_NATIVE))
             chain = (self._backend, self._level_fallback)
         with solvers.budget(self._options.time_budget_s):  # every backend call of this solve, fallback included
             for backend in chain:
@@ -573,7 +634,8 @@ class Controller:
         else:
             z = qpmod.equality_optimum(problem, self.rcond)[0]
         u_eq, qdd_eq = problem.answer(z)
-        found = qpmod.violations(rows, qdd_eq, u_eq, problem.forces(z))
+        tol = self._options.feasibility_tol
+        found = qpmod.violations(rows, qdd_eq, u_eq, problem.forces(z), tol)
         culprits: dict[str, list[str]] = {}
         hard_eqs = [e for e, h in zip(eqs, self._hard) if h]
         for task, eq, is_hard in zip(self.tasks, eqs, self._hard):
@@ -582,7 +644,7 @@ class Controller:
             alone = qpmod.build(state.M_solver, state.F, [eq], [], L, u1, self._D, rows, closures, self.rcond)
             z_alone = qpmod.equality_optimum(alone, self.rcond)[0]
             u_alone, qdd_alone = alone.answer(z_alone)
-            for label, *_ in qpmod.violations(rows, qdd_alone, u_alone, alone.forces(z_alone)):
+            for label, *_ in qpmod.violations(rows, qdd_alone, u_alone, alone.forces(z_alone), tol):
                 if repr(task.name) not in culprits.setdefault(label, []):
                     culprits[label].append(repr(task.name))
         violations = [(label, value, lo, hi, culprits.get(label, [])) for label, value, lo, hi in found]
@@ -596,7 +658,7 @@ class Controller:
                 f = relaxed.forces(again.z)
                 return self._command(u, qdd, self._residuals(eqs, qdd, f), eqs, 0, start, path,
                                      again.iterations, relaxed=True, forces=f, levels=getattr(again, "levels", None),
-                                     closures=closures, t=t, z=again.z)
+                                     closures=closures, t=t, z=again.z, duals=again.duals)
         elif self.on_infeasible == "relax":
             relaxed_notes = notes
         if not found and not relaxed_notes:
@@ -620,7 +682,7 @@ class Controller:
             raise NonFiniteError(f"joint law {self.joint_law!r} produced a non-finite u1 at t = {t:g}")
 
     def _command(self, u, qdd, residuals, eqs, rank, start, path, iterations=None, relaxed=False,
-                 forces=None, levels=None, closures=None, t: float = 0.0, z=None) -> Command:
+                 forces=None, levels=None, closures=None, t: float = 0.0, z=None, duals=None) -> Command:
         """The tick's :class:`Command`, every field finite (else :class:`NonFiniteError` naming it),
         with each closure's and contact's residual ``‖J_c q̈ − γ‖`` (with ``exact=True``, an
         :class:`InfeasibleTaskError` naming the one missed)."""
@@ -644,7 +706,7 @@ class Controller:
                     f"none gives: residual {missed[c.name]:.3e}", missed[c.name])
         cmd = Command(u, qdd, residuals, eqs, rank, time.perf_counter() - start, path, iterations, relaxed, forces,
                       levels or [], missed)
-        cmd.z = z
+        cmd.z, cmd.duals, cmd.feasibility_tol = z, duals, self._options.feasibility_tol
         return cmd
 
     def _check_exact(self, eqs: list[TaskEquation], residuals: dict[str, float], rank: int, t: float) -> None:

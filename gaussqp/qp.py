@@ -78,6 +78,9 @@ class CondensedQP:
     row_hi: np.ndarray | None = None
     #: Strict priority levels (:class:`gaussqp.hierarchy.Level`), or None for the weighted problem.
     levels: list | None = None
+    #: the slack an answer's rows may have (:func:`rejection`; the controller's
+    #: :attr:`gaussqp.SolverOptions.feasibility_tol`)
+    feasibility_tol: float = FEASIBILITY_TOL
 
     def answer(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(u, q̈)`` for a solution ``z``."""
@@ -262,7 +265,7 @@ def rejection(qp: CondensedQP, z: np.ndarray | None) -> str | None:
     """Why a backend's answer ``z`` is not an answer, or ``None`` when it is one.
 
     Checked on every answer before it is returned: finite ``z`` and finite ``(u, q̈, f)``, the
-    hard rows met (``‖E z − e‖ ≤ FEASIBILITY_TOL · (1 + ‖e‖)``), every inequality row within
+    hard rows met (``‖E z − e‖ ≤ tol · (1 + ‖e‖)``, ``tol`` the problem's ``feasibility_tol``), every inequality row within
     :func:`row_tolerance` of its bounds in the row's own units (the row and the amount are named).
     """
     if z is None or not all_finite(z):
@@ -270,7 +273,7 @@ def rejection(qp: CondensedQP, z: np.ndarray | None) -> str | None:
     if qp.E is not None:
         assert qp.e is not None  # E and e come together
         gap = qp.E @ z - qp.e
-        if gap @ gap > FEASIBILITY_TOL**2 * (1.0 + math.sqrt(float(qp.e @ qp.e))) ** 2:
+        if gap @ gap > qp.feasibility_tol**2 * (1.0 + math.sqrt(float(qp.e @ qp.e))) ** 2:
             return f"its answer misses the hard task rows by {math.sqrt(float(gap @ gap)):.3g}"
     if qp.G is not None:  # (every row of qp.rows is a row of G)
         # the rows' values G z + offset, in their own units, each within FEASIBILITY_TOL of its
@@ -320,14 +323,15 @@ def equality_optimum(qp: CondensedQP, rcond: float = RCOND) -> tuple[np.ndarray,
     return Hg + HBt @ nu, rank
 
 
-def _check(r: Rows, qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+def _check(r: Rows, qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None,
+           tol: float = FEASIBILITY_TOL) -> tuple[np.ndarray, np.ndarray]:
     """Row values and which of them leave ``[lo, hi]`` by more than the tolerance."""
     val = r.evaluate(qdd, u, f)
-    return val, np.maximum(val - r.hi, r.lo - val) > FEASIBILITY_TOL * (1.0 + np.abs(val))
+    return val, np.maximum(val - r.hi, r.lo - val) > tol * (1.0 + np.abs(val))
 
 
 def meets_rows(qp: CondensedQP, z: np.ndarray) -> bool:
-    """Whether ``z`` meets every inequality row of ``qp`` within :data:`FEASIBILITY_TOL` — the
+    """Whether ``z`` meets every inequality row of ``qp`` within its ``feasibility_tol`` — the
     rows' values ``G z + o`` in their own units (one product: the rows are already on ``z``)."""
     if qp.G is None:
         return True
@@ -339,46 +343,57 @@ def meets_rows(qp: CondensedQP, z: np.ndarray) -> bool:
 
 def row_tolerance(qp: CondensedQP, z: np.ndarray, val: np.ndarray) -> np.ndarray:
     """How far each inequality row's value ``val = G z + offset`` may leave its bounds and still
-    count as met: :data:`FEASIBILITY_TOL` ``· (1 + |val|)`` plus its rounding,
+    count as met: the problem's ``feasibility_tol`` (:data:`FEASIBILITY_TOL` by default) ``· (1 + |val|)`` plus its rounding,
     ``min(ROUNDING_TOL · (|G| |z| + |offset|), ROUNDING_CAP)`` — relative to the row's value and,
     up to a fixed amount in the row's units, to its terms (never so loose that, at an extreme
     state, a negative normal force or a torque beyond its limit passes)."""
     assert qp.G is not None and qp.G_offset is not None  # called only with rows
-    return _tolerance(val, np.abs(qp.G) @ np.abs(z) + np.abs(qp.G_offset))
+    return _tolerance(val, np.abs(qp.G) @ np.abs(z) + np.abs(qp.G_offset), qp.feasibility_tol)
 
 
-def _tolerance(val: np.ndarray, terms: np.ndarray) -> np.ndarray:
-    return FEASIBILITY_TOL * (1.0 + np.abs(val)) + np.minimum(ROUNDING_TOL * terms, ROUNDING_CAP)
+def _tolerance(val: np.ndarray, terms: np.ndarray, tol: float = FEASIBILITY_TOL) -> np.ndarray:
+    return tol * (1.0 + np.abs(val)) + np.minimum(ROUNDING_TOL * terms, ROUNDING_CAP)
 
 
-def active_rows(rows: list[Rows], qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None = None) -> list[str]:
+def active_rows(rows: list[Rows], qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None = None,
+                tol: float = FEASIBILITY_TOL) -> list[str]:
     """The labels of the inequality rows that hold with equality at ``(q̈, u, f)`` — within the
     tolerance an answer is checked to (:func:`row_tolerance`, from the rows' own terms) — each
     with the side it is at, ``"… max"`` or ``"… min"``, and, where several rows share a label (a
     cone's faces), the face's number among them: ``"friction of contact 'left' (μ = 0.3) #2 max"``."""
-    out: list[str] = []
+    return [label for _, label in indexed_active_rows(rows, qdd, u, f, tol)]
+
+
+def indexed_active_rows(rows: list[Rows], qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None = None,
+                        tol: float = FEASIBILITY_TOL) -> list[tuple[int, str]]:
+    """:func:`active_rows` with each row's index among all of ``rows``' rows stacked (its row of
+    the condensed ``G``)."""
+    out: list[tuple[int, str]] = []
+    start = 0
     for r in rows:
         val = r.evaluate(qdd, u, f)
-        tol = _tolerance(val, r.magnitude(qdd, u, f))
-        at_hi, at_lo = val >= r.hi - tol, val <= r.lo + tol  # (an infinite side is never reached)
+        slack = _tolerance(val, r.magnitude(qdd, u, f), tol)
+        at_hi, at_lo = val >= r.hi - slack, val <= r.lo + slack  # (an infinite side is never reached)
         for i in np.flatnonzero(at_hi | at_lo):  # few rows: their labels only
             label = r.labels[i]
             name = label if r.labels.count(label) == 1 else f"{label} #{r.labels[:i + 1].count(label)}"
-            out.append(f"{name} {'max' if at_hi[i] else 'min'}")
+            out.append((start + int(i), f"{name} {'max' if at_hi[i] else 'min'}"))
+        start += r.lo.size
     return out
 
 
-def satisfies(rows: list[Rows], qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None = None) -> bool:
-    """Whether ``(q̈, u, f)`` meets every row (within :data:`FEASIBILITY_TOL`)."""
-    return not any(_check(r, qdd, u, f)[1].any() for r in rows)
+def satisfies(rows: list[Rows], qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None = None,
+              tol: float = FEASIBILITY_TOL) -> bool:
+    """Whether ``(q̈, u, f)`` meets every row (within ``tol``, by default :data:`FEASIBILITY_TOL`)."""
+    return not any(_check(r, qdd, u, f, tol)[1].any() for r in rows)
 
 
-def violations(rows: list[Rows], qdd: np.ndarray, u: np.ndarray,
-               f: np.ndarray | None = None) -> list[tuple[str, float, float, float]]:
-    """Rows that ``(q̈, u, f)`` violates: ``(label, value, lo, hi)``."""
+def violations(rows: list[Rows], qdd: np.ndarray, u: np.ndarray, f: np.ndarray | None = None,
+               tol: float = FEASIBILITY_TOL) -> list[tuple[str, float, float, float]]:
+    """Rows that ``(q̈, u, f)`` violates (by more than ``tol``): ``(label, value, lo, hi)``."""
     out: list[tuple[str, float, float, float]] = []
     for r in rows:
-        val, bad = _check(r, qdd, u, f)
+        val, bad = _check(r, qdd, u, f, tol)
         out.extend((r.labels[i], float(val[i]), float(r.lo[i]), float(r.hi[i])) for i in np.flatnonzero(bad))
     return out
 
@@ -394,11 +409,11 @@ def clip_boxes(rows: list[Rows], u: np.ndarray) -> np.ndarray:
 
 
 def any_active(qp: CondensedQP, z: np.ndarray) -> bool:
-    """Whether some inequality holds with equality (within :data:`FEASIBILITY_TOL`) at ``z``."""
+    """Whether some inequality holds with equality (within the problem's ``feasibility_tol``) at ``z``."""
     if qp.G is None:
         return False
     gz = qp.G @ z
-    tol = FEASIBILITY_TOL * (1.0 + np.abs(gz))
+    tol = qp.feasibility_tol * (1.0 + np.abs(gz))
     return bool(np.any(gz >= qp.hi - tol) or np.any(gz <= qp.lo + tol))
 
 

@@ -14,10 +14,11 @@ Tolerances are set tight where a backend's default is loose (:data:`SETTINGS`), 
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 from abc import ABC, abstractmethod
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass
@@ -25,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ScenarioError
+from .errors import DefinitionError, ScenarioError
 
 #: Per-solve limits: iteration caps on every backend but quadprog (a finite active-set method,
 #: the fallback) and wall-clock limits where the backend has one; a backend that hits one
@@ -88,6 +89,10 @@ class BackendResult:
     #: when not found: the finite point the backend stopped at short of its own tolerances
     #: (Clarabel's "AlmostSolved"), for a caller that certifies answers itself (:mod:`gaussqp.hierarchy`)
     candidate: np.ndarray | None = None
+    #: the multipliers ``μ`` of the rows ``lo ≤ G z ≤ hi`` at the answer, where the backend gives
+    #: them, in one convention for all: ``P z + c + Eᵀν + Gᵀμ = 0`` with ``μ_i ≥ 0`` at an upper
+    #: bound, ``≤ 0`` at a lower one, zero where the row is slack (``None`` where not given)
+    duals: np.ndarray | None = None
 
 
 class Backend(ABC):
@@ -100,6 +105,9 @@ class Backend(ABC):
     """
 
     name: str
+    #: the keyword settings of this backend's solves: :data:`SETTINGS`' entry for it, with a
+    #: controller's :attr:`gaussqp.SolverOptions.backend_settings` over it
+    settings: dict
 
     @abstractmethod
     def solve(self, P, c, E, e, G, lo, hi) -> BackendResult:
@@ -145,13 +153,14 @@ def run(backend: Backend, P, c, E, e, G, lo, hi) -> BackendResult:
 class QpsolversBackend(Backend):
     """Any ``qpsolvers`` backend; two-sided rows become ``G z ≤ hi`` and ``−G z ≤ −lo``."""
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, settings: Mapping | None = None) -> None:
         import qpsolvers
 
         if name not in qpsolvers.available_solvers:
             raise ScenarioError(f"QP backend {name!r} is not installed; available: "
                                 f"{sorted(qpsolvers.available_solvers) + [NATIVE]}")
         self.name = name
+        self.settings = {**SETTINGS.get(name, {}), **(settings or {})}
         self._sparse = name in ("osqp", "clarabel")
         self._last: np.ndarray | None = None
 
@@ -171,12 +180,12 @@ class QpsolversBackend(Backend):
         problem = Problem(mats[0], c, mats[1], hs, mats[2], e)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # status is reported through BackendResult instead
-            sol = solve_problem(problem, solver=self.name, initvals=self._last, **SETTINGS.get(self.name, {}))
+            sol = solve_problem(problem, solver=self.name, initvals=self._last, **self.settings)
         finite = sol.x is not None and bool(np.all(np.isfinite(sol.x)))
         found = bool(sol.found) and finite
         self._last = sol.x if found else None
         return BackendResult(sol.x if found else None, found, _status(sol), _iterations(sol),
-                             sol.x if finite and not found else None)
+                             sol.x if finite and not found else None, _two_sided(sol.z, lo, hi) if found else None)
 
     def _proxqp(self, P, c, E, e, G, lo, hi) -> BackendResult:
         """A fresh proxsuite dense QP per call (as qpsolvers makes one), two-sided rows as they are,
@@ -185,10 +194,7 @@ class QpsolversBackend(Backend):
         from proxsuite import proxqp
 
         qp = proxqp.dense.QP(P.shape[0], 0 if E is None else E.shape[0], 0 if G is None else G.shape[0])
-        qp.settings.max_iter, qp.settings.max_iter_in = PROXSUITE_MAX_ITER, PROXSUITE_MAX_ITER_INNER
-        for key, value in SETTINGS["proxqp"].items():  # (its tolerances, and caps at most these)
-            setattr(qp.settings, key, value)
-        qp.settings.verbose = False
+        _configure(qp, self.settings)
         qp.init(P, c, E, e, G, None if G is None else np.maximum(lo, -1e20), None if G is None else np.minimum(hi, 1e20))
         if self._last is not None and self._last.shape == (P.shape[0],):
             qp.settings.initial_guess = proxqp.InitialGuess.WARM_START
@@ -199,7 +205,7 @@ class QpsolversBackend(Backend):
         found = res.info.status == proxqp.QPSolverOutput.PROXQP_SOLVED and bool(np.all(np.isfinite(res.x)))
         self._last = res.x.copy() if found else None
         return BackendResult(res.x.copy() if found else None, found, str(res.info.status).split(".")[-1],
-                             int(res.info.iter))
+                             int(res.info.iter), duals=res.z.copy() if found and G is not None else None)
 
 
 class ProxsuiteBackend(Backend):
@@ -212,7 +218,8 @@ class ProxsuiteBackend(Backend):
 
     name = NATIVE
 
-    def __init__(self) -> None:
+    def __init__(self, settings: Mapping | None = None) -> None:
+        self.settings = {**SETTINGS["proxqp"], **(settings or {})}
         self._qp: Any = None  # proxqp.dense.QP, made on the first solve
         self._shape: tuple[int, int, int] | None = None
         self._warm: tuple | None = None
@@ -227,11 +234,7 @@ class ProxsuiteBackend(Backend):
         hi_f = None if G is None else np.minimum(hi, 1e20)
         if self._qp is None or shape != self._shape:
             self._qp = proxqp.dense.QP(*shape)
-            self._qp.settings.eps_abs = 1e-10
-            self._qp.settings.eps_rel = 0.0
-            self._qp.settings.max_iter = PROXSUITE_MAX_ITER
-            self._qp.settings.max_iter_in = PROXSUITE_MAX_ITER_INNER
-            self._qp.settings.verbose = False
+            _configure(self._qp, self.settings)
             self._qp.init(P, c, E, e, G, lo_f, hi_f)
             self._shape, self._warm = shape, None
         else:
@@ -246,13 +249,16 @@ class ProxsuiteBackend(Backend):
         found = res.info.status == proxqp.QPSolverOutput.PROXQP_SOLVED and bool(np.all(np.isfinite(res.x)))
         self._warm = (res.x.copy(), res.y.copy(), res.z.copy()) if found else None
         return BackendResult(res.x.copy() if found else None, found, str(res.info.status).split(".")[-1],
-                             int(res.info.iter))
+                             int(res.info.iter), duals=res.z.copy() if found and G is not None else None)
 
 
 class DaqpBackend(Backend):
     """DAQP called directly: two-sided rows as they are, equalities flagged (sense 5)."""
 
     name = DAQP_NATIVE
+
+    def __init__(self, settings: Mapping | None = None) -> None:
+        self.settings = {**SETTINGS["daqp"], **(settings or {})}
 
     def solve(self, P, c, E, e, G, lo, hi) -> BackendResult:
         """DAQP called natively (its two-sided rows and equality rows in one bound vector)."""
@@ -265,10 +271,56 @@ class DaqpBackend(Backend):
         lower = np.concatenate([np.maximum(lo, -1e30) if G is not None else np.zeros(0), e if E is not None else np.zeros(0)])
         sense = np.zeros(upper.size, dtype=np.intc)
         sense[n_in:] = 5  # equality rows
-        x, _, flag, info = daqp.solve(P, c, A, upper, lower, sense, **SETTINGS["daqp"])
+        x, _, flag, info = daqp.solve(P, c, A, upper, lower, sense, **self.settings)
         found = flag > 0 and bool(np.all(np.isfinite(x)))  # DAQP: positive exit flags are solutions
+        lam = info.get("lam") if isinstance(info, dict) else None  # (DAQP's sign convention is ours)
         return BackendResult(np.asarray(x) if found else None, found, _DAQP_STATUS.get(flag, f"exit flag {flag}"),
-                             int(info.get("iterations", 0)) if isinstance(info, dict) else None)
+                             int(info.get("iterations", 0)) if isinstance(info, dict) else None,
+                             duals=np.asarray(lam[:n_in], dtype=float) if found and lam is not None and n_in else None)
+
+
+def _configure(qp, settings: dict) -> None:
+    """A proxsuite QP's settings: quiet, its caps (:data:`PROXSUITE_MAX_ITER`), then ``settings``."""
+    qp.settings.verbose = False
+    qp.settings.max_iter, qp.settings.max_iter_in = PROXSUITE_MAX_ITER, PROXSUITE_MAX_ITER_INNER
+    for key, value in settings.items():
+        setattr(qp.settings, key, value)
+
+
+def check_settings(name: str, settings) -> dict:
+    """``settings`` for backend ``name`` as a dict, each a name the backend takes (DAQP's and
+    proxsuite's checked against their own lists; a qpsolvers backend's passed on as they are) with
+    a finite number or a bool — else a :class:`~gaussqp.DefinitionError` naming the backend and key."""
+    from numbers import Real
+
+    if not isinstance(settings, Mapping):
+        raise DefinitionError(f"settings of backend {name!r} must be a mapping key → value, got {settings!r:.80}")
+    known = _known_settings(name)
+    for key, value in settings.items():
+        if not isinstance(key, str) or (known is not None and key not in known):
+            raise DefinitionError(f"backend {name!r} has no setting {key!r}"
+                                  + ("" if known is None else f"; it has {sorted(known)}"))
+        if isinstance(value, bool):
+            continue
+        if not isinstance(value, Real) or not math.isfinite(float(value)):
+            raise DefinitionError(f"setting {key!r} of backend {name!r} must be a finite number or a bool, "
+                                  f"got {value!r:.80}")
+    return dict(settings)
+
+
+def _known_settings(name: str) -> set[str] | None:
+    if name in (DAQP_NATIVE, "daqp"):
+        import inspect
+
+        import daqp
+
+        return set(inspect.signature(daqp.solve).parameters) - {"H", "f", "A", "bupper", "blower", "sense",
+                                                                  "break_points", "primal_start", "dual_start"}
+    if name in (NATIVE, "proxqp"):
+        from proxsuite import proxqp
+
+        return {a for a in dir(proxqp.dense.QP(1, 0, 0).settings) if not a.startswith("_")} - {"initial_guess"}
+    return None
 
 
 def _one_sided(G, lo, hi):
@@ -278,6 +330,20 @@ def _one_sided(G, lo, hi):
     Gs = np.vstack([G[up], -G[down]])
     hs = np.concatenate([hi[up], -lo[down]])
     return (Gs, hs) if hs.size else (None, None)
+
+
+def _two_sided(z, lo, hi) -> np.ndarray | None:
+    """The multipliers of the two-sided rows from those of :func:`_one_sided`'s split
+    (``G z ≤ hi`` rows first, then ``−G z ≤ −lo``): ``μ = z_up − z_down``, row by row."""
+    if z is None or lo is None:
+        return None
+    up, down = np.isfinite(hi), np.isfinite(lo)
+    if np.size(z) != up.sum() + down.sum():
+        return None
+    mu = np.zeros(lo.size)
+    mu[up] += z[:int(up.sum())]
+    mu[down] -= z[int(up.sum()):]
+    return mu
 
 
 def _status(sol) -> str:
@@ -298,11 +364,12 @@ def _iterations(sol) -> int | None:
     return None
 
 
-def backend(name: str) -> Backend:
-    """A fresh backend by name: ``"proxsuite"`` (native, warm-started), ``"daqp-native"``, or a qpsolvers name."""
+def backend(name: str, settings: Mapping | None = None) -> Backend:
+    """A fresh backend by name: ``"proxsuite"`` (native, warm-started), ``"daqp-native"``, or a
+    qpsolvers name; ``settings`` (:func:`check_settings`) over its :data:`SETTINGS`."""
     if name == NATIVE:
-        return ProxsuiteBackend()
-    return DaqpBackend() if name == DAQP_NATIVE else QpsolversBackend(name)
+        return ProxsuiteBackend(settings)
+    return DaqpBackend(settings) if name == DAQP_NATIVE else QpsolversBackend(name, settings)
 
 
 def fallback_for(name: str) -> str:

@@ -321,3 +321,113 @@ def test_solver_options_per_controller():
         gaussqp.SolverOptions(time_budget_s=-1.0)
     with pytest.raises(gaussqp.DefinitionError, match="SolverOptions"):
         starved.options = {"relax_weight": 1.0}
+
+
+@pytest.mark.parametrize("backend", ["daqp-native", "proxsuite", "quadprog", "clarabel"])
+def test_multipliers_are_the_kkt_multipliers_and_the_bounds_price(talos, backend):
+    """The weighted stack (CoM, posture) on a 5 cm shift, where sole cone faces bind:
+    ``Command.multipliers`` has one entry per active row — the rows found at a bound here from
+    ``Controller.problem``'s matrices — each of the sign of its side, and with them the KKT
+    stationarity ``P z + c + Eᵀν + G_Aᵀμ = 0`` of the tick's problem holds (ν by least squares).
+    (Several faces meet at one wrench: the multipliers need not be unique, and backends differ.)"""
+    talos.update(talos.q_rest, np.zeros(talos.nv))
+    feet = [gaussqp.SoleContact("left_sole_link", name="left"), gaussqp.SoleContact("right_sole_link", name="right")]
+    tasks = [gaussqp.CoMTask(talos.com() + np.array([0.0, 0.05, 0.0]), kp=100, kd=20, weight=1e2),
+             gaussqp.PostureTask(kp=10, weight=1e-2)]
+    ctrl = gaussqp.Controller(talos, tasks, metric="torque-limited", joint_law=gaussqp.GravityCompensation(),
+                              contacts=feet, constraints=[TorqueBounds()], solver=backend)
+    q, v = talos.q_rest, np.zeros(talos.nv)
+    problem = ctrl.problem(q, v, 0.0)
+    cmd = ctrl.compute(q, v, 0.0)
+    assert cmd.path == backend and cmd.z is not None
+    mu = cmd.multipliers
+    assert mu and set(mu) == set(cmd.active)
+    G, z = problem.G, cmd.z
+    g = G @ z
+    scale = 1e-6 * (1 + np.abs(g) + np.abs(G) @ np.abs(z))
+    at = np.flatnonzero((g >= problem.hi - scale) | (g <= problem.lo + scale))
+    assert at.size == len(mu)  # the command's rows come in G's order
+    ours = np.array(list(mu.values()))
+    peak = np.abs(ours).max()
+    for label, value in mu.items():
+        assert (value >= -1e-6 * peak) if label.endswith("max") else (value <= 1e-6 * peak)
+    r = problem.P @ z + problem.c + G[at].T @ ours  # stationarity with our μ, ν by least squares
+    if problem.E is not None:
+        r += problem.E.T @ np.linalg.lstsq(problem.E.T, -r, rcond=None)[0]
+    assert np.linalg.norm(r) < 1e-4 * np.linalg.norm(problem.c)
+
+
+@pytest.mark.parametrize("backend", ["daqp-native", "proxsuite", "quadprog", "clarabel"])
+def test_a_multiplier_is_the_price_of_its_bound(backend):
+    """A soft hand task on the panda pulls against ±10 N·m torque bounds (independent rows, so the
+    multipliers are unique — on the feet above, several faces meet at one wrench and backends may
+    pick different multipliers): moving the most expensive active bound out by δ and solving the
+    problem again (qpsolvers' quadprog on ``Controller.problem``'s matrices) lowers the optimal cost
+    by ``μ δ`` (Richardson over δ = 0.01, 0.005 N·m), and every backend gives the same ``μ``."""
+    import qpsolvers
+
+    panda = gaussqp.load_robot("panda")
+    panda.update(panda.q_rest)
+    x0 = panda.frame_placement(panda.frame_id("panda_hand")).translation.copy()
+    hand = gaussqp.FramePositionTask("panda_hand", x0 + [0.1, 0.0, 0.0], kp=100, name="hand", weight=1e4)
+    ctrl = gaussqp.Controller(panda, [hand], metric="M^-1", constraints=[TorqueBounds(u_min=-10.0, u_max=10.0)],
+                              solver=backend)
+    q, v = panda.q_rest, np.zeros(panda.nv)
+    problem = ctrl.problem(q, v, 0.0)
+    mu = ctrl.compute(q, v, 0.0).multipliers
+    assert mu and all(label.startswith("actuator") for label in mu)
+    label = max(mu, key=lambda k: abs(mu[k]))
+    i = [f"actuator '{n}' [N·m]" for n in panda.actuator_names].index(label.rsplit(" ", 1)[0])
+
+    def cost(lo, hi):
+        x = qpsolvers.solve_qp(problem.P, problem.c, np.vstack([problem.G, -problem.G]), np.concatenate([hi, -lo]),
+                               solver="quadprog")
+        return 0.5 * x @ problem.P @ x + problem.c @ x
+
+    base = cost(problem.lo, problem.hi)
+
+    def slope(delta):  # the cost's fall per newton-metre the bound moves out
+        lo, hi = problem.lo.copy(), problem.hi.copy()
+        if label.endswith("max"):
+            hi[i] += delta
+        else:
+            lo[i] -= delta
+        return (base - cost(lo, hi)) / delta
+
+    assert 2 * slope(0.005) - slope(0.01) == pytest.approx(abs(mu[label]), rel=1e-4)
+
+
+def test_backend_settings_and_the_feasibility_tolerance_per_controller():
+    """``SolverOptions.backend_settings`` reach the backend: DAQP capped at one iteration fails on
+    a problem whose bounds bind and the fallback (quadprog) answers, saying so in the path; the
+    default solves it in DAQP. ``feasibility_tol`` is the slack within which a row counts as met
+    and as at its bound: with the bound 0.02 % above the unbounded answer's largest torque, that
+    row is free at the default (1e-7) and active at 1e-3. Misspelt settings, unknown backends,
+    non-finite values and a tolerance beyond 1e-3 are refused, naming them."""
+    panda = gaussqp.load_robot("panda")
+    panda.update(panda.q_rest)
+    x0 = panda.frame_placement(panda.frame_id("panda_hand")).translation.copy()
+
+    def ctrl(limit=10.0, **options):
+        hand = gaussqp.FramePositionTask("panda_hand", x0 + [0.1, 0.0, 0.0], kp=100, name="hand", weight=1e2)
+        return gaussqp.Controller(panda, [hand], metric="M^-1", constraints=[TorqueBounds(u_min=-limit, u_max=limit)],
+                                  options=gaussqp.SolverOptions(**options))
+
+    zero = np.zeros(panda.nv)
+    assert ctrl().compute(panda.q_rest, zero, 0.0).path == "daqp-native"
+    capped = ctrl(backend_settings={"daqp-native": {"iter_limit": 1}}).compute(panda.q_rest, zero, 0.0)
+    assert capped.path.startswith("quadprog (after daqp-native: iteration limit")
+    free = ctrl(limit=1e3).compute(panda.q_rest, zero, 0.0)
+    peak = np.abs(free.u).max()
+    i = int(np.argmax(np.abs(free.u)))
+    near = (1 + 2e-4) * peak
+    strict, loose = (ctrl(limit=near, feasibility_tol=tol).compute(panda.q_rest, zero, 0.0) for tol in (1e-7, 1e-3))
+    assert strict.path == loose.path == "closed-form" and strict.active == []
+    assert loose.active == [f"actuator '{panda.actuator_names[i]}' [N·m] {'max' if free.u[i] > 0 else 'min'}"]
+    for bad, match in (({"daqp-native": {"iter_lmit": 1}}, "iter_lmit"), ({"daqp_native": {}}, "daqp_native"),
+                       ({"proxsuite": {"eps_abs": float("nan")}}, "eps_abs")):
+        with pytest.raises(gaussqp.DefinitionError, match=match):
+            gaussqp.SolverOptions(backend_settings=bad)
+    for tol in (0.0, 0.4):
+        with pytest.raises(gaussqp.DefinitionError, match="feasibility_tol"):
+            gaussqp.SolverOptions(feasibility_tol=tol)
