@@ -15,14 +15,13 @@ from . import hierarchy, solvers
 from . import qp as qpmod
 from .closed_form import RESIDUAL_TOL, TaskResidualWarning
 from .closed_form import solve as theorem3
-from .constraints import Constraint, Rows, SurfaceContact
-from .contacts import Contact, SoleContact
+from .constraints import Constraint, Rows
+from .contacts import Contact, SoleContact, SurfaceContact
 from .errors import (
     DefinitionError,
     InfeasibleProblemError,
     InfeasibleTaskError,
     NonFiniteError,
-    ScenarioError,
     SolverError,
 )
 from .joint_laws import JointLaw
@@ -165,8 +164,8 @@ class Command:
         """Each contact's (and loop closure's) wrench on the robot at the answer, by name: world
         axes, force first, about the contact frame's origin (6; a point contact's torque is zero)."""
         f = self.constraint_forces
-        return {item.name: item.wrench(f[offset:offset + item.size]) for item, offset in self.layout
-                if f.size >= offset + item.size}
+        return {item.name: item.wrench(f[offset:offset + item.n_forces]) for item, offset in self.layout
+                if f.size >= offset + item.n_forces}
 
     @property
     def active(self) -> list[str]:
@@ -246,7 +245,7 @@ class Controller:
     contacts: contacts whose forces are unknowns of the problem: a foot flat on the ground
         (:class:`~gaussqp.contacts.SoleContact`, in its wrench cone), a point in a friction
         pyramid (:class:`~gaussqp.contacts.PointContact`), a hand on a wall
-        (:class:`~gaussqp.constraints.SurfaceContact`; with :class:`~gaussqp.tasks.ContactForceTask`,
+        (:class:`~gaussqp.contacts.SurfaceContact`; with :class:`~gaussqp.tasks.ContactForceTask`,
         hybrid force/position control). Made and broken at run time by :meth:`add_contact` and
         :meth:`remove_contact`.
     force_frame: the frame whose measured contact force ``F_C`` (the force the robot exerts, world
@@ -271,10 +270,10 @@ class Controller:
         self.tasks = _instances([tasks] if isinstance(tasks, Task) else tasks, Task, "tasks",
                                 "a Task (e.g. FramePositionTask) or a list of them")
         if not self.tasks:
-            raise ScenarioError("a controller needs at least one task")
+            raise DefinitionError("a controller needs at least one task")
         names = [t.name for t in self.tasks]
         if len(set(names)) != len(names):
-            raise ScenarioError(f"task names must be unique, got {names}")
+            raise DefinitionError(f"task names must be unique, got {names}")
         if joint_law is not None and not isinstance(joint_law, JointLaw):
             raise DefinitionError(f"joint_law must be a gaussqp.JointLaw (e.g. GravityCompensation()) or None, "
                                   f"got {type(joint_law).__name__}; wrap a function in a JointLaw subclass")
@@ -301,10 +300,10 @@ class Controller:
         if force_frame is not None and not isinstance(force_frame, str):
             raise DefinitionError(f"force_frame must be a frame name or None, got {force_frame!r:.80}")
         if solver == "closed-form" and self.constraints:
-            raise ScenarioError("solver='closed-form' cannot honour inequalities "
+            raise DefinitionError("solver='closed-form' cannot honour inequalities "
                                 f"({[c.name for c in self.constraints]}); use solver='auto' or a QP backend")
         if on_infeasible not in ON_INFEASIBLE:
-            raise ScenarioError(f"on_infeasible must be one of {ON_INFEASIBLE}, got {on_infeasible!r}")
+            raise DefinitionError(f"on_infeasible must be one of {ON_INFEASIBLE}, got {on_infeasible!r}")
         self.solver, self.on_infeasible = solver, on_infeasible
         solvers.check_name(solver, SOLVERS)
         if solver == "auto":
@@ -318,7 +317,7 @@ class Controller:
         for task in self.tasks:
             target = getattr(task, "contact", None)
             if target is not None and not any(c is target for c in self.contacts.contacts):
-                raise ScenarioError(f"task {task.name!r}: its contact {target.name!r} is not in contacts=")
+                raise DefinitionError(f"task {task.name!r}: its contact {target.name!r} is not in contacts=")
         #: constraints placed at a priority level (their violation minimised there), apart from the hard ones
         self._level_constraints = [c for c in self.constraints if c.priority is not None]
         self.constraints = [c for c in self.constraints if c.priority is None]
@@ -417,7 +416,7 @@ class Controller:
         if self._levels:
             loose = [t.name for t in self.tasks if t.weight is not None and t.priority is None]
             if loose:
-                raise ScenarioError(f"tasks {loose} have a weight but no priority: in a prioritised stack every "
+                raise DefinitionError(f"tasks {loose} have a weight but no priority: in a prioritised stack every "
                                     "soft task needs a level (priority=k; its weight then counts within the level)")
         self._theorem3 = (self._closed_form_first and all(self._hard) and not self.contacts.closures
                           and not any(t.priority is not None for t in self.tasks))

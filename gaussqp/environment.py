@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from .errors import DefinitionError, ScenarioError
+from .errors import DefinitionError
 from .linalg import as_scalar, as_vector
 from .robot import Robot
 
@@ -89,7 +89,7 @@ class Surface:
         self.point = as_vector(point, 3, "surface point")
         n = as_vector(normal, 3, "surface normal")
         if np.linalg.norm(n) < 1e-9:
-            raise ScenarioError("surface normal must be non-zero")
+            raise DefinitionError("surface normal must be non-zero")
         self.normal = n / np.linalg.norm(n)
         t1 = np.cross(self.normal, [1.0, 0.0, 0.0])
         if np.linalg.norm(t1) < 1e-6:
@@ -116,7 +116,7 @@ class Surface:
         robot.update(q0, np.zeros(robot.nv))
         p = robot.frame_placement(robot.frame_id(frame)).translation.copy()
         if abs(self.signed_distance(p)) > 1e-6:
-            raise ScenarioError(f"frame {frame!r} is {self.signed_distance(p):.4g} m from {self.name}; "
+            raise DefinitionError(f"frame {frame!r} is {self.signed_distance(p):.4g} m from {self.name}; "
                                 "a contact must start on the surface")
         model = pin.Model(robot.model)
         j1 = model.addJoint(0, pin.JointModelPrismaticUnaligned(self.tangents[0]), pin.SE3(np.eye(3), self.point),
@@ -203,7 +203,7 @@ class Table:
         n = as_vector(normal, 3, "table normal")
         mu = as_scalar(mu, f"{name}: friction mu", lo=0.0)
         if np.linalg.norm(n) < 1e-9:
-            raise ScenarioError(f"{name}: need a non-zero normal, got {normal}")
+            raise DefinitionError(f"{name}: need a non-zero normal, got {normal}")
         self.normal, self.mu, self.name = n / np.linalg.norm(n), mu, name
 
     def attach(self, robot: Robot, frame: str) -> Plant:

@@ -30,7 +30,7 @@ import numpy as np
 
 from . import kernels
 from .constraints import ClosureEquation, Rows
-from .errors import ModelError, NonFiniteError, ScenarioError, SolverError
+from .errors import DefinitionError, ModelError, NonFiniteError, SolverError
 from .linalg import RCOND, SPDSolver, all_finite, clearly_definite, pinv_solve
 from .tasks import TaskEquation
 
@@ -138,7 +138,7 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
         Jc, gamma = np.zeros((0, n)), np.zeros(0)
     nc = Jc.shape[0]
     if any(eq.on_forces for eq in members) and not nc:
-        raise ScenarioError("a contact-force task needs a contact (or closure) on the controller")
+        raise DefinitionError("a contact-force task needs a contact (or closure) on the controller")
     Aq = np.zeros((0, n)) if not members else np.vstack([np.zeros((eq.b.size, n)) if eq.on_forces else eq.A
                                                          for eq in members])
     Af = np.zeros((Aq.shape[0], nc)) if not any(eq.on_forces for eq in members) else np.vstack(
@@ -226,7 +226,7 @@ def rows_in_z(rows: list[Rows], Y, qdd0, L, m: int, u1, forces: tuple[np.ndarray
             offset += u1 if isinstance(r.G_u, str) else r.G_u @ u1
         if r.G_f is not None:
             if forces is None:
-                raise ScenarioError(f"rows {r.labels[0]!r} act on contact forces, but there is no contact")
+                raise DefinitionError(f"rows {r.labels[0]!r} act on contact forces, but there is no contact")
             Gz += r.G_f @ forces[0]
             offset += r.G_f @ forces[1]
         blocks.append(Gz)

@@ -26,7 +26,7 @@ import pinocchio as pin
 from . import kernels
 from .controller import Controller
 from .environment import body_of, contacts_of
-from .errors import DefinitionError, GaussQPError, PlantError, ScenarioError, ShapeError
+from .errors import DefinitionError, GaussQPError, PlantError, ShapeError
 from .linalg import all_finite, as_scalar, as_vector
 from .log import Log, Recorder, load_log
 from .robot import Robot
@@ -183,7 +183,7 @@ class _FrictionalPlant:
 
     def __init__(self, robot: Robot) -> None:
         if robot.loop_closures:
-            raise ScenarioError(f"plant {robot.name!r}: frictional contacts with loop closures are not supported")
+            raise DefinitionError(f"plant {robot.name!r}: frictional contacts with loop closures are not supported")
         self.robot, self.model, self.data = robot, robot.model, robot.model.createData()
         self.contacts = contacts_of(robot)
         self._fids = [robot.frame_id(c.frame) for c in self.contacts]
@@ -360,12 +360,12 @@ def simulate(
     body = body_of(plant)
     nq_c, nv_c = controller.robot.nq, controller.robot.nv
     if body.nv != nv_c or body.nq != nq_c or plant.nu != controller.robot.nu:
-        raise ScenarioError(f"plant {plant.name!r} and controller model {controller.robot.name!r} differ in size")
+        raise DefinitionError(f"plant {plant.name!r} and controller model {controller.robot.name!r} differ in size")
     if not isinstance(integrator, str) or integrator not in INTEGRATORS:
-        raise ScenarioError(f"unknown integrator {integrator!r}; choose one of {INTEGRATORS}")
+        raise DefinitionError(f"unknown integrator {integrator!r}; choose one of {INTEGRATORS}")
     ratio = int(round(control_dt / dt))
     if ratio < 1 or abs(ratio * dt - control_dt) > 1e-9 * control_dt:
-        raise ScenarioError(f"control_dt must be a multiple of dt (got dt = {dt:g} s, control_dt = {control_dt:g} s)")
+        raise DefinitionError(f"control_dt must be a multiple of dt (got dt = {dt:g} s, control_dt = {control_dt:g} s)")
     n_ticks = tick_count(duration, control_dt, plant)
     if not isinstance(progress, (bool, np.bool_)):
         raise DefinitionError(f"simulate: progress must be True or False, got {progress!r:.80}")
@@ -376,7 +376,7 @@ def simulate(
     dynamics: _Plant | _FrictionalPlant
     if contacts_of(plant):
         if integrator != "euler":
-            raise ScenarioError("frictional contacts are time-stepped at velocity level: use integrator='euler'")
+            raise DefinitionError("frictional contacts are time-stepped at velocity level: use integrator='euler'")
         dynamics = _FrictionalPlant(plant)
         step = _step_contacts
     else:
@@ -510,12 +510,12 @@ def _checked_events(events) -> list[tuple[float, Callable]]:
 
 
 def tick_count(duration: float, control_dt: float, plant: Robot) -> int:
-    """Control ticks in ``duration``; :class:`ScenarioError` unless at least one and the logs fit
+    """Control ticks in ``duration``; :class:`DefinitionError` unless at least one and the logs fit
     in :data:`MAX_LOG_BYTES`."""
     n_ticks = int(round(duration / control_dt))
     log_bytes = 8 * n_ticks * (plant.nq + plant.nv + plant.nu + 1)
     if n_ticks < 1 or log_bytes > MAX_LOG_BYTES:
-        raise ScenarioError(f"simulate: {duration:g} s at control_dt = {control_dt:g} s is {n_ticks:,} ticks "
+        raise DefinitionError(f"simulate: {duration:g} s at control_dt = {control_dt:g} s is {n_ticks:,} ticks "
                             f"({log_bytes / 2**30:.3g} GiB of logs); need between 1 tick and "
                             f"{MAX_LOG_BYTES / 2**30:g} GiB")
     return n_ticks
@@ -554,7 +554,7 @@ def contact_report(result: SimulationResult, plant: Robot, loaded: float = 1.0) 
     """
     contacts = contacts_of(plant)
     if result.constraint_forces is None or not contacts:
-        raise ScenarioError("contact_report needs a run on a plant with frictional contacts (a Floor)")
+        raise DefinitionError("contact_report needs a run on a plant with frictional contacts (a Floor)")
     normals = result.constraint_forces.reshape(len(result.t), len(contacts), 3) @ np.array([0.0, 0.0, 1.0])
     groups = dict.fromkeys(c.group or c.frame for c in contacts)
     data = plant.model.createData()

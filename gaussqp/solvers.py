@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import DefinitionError, ScenarioError
+from .errors import DefinitionError
 
 #: Per-solve limits: iteration caps on every backend but quadprog (a finite active-set method,
 #: the fallback) and wall-clock limits where the backend has one; a backend that hits one
@@ -157,7 +157,7 @@ class QpsolversBackend(Backend):
         import qpsolvers
 
         if name not in qpsolvers.available_solvers:
-            raise ScenarioError(f"QP backend {name!r} is not installed; available: "
+            raise DefinitionError(f"QP backend {name!r} is not installed; available: "
                                 f"{sorted(qpsolvers.available_solvers) + [NATIVE]}")
         self.name = name
         self.settings = {**SETTINGS.get(name, {}), **(settings or {})}
@@ -379,9 +379,9 @@ def fallback_for(name: str) -> str:
 
 
 def check_name(name, extra: tuple[str, ...]) -> None:
-    """:class:`ScenarioError` unless ``name`` is one of ``extra`` or an installed backend (all listed)."""
+    """:class:`DefinitionError` unless ``name`` is one of ``extra`` or an installed backend (all listed)."""
     if not isinstance(name, str) or (name not in extra and name not in available()):
-        raise ScenarioError(f"unknown solver {name!r} (or its package is not installed); "
+        raise DefinitionError(f"unknown solver {name!r} (or its package is not installed); "
                             f"choose one of {list(extra) + available()}")
 
 

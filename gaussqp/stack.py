@@ -1,7 +1,7 @@
 """The active contact set, changed between ticks: made and broken with the force ramped.
 
 The controller's equalities with reaction forces are the robot's loop closures, then its
-contacts (:mod:`gaussqp.contacts`, or the arm's :class:`~gaussqp.constraints.SurfaceContact`);
+contacts (:mod:`gaussqp.contacts`, or the arm's :class:`~gaussqp.contacts.SurfaceContact`);
 their forces are stacked in that order into ``f``. :meth:`ContactSet.remove` ramps a contact's
 normal-force bounds ``[f_min, f_max]`` linearly to zero over ``duration`` seconds — through its
 cone the whole wrench follows — and drops it at the end; :meth:`ContactSet.add` makes a contact
@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from .constraints import LoopClosure, SurfaceContact
-from .contacts import Contact
+from .constraints import LoopClosure
+from .contacts import Contact, SurfaceContact
 from .errors import DefinitionError
 from .linalg import SPDSolver, as_scalar
 from .robot import Robot
@@ -127,11 +127,11 @@ class ContactSet:
                 if isinstance(item, Contact) and id(item) not in self._placed:
                     item.place(state)
                     self._placed.add(id(item))
-        n_forces = sum(item.size for item, _ in active)
+        n_forces = sum(item.n_forces for item, _ in active)
         offset = 0
         for item, _ in active:
             state.contact_slices[id(item)] = (offset, n_forces)
-            offset += item.size
+            offset += item.n_forces
         state.n_forces = n_forces
         closures = [item.equation(state) for item, _ in active]
         rows = [item.force_rows(state.contact_slices[id(item)][0], n_forces, activity)

@@ -7,8 +7,8 @@ import pytest
 
 from gaussqp import load_robot
 from gaussqp import qp as qpmod
-from gaussqp.constraints import JointLimits, SurfaceContact, TorqueBounds
-from gaussqp.contacts import PointContact, SoleContact
+from gaussqp.constraints import JointLimits, TorqueBounds
+from gaussqp.contacts import PointContact, SoleContact, SurfaceContact
 
 IN, OUT = 1.0 - 1e-6, 1.0 + 1e-6
 

@@ -8,7 +8,8 @@ import pytest
 
 import gaussqp
 from gaussqp import closed_form
-from gaussqp.constraints import SurfaceContact, TorqueBounds
+from gaussqp.constraints import TorqueBounds
+from gaussqp.contacts import SurfaceContact
 from gaussqp.environment import Surface
 from gaussqp.joint_laws import GravityCompensation, RestPosture
 from gaussqp.sim import _Plant
@@ -27,7 +28,7 @@ def wall_setup(panda):
 
 
 def test_surface_must_start_in_contact(panda):
-    with pytest.raises(gaussqp.ScenarioError, match="must start on the surface"):
+    with pytest.raises(gaussqp.DefinitionError, match="must start on the surface"):
         Surface([0.5, 0, 0], NORMAL).attach(panda, "panda_hand", panda.q_rest)
 
 
@@ -145,7 +146,7 @@ def test_hybrid_force_position_with_contact_force_unknown(panda, wall_setup, met
 def test_contact_force_task_needs_its_contact(panda):
     contact = SurfaceContact("panda_hand", NORMAL)
     press = ContactForceTask(contact, 10.0)
-    with pytest.raises(gaussqp.ScenarioError, match="not in contacts"):
+    with pytest.raises(gaussqp.DefinitionError, match="not in contacts"):
         gaussqp.Controller(panda, [gaussqp.JointTrajectoryTask(panda.q_rest), press])
 
 

@@ -119,15 +119,15 @@ def test_kinematic_singularity_gives_finite_torques():
 
 
 def test_bad_scenarios(panda):
-    with pytest.raises(gaussqp.ScenarioError, match="at least one task"):
+    with pytest.raises(gaussqp.DefinitionError, match="at least one task"):
         gaussqp.Controller(panda, [])
     t = gaussqp.FramePositionTask("panda_hand", [0.3, 0, 0.5])
-    with pytest.raises(gaussqp.ScenarioError, match="unique"):
+    with pytest.raises(gaussqp.DefinitionError, match="unique"):
         gaussqp.Controller(panda, [t, t])
-    with pytest.raises(gaussqp.ScenarioError, match="mass must be a fraction"):
+    with pytest.raises(gaussqp.DefinitionError, match="mass must be a fraction"):
         panda.perturbed(seed=0, mass=1.5)
     ctrl = gaussqp.Controller(panda, [t])
-    with pytest.raises(gaussqp.ScenarioError, match="integrator"):
+    with pytest.raises(gaussqp.DefinitionError, match="integrator"):
         gaussqp.simulate(ctrl, 0.1, integrator="leapfrog")
 
 
@@ -141,3 +141,38 @@ def test_all_errors_derive_from_base():
     assert issubclass(gaussqp.ScenarioError, gaussqp.DefinitionError)
     assert not issubclass(gaussqp.ModelError, gaussqp.DefinitionError)
     assert not issubclass(gaussqp.PlantError, (gaussqp.DefinitionError, gaussqp.SolverError))
+
+
+def test_api_misuse_is_a_definition_error_not_a_scenario_error(panda):
+    """Misusing the Python API (no scenario file, no command line) raises a DefinitionError kind
+    — never ScenarioError, which is kept for scenario files and the command line."""
+    t = gaussqp.FramePositionTask("panda_hand", [0.3, 0, 0.5])
+    misuse = [lambda: gaussqp.Controller(panda, []), lambda: gaussqp.Controller(panda, [t, t]),
+              lambda: panda.perturbed(seed=0, mass=1.5),
+              lambda: gaussqp.simulate(gaussqp.Controller(panda, [t]), 0.1, integrator="leapfrog"),
+              lambda: gaussqp.Controller(panda, [t], solver="no-such-solver"),
+              lambda: gaussqp.Controller(panda, [t], on_infeasible="ignore"),
+              lambda: gaussqp.Controller(panda, [t], solver="closed-form", constraints=[gaussqp.TorqueBounds()]),
+              lambda: gaussqp.SurfaceContact("panda_hand", [0, 0, 0])]
+    for call in misuse:
+        with pytest.raises(gaussqp.DefinitionError) as info:
+            call()
+        assert not isinstance(info.value, gaussqp.ScenarioError), info.value
+
+
+def test_renamed_names_still_work_for_one_release_with_a_warning():
+    """``gaussqp.constraints.SurfaceContact`` (now in ``gaussqp.contacts``) and a contact's or
+    closure's ``size`` (now ``n_forces``, so ``SoleContact(size=(l, w))`` reads back its
+    dimensions as ``length``/``width`` and its force components as ``n_forces``)."""
+    import gaussqp.constraints as constraints
+
+    with pytest.warns(DeprecationWarning, match="gaussqp.contacts.SurfaceContact"):
+        assert constraints.SurfaceContact is gaussqp.SurfaceContact
+    sole = gaussqp.SoleContact("left_sole_link", size=(0.22, 0.14))
+    assert (sole.length, sole.width, sole.n_forces) == (0.22, 0.14, 6)
+    for item, n in ((sole, 6), (gaussqp.PointContact("foot"), 3), (gaussqp.LoopClosure("a", "b"), 3),
+                    (gaussqp.SurfaceContact("tip", [0, 0, 1.0]), 1)):
+        with pytest.warns(DeprecationWarning, match="n_forces"):
+            assert item.size == n
+    with pytest.raises(AttributeError, match="no attribute 'Nothing'"):
+        constraints.Nothing  # noqa: B018 - the module's __getattr__ on an unknown name

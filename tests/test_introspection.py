@@ -195,7 +195,7 @@ def test_weights_and_priorities_change_between_ticks():
     with pytest.raises(gaussqp.DefinitionError, match="'hand'"):
         hand.set_weight(-1.0)
     hand.set_priority(0)
-    with pytest.raises(gaussqp.ScenarioError, match="joints"):
+    with pytest.raises(gaussqp.DefinitionError, match="joints"):
         ctrl.compute(panda.q_rest, zero, 0.0)
     joints.set_priority(1)
     cmd = ctrl.compute(panda.q_rest, zero, 0.0)
@@ -224,7 +224,7 @@ def test_scenario_events_steer_a_task(tmp_path):
                             ('task = "hand"\ntarget = [1.0]', "dimension"), ('task = "hand"', "changes one thing")):
         bad = tmp_path / "bad.toml"
         bad.write_text(text + f"\n[[events]]\nt = 0.1\n{event}\n")
-        with pytest.raises(gaussqp.ScenarioError, match=fragment):
+        with pytest.raises(gaussqp.DefinitionError, match=fragment):
             load_scenario(bad)
 
 

@@ -132,12 +132,12 @@ def test_binding_bounds_feasible_task_met_and_optimal(panda, name):
 
 
 def test_closed_form_refuses_inequalities(panda):
-    with pytest.raises(gaussqp.ScenarioError, match="cannot honour inequalities"):
+    with pytest.raises(gaussqp.DefinitionError, match="cannot honour inequalities"):
         figure_eight_controller(panda, "closed-form", [TorqueBounds()])
 
 
 def test_unknown_backend(panda):
-    with pytest.raises(gaussqp.ScenarioError, match="not installed.*auto.*closed-form.*daqp-native"):
+    with pytest.raises(gaussqp.DefinitionError, match="not installed.*auto.*closed-form.*daqp-native"):
         figure_eight_controller(panda, "gurobi", [TorqueBounds()])
 
 

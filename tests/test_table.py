@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 import gaussqp
-from gaussqp.constraints import SurfaceContact, TorqueBounds
+from gaussqp.constraints import TorqueBounds
+from gaussqp.contacts import SurfaceContact
 from gaussqp.environment import Table
 from gaussqp.tasks import ContactForceTask
 
@@ -67,7 +68,7 @@ def test_coulomb_contact(panda, table_plant, push, expect):
 def test_rk4_refused_with_friction(panda, table_plant):
     plant, _ = table_plant
     task = gaussqp.JointTrajectoryTask(panda.q_rest, name="hold")
-    with pytest.raises(gaussqp.ScenarioError, match="integrator='euler'"):
+    with pytest.raises(gaussqp.DefinitionError, match="integrator='euler'"):
         gaussqp.simulate(gaussqp.Controller(panda, [task]), 0.01, plant=plant, integrator="rk4")
 
 

@@ -9,8 +9,7 @@ import pinocchio as pin
 import pytest
 
 from gaussqp import Controller, load_robot
-from gaussqp.constraints import SurfaceContact
-from gaussqp.contacts import SoleContact
+from gaussqp.contacts import SoleContact, SurfaceContact
 from gaussqp.joint_laws import GravityCompensation, RestPosture
 from gaussqp.sim import simulate
 from gaussqp.tasks import (

@@ -15,7 +15,8 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from ..constraints import SurfaceContact, TorqueBounds
+from ..constraints import TorqueBounds
+from ..contacts import SurfaceContact
 from ..controller import Controller
 from ..environment import Surface, contacts_of
 from ..joint_laws import GravityCompensation, paper_joint_law

@@ -264,7 +264,7 @@ def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict |
         if name not in contacts:
             raise ScenarioError(f"{where}: contact {name!r} is not among [[contacts]] {sorted(contacts)}")
         contact = contacts[name]
-        task = ContactWrenchTask(contact, s.vector("reference", contact.size), name=s.string("name"),
+        task = ContactWrenchTask(contact, s.vector("reference", contact.n_forces), name=s.string("name"),
                                  weight=common["weight"] if common["weight"] is not None or common["priority"] is not None
                                  else 1e-3, priority=common["priority"])
     elif kind == "joint_trajectory":

@@ -5,12 +5,13 @@ Each constraint yields :class:`Rows` ``lo ≤ G_q q̈ + G_u u ≤ hi`` from the 
 (:mod:`gaussqp.qp`) maps them onto its variables, and names a violated row in the user's terms.
 """
 
+from ..deprecation import moved
 from .base import Constraint, Rows
 from .closure import ClosureEquation, LoopClosure
-from .contact import SurfaceContact
 from .joint_limits import JointLimits
 from .linear import LinearInequality
 from .torque_bounds import TorqueBounds
 
-__all__ = ["Constraint", "Rows", "TorqueBounds", "JointLimits", "LinearInequality", "ClosureEquation", "LoopClosure",
-           "SurfaceContact"]
+__all__ = ["Constraint", "Rows", "TorqueBounds", "JointLimits", "LinearInequality", "ClosureEquation", "LoopClosure"]
+#: ``SurfaceContact`` moved to :mod:`gaussqp.contacts` in 0.2 (read here: a DeprecationWarning)
+__getattr__ = moved(__name__, {"SurfaceContact": "gaussqp.contacts"})

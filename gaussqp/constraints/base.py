@@ -15,7 +15,7 @@ from ..robot import Robot, RobotState
 class Rows:
     """``lo ≤ G_q q̈ + G_u u + G_f f ≤ hi``; a ``None`` matrix means the term is absent, and
     ``"identity"`` that it is the identity (a box on q̈ or u — the common, cheap case). ``f`` is
-    the stack of contact / closure forces (see :mod:`gaussqp.constraints.contact`)."""
+    the stack of contact / closure forces (see :mod:`gaussqp.contacts.surface`)."""
 
     G_q: np.ndarray | str | None
     G_u: np.ndarray | str | None

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..deprecation import renamed
 from ..robot import Robot, RobotState
 
 
@@ -26,7 +27,8 @@ class ClosureEquation:
 class LoopClosure:
     """The origins of frames ``frame_a`` and ``frame_b`` coincide (a revolute or spherical loop joint)."""
 
-    size = 3  #: rows (and force components) it contributes
+    n_forces = 3  #: rows (and force components) it contributes
+    size = renamed("n_forces")  #: (0.2: renamed ``n_forces``; read here, a DeprecationWarning)
 
     def __init__(self, frame_a: str, frame_b: str) -> None:
         self.frame_a, self.frame_b = frame_a, frame_b

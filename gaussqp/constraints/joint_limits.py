@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import DefinitionError, ScenarioError
+from ..errors import DefinitionError
 from ..linalg import as_scalar
 from ..robot import Robot, RobotState
 from .base import Constraint, Rows
@@ -41,7 +41,7 @@ class JointLimits(Constraint):
         m = robot.model
         joints = [j for j in range(1, m.njoints) if m.nqs[j] == 1 and m.nvs[j] == 1]
         if not joints:
-            raise ScenarioError(f"joint limits: robot {robot.name!r} has no one-degree-of-freedom joint")
+            raise DefinitionError(f"joint limits: robot {robot.name!r} has no one-degree-of-freedom joint")
         self._iq = np.array([m.idx_qs[j] for j in joints])
         self._iv = np.array([m.idx_vs[j] for j in joints])
         self._all = len(joints) == m.nv and np.array_equal(self._iv, np.arange(m.nv))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ScenarioError, ShapeError
+from ..errors import DefinitionError, ShapeError
 from ..linalg import as_real
 from ..robot import Robot, RobotState
 from .base import Constraint, Rows
@@ -27,7 +27,7 @@ class TorqueBounds(Constraint):
         hi = robot.u_max if self._u_max is None else _per_actuator(self._u_max, robot.nu, "u_max")
         lo = robot.u_min if self._u_min is None else _per_actuator(self._u_min, robot.nu, "u_min")
         if np.any(np.isnan(lo)) or np.any(np.isnan(hi)) or np.any(lo > hi):
-            raise ScenarioError(f"torque bounds: need u_min <= u_max for every actuator, got {lo} and {hi}")
+            raise DefinitionError(f"torque bounds: need u_min <= u_max for every actuator, got {lo} and {hi}")
         unit = robot.actuator_unit
         self._rows = Rows(None, "identity", np.array(lo, float), np.array(hi, float),
                           [f"actuator {name!r} [{unit}]" for name in robot.actuator_names])

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..constraints.base import Rows
 from ..constraints.closure import ClosureEquation
+from ..deprecation import renamed
 from ..errors import DefinitionError
 from ..linalg import as_scalar, as_vector
 from ..robot import Robot, RobotState
@@ -29,7 +30,7 @@ def contact_axes(normal: np.ndarray, forward: np.ndarray | None = None) -> np.nd
 class Contact(ABC):
     """A frame held in contact: ``J_c q̈ = −J̇_c q̇`` in the contact axes, reaction ``J_cᵀ λ``.
 
-    ``λ`` (``size`` components, in the contact axes ``(t1, t2, n)`` at the frame origin — a force
+    ``λ`` (``n_forces`` components, in the contact axes ``(t1, t2, n)`` at the frame origin — a force
     for a point, force then torque for a surface) is kept in the contact's cone by
     :meth:`force_rows`, with the normal force in ``[activity · f_min, activity · f_max]``: the
     activity ramps from 1 to 0 while the contact is being removed (and up while being made), so
@@ -40,7 +41,8 @@ class Contact(ABC):
     ``f_min``/``f_max`` [N] (bounds on the normal force, ``0 ≤ f_min ≤ f_max``), ``name``.
     """
 
-    size: int  #: components of λ
+    n_forces: int  #: components of λ
+    size = renamed("n_forces")  #: (0.2: renamed ``n_forces``; read here, a DeprecationWarning)
 
     def __init__(self, frame: str, normal=(0.0, 0.0, 1.0), mu: float = 0.5, f_min: float = 0.0,
                  f_max: float = np.inf, name: str | None = None) -> None:
@@ -107,7 +109,7 @@ class Contact(ABC):
             K, labels = self._cone_cached()
             G = np.zeros((K.shape[0] + 1, n_forces))
             G[0, offset + 2] = 1.0  # the normal force, third component of λ
-            G[1:, offset:offset + self.size] = K
+            G[1:, offset:offset + self.n_forces] = K
             lo = np.concatenate([[0.0], np.full(K.shape[0], -np.inf)])
             hi = np.concatenate([[0.0], np.zeros(K.shape[0])])
             self._rows_key = key

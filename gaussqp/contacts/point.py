@@ -13,7 +13,7 @@ class PointContact(Contact):
     """``p̈ = 0`` for the frame origin (3 rows, contact axes); ``λ = (f_t1, f_t2, f_n)`` with the
     friction pyramid ``|f_t1| ≤ μ f_n``, ``|f_t2| ≤ μ f_n`` (a hand on a table)."""
 
-    size = 3
+    n_forces = 3
 
     def equation(self, state: RobotState) -> ClosureEquation:
         """``J q̈ = −J̇ q̇`` for the point (3 rows, in the contact's axes ``axes``, normal last)."""

@@ -48,7 +48,7 @@ class SoleContact(Contact):
     :func:`wrench_cone` and ``f_min ≤ f_n ≤ f_max``.
     """
 
-    size = 6
+    n_forces = 6
 
     def __init__(self, frame: str, size=(0.20, 0.13), normal=(0.0, 0.0, 1.0), mu: float = 0.3,
                  f_min: float = 5.0, f_max: float = 1000.0, name: str | None = None) -> None:

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..constraints.contact import SurfaceContact
-from ..errors import ScenarioError
+from ..contacts.surface import SurfaceContact
+from ..errors import DefinitionError
 from ..robot import Robot, RobotState
 from .base import Task, TaskEquation, as_trajectory, named
 
@@ -25,7 +25,7 @@ class ContactForceTask(Task):
     def __init__(self, contact: SurfaceContact, force, name: str | None = None, weight: float | None = None,
                  priority: int | None = None) -> None:
         if not isinstance(contact, SurfaceContact):
-            raise ScenarioError(f"ContactForceTask needs a SurfaceContact, got {type(contact).__name__}")
+            raise DefinitionError(f"ContactForceTask needs a SurfaceContact, got {type(contact).__name__}")
         super().__init__(named(name, f"{contact.name} force"), 1, 0.0, 0.0, weight, priority)
         self.contact = contact
         self.trajectory = as_trajectory(force, 1, self.name)
@@ -36,7 +36,7 @@ class ContactForceTask(Task):
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
         """One row on the stacked forces: this contact's normal force ``= force(t)``."""
         if id(self.contact) not in state.contact_slices:
-            raise ScenarioError(f"task {self.name!r}: its contact {self.contact.name!r} is not among the "
+            raise DefinitionError(f"task {self.name!r}: its contact {self.contact.name!r} is not among the "
                                 "controller's contacts")
         offset, n_forces = state.contact_slices[id(self.contact)]
         A = np.zeros((1, n_forces))

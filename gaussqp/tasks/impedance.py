@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ScenarioError
+from ..errors import DefinitionError
 from ..robot import Robot, RobotState
 from .base import Task, TaskEquation, as_trajectory, frame_name, gain_matrix, named
 
@@ -31,7 +31,7 @@ class ImpedanceTask(Task):
         self.trajectory = as_trajectory(target, 3, self.name)
         self.Md = gain_matrix(mass, 3, f"task {self.name!r} mass")
         if np.any(np.linalg.eigvalsh(0.5 * (self.Md + self.Md.T)) <= 0):
-            raise ScenarioError(f"task {self.name!r}: the desired mass must be positive definite")
+            raise DefinitionError(f"task {self.name!r}: the desired mass must be positive definite")
 
     def bind(self, robot: Robot) -> None:
         """Resolve the frame."""

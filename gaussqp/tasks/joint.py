@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..errors import ScenarioError
+from ..errors import DefinitionError
 from ..linalg import as_vector
 from ..robot import Robot, RobotState
 from ..trajectories import Constant, Trajectory
@@ -33,10 +33,10 @@ class JointTrajectoryTask(Task):
     def bind(self, robot: Robot) -> None:
         """Check the target's size against the robot (``nq = nv`` joints)."""
         if robot.nq != robot.nv:
-            raise ScenarioError(f"task {self.name!r}: robot {robot.name!r} has nq = {robot.nq} ≠ nv = {robot.nv} "
+            raise DefinitionError(f"task {self.name!r}: robot {robot.name!r} has nq = {robot.nq} ≠ nv = {robot.nv} "
                                 "(continuous joints or a floating base); joint tracking needs nq = nv")
         if self.dim != robot.nv:
-            raise ScenarioError(f"task {self.name!r}: target has {self.dim} joints, robot {robot.name!r} has {robot.nv}")
+            raise DefinitionError(f"task {self.name!r}: target has {self.dim} joints, robot {robot.name!r} has {robot.nv}")
         self._A = np.eye(robot.nv)
         self._model = robot.model
 

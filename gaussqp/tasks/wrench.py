@@ -23,10 +23,10 @@ class ContactWrenchTask(Task):
                  priority: int | None = None) -> None:
         if not isinstance(contact, Contact):
             raise DefinitionError(f"ContactWrenchTask needs a gaussqp.contacts.Contact, got {type(contact).__name__}")
-        super().__init__(named(name, f"{contact.name} wrench"), contact.size, 0.0, 0.0, weight, priority)
+        super().__init__(named(name, f"{contact.name} wrench"), contact.n_forces, 0.0, 0.0, weight, priority)
         self.contact = contact
         self.reference = np.zeros(contact.size) if reference is None else as_vector(
-            reference, contact.size, f"task {self.name!r} reference")
+            reference, contact.n_forces, f"task {self.name!r} reference")
 
     def bind(self, robot: Robot) -> None:
         """The controller checks that the contact is among its contacts."""

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ScenarioError
+from ..constraints.base import Rows
+from ..constraints.closure import ClosureEquation
+from ..deprecation import renamed
+from ..errors import DefinitionError
 from ..linalg import as_scalar, as_vector
 from ..robot import Robot, RobotState
-from .base import Rows
-from .closure import ClosureEquation
 
 
 class SurfaceContact:
@@ -25,20 +26,23 @@ class SurfaceContact:
     force is an unknown of the problem, bounded by :meth:`force_rows` — the same interface as
     :class:`gaussqp.contacts.Contact`; give it to ``Controller(contacts=...)``."""
 
+    n_forces: int  #: components of its force: 1 sliding (the normal force), 3 sticking
+    size = renamed("n_forces")  #: (0.2: renamed ``n_forces``; read here, a DeprecationWarning)
+
     def __init__(self, frame: str, normal, sliding: bool = True, mu: float | None = None,
                  min_normal_force: float = 0.0, name: str | None = None) -> None:
         if not isinstance(frame, str) or not frame:
-            raise ScenarioError(f"SurfaceContact: the frame must be a frame name, got {frame!r:.80}")
+            raise DefinitionError(f"SurfaceContact: the frame must be a frame name, got {frame!r:.80}")
         if not isinstance(sliding, (bool, np.bool_)):
-            raise ScenarioError(f"contact {frame!r}: sliding must be True or False, got {sliding!r:.80}")
+            raise DefinitionError(f"contact {frame!r}: sliding must be True or False, got {sliding!r:.80}")
         if name is not None and (not isinstance(name, str) or not name):
-            raise ScenarioError(f"contact {frame!r}: name must be a non-empty string (or None), got {name!r:.80}")
+            raise DefinitionError(f"contact {frame!r}: name must be a non-empty string (or None), got {name!r:.80}")
         n = as_vector(normal, 3, "contact normal")
         if np.linalg.norm(n) < 1e-9:
-            raise ScenarioError("contact normal must be non-zero")
+            raise DefinitionError("contact normal must be non-zero")
         self.normal = n / np.linalg.norm(n)
         if not sliding and mu is None:
-            raise ScenarioError("a sticking contact needs a friction coefficient mu >= 0")
+            raise DefinitionError("a sticking contact needs a friction coefficient mu >= 0")
         mu = None if mu is None else as_scalar(mu, f"contact {frame!r}: friction coefficient mu", lo=0.0)
         f_min = as_scalar(min_normal_force, f"contact {frame!r}: min_normal_force [N]", lo=0.0)
         self.frame, self.sliding, self.mu, self.f_min = frame, bool(sliding), mu, f_min
@@ -48,13 +52,13 @@ class SurfaceContact:
             t1 = np.cross(self.normal, [0.0, 1.0, 0.0])
         t1 /= np.linalg.norm(t1)
         self.tangents = (t1, np.cross(self.normal, t1))
-        self.size = 1 if sliding else 3
+        self.n_forces = 1 if sliding else 3
 
     def bind(self, robot: Robot) -> None:
         """Resolve the frame (an :class:`~gaussqp.UnknownFrameError` with close names if absent)."""
         self._fid = robot.frame_id(self.frame)
         if robot.model.frames[self._fid].parentJoint == 0:
-            raise ScenarioError(f"{self.name}: frame {self.frame!r} of robot {robot.name!r} is fixed to the world "
+            raise DefinitionError(f"{self.name}: frame {self.frame!r} of robot {robot.name!r} is fixed to the world "
                                 "(no joint moves it): it cannot touch a surface")
 
     def equation(self, state: RobotState) -> ClosureEquation:
