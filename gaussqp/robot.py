@@ -35,11 +35,40 @@ _ERD_ROBOTS: dict[str, tuple[str, tuple[str, ...]]] = {
     "ur5": ("tool0", ()),
     "kinova": ("j2s6s200_end_effector", ()),
     "talos": ("gripper_left_base_link", ()),
+    "g1": ("left_rubber_hand", ()),
 }
-#: Humanoids standing on rectangular soles: robot → (sole frames, sole length × width [m]). Their
-#: reference posture is lowered so that the lowest sole corner is at z = 0 (a flat floor).
+#: Humanoids standing on rectangular soles: robot → (sole frames, sole length × width [m]), the
+#: rectangle centred on each sole frame (x forward, z the sole's normal). Their reference posture
+#: is lowered so that the lowest sole corner is at z = 0 (a flat floor).
+#:
+#: * Talos: ``talos_reduced.urdf``'s ``*_sole_link`` (0.107 m below the ankle-roll joint; the
+#:   flat bottom of ``ankle_X_collision.stl`` is 0.4 mm lower and spans x ∈ [−0.108, 0.097],
+#:   y ∈ ±0.062, its outline x ∈ [−0.116, 0.105], y ∈ ±0.067).
+#: * g1: the URDF's only foot collision geometry is four spheres (r = 0.005) per ankle-roll link,
+#:   centred at x = −0.05 (heel, y = ±0.025) and x = 0.12 (toe, y = ±0.03), z = −0.03; their lowest
+#:   points span a trapezoid on z = −0.035. The rectangle is the largest one inside it with the
+#:   heel's width: 0.17 × 0.05, centred 0.035 m forward of the ankle (the ``*_sole`` frames below).
 FEET: dict[str, tuple[tuple[str, ...], tuple[float, float]]] = {
     "talos": (("left_sole_link", "right_sole_link"), (0.20, 0.13)),
+    "g1": (("left_sole", "right_sole"), (0.17, 0.05)),
+}
+#: Frames added at load time where the URDF has none: robot → (frame, parent joint, translation
+#: from the joint [m] in its axes), each an ``OP_FRAME`` with the joint's orientation.
+_ADDED_FRAMES: dict[str, tuple[tuple[str, str, tuple[float, float, float]], ...]] = {
+    "g1": (("left_sole", "left_ankle_roll_joint", (0.035, 0.0, -0.035)),
+           ("right_sole", "right_ankle_roll_joint", (0.035, 0.0, -0.035))),
+}
+#: Reference postures (joint → angle [rad]; the others at zero) for example-robot-data robots
+#: whose SRDF gives none. g1: Unitree's default standing angles for its legs (hip pitch −0.1, knee
+#: 0.3, ankle pitch −0.2: knees bent away from the straight-leg singularity, and the soles
+#: parallel to the pelvis since the three pitch axes are parallel and the angles sum to zero),
+#: arms down by the sides as in MuJoCo Menagerie's g1 ``stand`` keyframe (shoulder pitch 0.2,
+#: roll ±0.2, elbow 1.28). The CoM is then 0.69 m above the soles, 1.3 mm behind their centres.
+_REFERENCE_POSTURES: dict[str, dict[str, float]] = {
+    "g1": {f"{side}_{joint}_joint": angle * (sign if joint == "shoulder_roll" else 1.0)
+           for side, sign in (("left", 1.0), ("right", -1.0))
+           for joint, angle in (("hip_pitch", -0.1), ("knee", 0.3), ("ankle_pitch", -0.2),
+                                ("shoulder_pitch", 0.2), ("shoulder_roll", 0.2), ("elbow", 1.28))},
 }
 
 
@@ -177,6 +206,9 @@ class Robot:
         pin.computeAllTerms(self.model, self.data, self.q_rest, np.zeros(self.model.nv))
         pin.updateFramePlacements(self.model, self.data)
         self._com_drift = None
+        self._qv = (self.q_rest, np.zeros(self.model.nv))  # the state of data: for centroidal_drift
+        self._centroidal_drift: np.ndarray | None = None
+        self._centroidal_data: pin.Data | None = None  # its own data, made at the first request
 
     # -- sizes ---------------------------------------------------------------------------------
     @property
@@ -346,7 +378,8 @@ class Robot:
         # Pinocchio 4.1 fills M whole and exactly symmetric; older releases only the upper
         # triangle, which is then mirrored (decided once per model, see _crba_fills_lower_triangle).
         M = np.triu(data.M) + np.triu(data.M, 1).T if self._mirror_M else data.M.copy()
-        self._com_drift = None
+        self._com_drift = self._centroidal_drift = None
+        self._qv = (q, v)
         return RobotState(q=q, v=v, M=M, h=data.nle.copy(), M_solver=SPDSolver(M, f"M of {self.name}"), robot=self)
 
     def frame_placement(self, fid: int) -> pin.SE3:
@@ -390,6 +423,27 @@ class Robot:
             pin.centerOfMass(self.model, self.data, pin.KinematicLevel.ACCELERATION, False)
             self._com_drift = self.data.acom[0].copy()
         return self._com_drift  # type: ignore[return-value]  # set just above
+
+    def centroidal_map(self) -> np.ndarray:
+        """The centroidal momentum matrix ``A_g`` (6 × nv) at the last :meth:`update`: ``h_g = A_g q̇``
+        is the robot's momentum at its centre of mass in world axes, linear (``m ċ``, kg·m/s) then
+        angular (kg·m²/s) — Orin, Goswami & Lee, "Centroidal dynamics of a humanoid robot",
+        Autonomous Robots 2013. ``computeAllTerms`` (its ``ccrba``) fills it at no extra cost; a copy."""
+        return self.data.Ag.copy()
+
+    def centroidal_drift(self) -> np.ndarray:
+        """``Ȧ_g q̇`` (6, linear then angular, world axes): the rate of the centroidal momentum at
+        ``q̈ = 0``, without gravity, at the last :meth:`update`. Computed at the first request after
+        an update (one ``computeCentroidalMomentumTimeVariation`` with ``q̈ = 0`` on a Pinocchio data
+        of its own, which leaves the tick's data untouched), then cached until the next update; a
+        tick that does not ask costs nothing."""
+        if self._centroidal_drift is None:
+            if self._centroidal_data is None:
+                self._centroidal_data = self.model.createData()
+            q, v = self._qv
+            pin.computeCentroidalMomentumTimeVariation(self.model, self._centroidal_data, q, v, np.zeros(self.model.nv))
+            self._centroidal_drift = self._centroidal_data.dhg.vector.copy()
+        return self._centroidal_drift
 
     # -- model error ---------------------------------------------------------------------------
     def perturbed(self, seed: int, mass: float = 0.0, com: float = 0.0, inertia: float = 0.0) -> Robot:
@@ -476,6 +530,13 @@ def _parse_erd(name: str) -> Robot:
     frame, locked = _ERD_ROBOTS.get(name, (None, ()))
     wrapper = example_robot_data.load(name)
     model, visual, q0 = wrapper.model, wrapper.visual_model, np.array(wrapper.q0, dtype=float)
+    if name in _REFERENCE_POSTURES and not any(True for _ in model.referenceConfigurations):
+        for joint, angle in _REFERENCE_POSTURES[name].items():  # (an SRDF posture, when there is one, wins)
+            q0[model.idx_qs[model.getJointId(joint)]] = angle
+    for added, joint, xyz in _ADDED_FRAMES.get(name, ()):
+        jid = model.getJointId(joint)
+        model.addFrame(pin.Frame(added, jid, model.getFrameId(joint), pin.SE3(np.eye(3), np.array(xyz)),
+                                 pin.FrameType.OP_FRAME), False)
     if locked:
         ids = [model.getJointId(j) for j in locked]
         model, visual = pin.buildReducedModel(model, visual, ids, q0)
@@ -562,6 +623,9 @@ def load_robot(name: str | Path, armature: float | np.ndarray | None = None, *,
     configuration's quaternion stays on the Lie group (``pinocchio.integrate``/``difference``).
     ``"talos"`` is ``talos_reduced.urdf`` on a free-flyer (nq 39, nv 38, 32 actuators), standing
     in its SRDF ``half_sitting`` posture lowered so that its soles' lowest corner is at z = 0.
+    ``"g1"`` is Unitree's g1 (``g1_29dof_rev_1_0.urdf``, 33.3 kg; nq 36, nv 35, 29 actuators) with
+    sole frames ``left_sole`` / ``right_sole`` added at the bottom of its feet (0.17 × 0.05 m, see
+    :data:`FEET`), standing knees bent (:data:`_REFERENCE_POSTURES`) with its soles on z = 0.
     """
     if not isinstance(name, (str, Path)):
         raise UnknownRobotError(f"a robot is a name or a path to a .urdf file, got {name!r:.80} ({type(name).__name__})")

@@ -12,9 +12,11 @@ from .frame_pose import FramePoseTask
 from .frame_position import FramePositionTask
 from .impedance import ImpedanceTask
 from .joint import JointTrajectoryTask
+from .momentum import AngularMomentumTask
 from .orientation import OrientationTask
 from .posture import PostureTask
 from .wrench import ContactWrenchTask
 
 __all__ = ["Task", "TaskEquation", "JointTrajectoryTask", "FramePositionTask", "FramePoseTask", "ImpedanceTask",
-           "ContactForceTask", "CoMTask", "OrientationTask", "PostureTask", "ContactWrenchTask"]
+           "ContactForceTask", "CoMTask", "OrientationTask", "PostureTask", "ContactWrenchTask",
+           "AngularMomentumTask"]
