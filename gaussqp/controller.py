@@ -203,12 +203,21 @@ class Command:
             raise DefinitionError(f"sole {name!r} carries no normal force at this tick: it has no centre of pressure")
         return self.origins[name] + np.cross(n, w[3:]) / fn
 
-    def wrench(self, name: str) -> np.ndarray:
-        """:attr:`wrenches` ``[name]``, or a :class:`~gaussqp.DefinitionError` listing the names."""
+    def wrench(self, name: str, axes: str = "world") -> np.ndarray:
+        """:attr:`wrenches` ``[name]`` (``axes="world"``), or the same wrench in the contact's own
+        axes (``axes="contact"``: ``(t1, t2, n)``, the axes its cone is written in — the force
+        then torque ``λ`` the problem solved for; a loop closure's axes are the world's). A
+        :class:`~gaussqp.DefinitionError` listing the names for an unknown one."""
+        if axes not in ("world", "contact"):
+            raise DefinitionError(f"axes must be 'world' or 'contact', got {axes!r:.80}")
         wrenches = self.wrenches
         if name not in wrenches:
             raise DefinitionError(f"no contact or closure {name!r} at this tick; there are {sorted(wrenches)}")
-        return wrenches[name]
+        w = wrenches[name]
+        if axes == "world":
+            return w
+        R = next(getattr(item, "axes", np.eye(3)) for item, _ in self.layout if item.name == name)
+        return np.concatenate([R.T @ w[:3], R.T @ w[3:]])
 
 
 class Controller:

@@ -60,6 +60,15 @@ class Log(Mapping):
             raise StorageError(f"cannot write the log to {path}: {exc.strerror or exc}") from None
         return path if path.suffix == ".npz" else path.with_suffix(path.suffix + ".npz")
 
+    def plot(self, path: str | Path, title: str | None = None) -> Path:
+        """The first pictures of the run written to ``path`` (PNG, SVG or PDF by its suffix), as
+        ``gaussqp plot`` draws them: task errors, torques against their bounds, each contact's
+        normal force, active rows and compute time per tick (:func:`gaussqp.apps.plots.log_overview`);
+        the path written."""
+        from .apps.plots import log_overview
+
+        return log_overview(self, path, title)
+
     def to_pandas(self):
         """One row per tick, one column per component (``q[3]``, ``wrench/left[2]``), indexed by
         ``t`` — a :class:`~gaussqp.DefinitionError` if pandas is not installed."""

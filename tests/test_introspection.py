@@ -431,3 +431,27 @@ def test_backend_settings_and_the_feasibility_tolerance_per_controller():
     for tol in (0.0, 0.4):
         with pytest.raises(gaussqp.DefinitionError, match="feasibility_tol"):
             gaussqp.SolverOptions(feasibility_tol=tol)
+
+
+def test_a_wrench_in_the_contacts_own_axes_and_a_log_plots_itself(talos, tmp_path):
+    """A sole put down yawed by 0.3 rad: ``wrench(name, axes="contact")`` is the world wrench
+    turned into the sole's axes (its x along the sole's forward axis, z the floor normal — built
+    here from the sole's placement), and ``Log.plot`` writes the overview ``gaussqp plot`` draws."""
+    q = talos.q_rest.copy()
+    q[3:7] = [0.0, 0.0, np.sin(0.15), np.cos(0.15)]  # the base (and both soles) yawed by 0.3 rad
+    ctrl = standing(talos, q=q)
+    cmd = ctrl.compute(q, np.zeros(talos.nv), 0.0)
+    talos.update(q, np.zeros(talos.nv))
+    sole = talos.frame_placement(talos.frame_id("left_sole_link")).rotation
+    x = sole[:, 0] - sole[2, 0] * np.array([0, 0, 1.0])
+    x /= np.linalg.norm(x)
+    assert abs(np.arctan2(x[1], x[0]) - 0.3) < 1e-6
+    R = np.column_stack([x, np.cross([0, 0, 1.0], x), [0, 0, 1.0]])
+    world = cmd.wrench("left")
+    np.testing.assert_allclose(cmd.wrench("left", axes="contact"), np.concatenate([R.T @ world[:3], R.T @ world[3:]]),
+                               atol=1e-9)
+    with pytest.raises(gaussqp.DefinitionError, match="axes"):
+        cmd.wrench("left", axes="sole")
+    result = gaussqp.simulate(standing(talos), 0.01)
+    path = result.log.plot(tmp_path / "overview.png")
+    assert path.stat().st_size > 10_000 and path.read_bytes()[:4] == b"\x89PNG"
