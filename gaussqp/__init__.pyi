@@ -30,6 +30,7 @@ from .metrics import Metric, as_metric, torque_limited
 from .robot import Robot, RobotState, load_robot
 from .sim import SimulationResult, simulate
 from .tasks import (
+    AngularMomentumTask,
     CoMTask,
     ContactForceTask,
     FramePoseTask,

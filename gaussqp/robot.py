@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .errors import DefinitionError, NonFiniteError, ScenarioError, ShapeError, UnknownFrameError, UnknownRobotError
+from .errors import DefinitionError, NonFiniteError, ShapeError, UnknownFrameError, UnknownRobotError
 from .linalg import SPDSolver, all_finite, as_matrix, as_real, as_scalar, as_vector
 
 _HERE = Path(__file__).resolve().parent
@@ -163,7 +163,7 @@ class Robot:
             u_max = np.where(np.asarray(u_max) > 0, u_max, np.inf)
         u_max = as_real(u_max, f"robot {name!r}: u_max")
         if u_max.shape != (self.nu,) or np.any(np.isnan(u_max)) or np.any(u_max <= 0):
-            raise ScenarioError(f"robot {name!r}: u_max must be {self.nu} positive values, got {u_max}")
+            raise DefinitionError(f"robot {name!r}: u_max must be {self.nu} positive values, got {u_max}")
         #: Actuator limits ``|u_i| <= u_max_i`` (URDF effort limits by default; inf = none).
         self.u_max = np.where(u_max > 1e300, np.inf, u_max)
         if u_min is not None:
@@ -172,7 +172,7 @@ class Robot:
                 raise ShapeError(f"robot {name!r}: u_min must be one number or {self.nu}, got {u_min.size}")
         self.u_min = -self.u_max if u_min is None else np.broadcast_to(u_min, (self.nu,)).copy()
         if np.any(np.isnan(self.u_min)) or np.any(self.u_min >= self.u_max):
-            raise ScenarioError(f"robot {name!r}: need u_min < u_max, got {self.u_min} and {self.u_max}")
+            raise DefinitionError(f"robot {name!r}: need u_min < u_max, got {self.u_min} and {self.u_max}")
         #: Names of the velocity degrees of freedom (one per column of M) and of the actuators.
         self.joint_names = [model.names[j] + (f"[{k}]" if model.nvs[j] > 1 else "")
                             for j in range(1, model.njoints) for k in range(model.nvs[j])]
@@ -188,7 +188,7 @@ class Robot:
                 raise DefinitionError(f"robot {name!r}: actuator_names must be a list of {self.nu} names, "
                                       f"got {actuator_names!r:.80}")
             if len(actuator_names) != self.nu:
-                raise ScenarioError(f"robot {name!r}: {len(actuator_names)} actuator names for {self.nu} actuators")
+                raise DefinitionError(f"robot {name!r}: {len(actuator_names)} actuator names for {self.nu} actuators")
             self.actuator_names = list(actuator_names)
         #: For drawing muscles: name → (origin frame, origin xyz, insertion frame, insertion xyz).
         self.muscle_paths: dict[str, list] = {}
@@ -239,7 +239,7 @@ class Robot:
             raise ShapeError(f"robot {self.name!r}: armature must be one number or one per joint "
                              f"({' or '.join(map(str, sizes[1:]))} values), got {given.size}: {armature!r:.80}")
         if np.any(given < 0) or not np.all(np.isfinite(given)):
-            raise ScenarioError(f"robot {self.name!r}: armature must be finite and >= 0, got {armature}")
+            raise DefinitionError(f"robot {self.name!r}: armature must be finite and >= 0, got {armature}")
         other = self.copy()
         arm = np.zeros(self.nv)
         arm[self.nv - given.size if given.size > 1 else 0:] = given
@@ -332,7 +332,7 @@ class Robot:
         free-flyer moved vertically so that the lowest corner of the rectangular ``soles``
         (``size`` = length × width, centred on each sole frame) is at z = 0."""
         if not self.floating:
-            raise ScenarioError(f"robot {self.name!r} has no free-flyer root to lower onto the floor")
+            raise DefinitionError(f"robot {self.name!r} has no free-flyer root to lower onto the floor")
         q = self.configuration(q).copy()
         for _ in range(3):  # a few Newton steps on each sole's tilt about its parent joint's axis
             pin.computeJointJacobians(self.model, self.data, q)
@@ -462,7 +462,7 @@ class Robot:
         com = as_scalar(com, "perturbed(): com [m]", lo=0.0)
         for name, val in (("mass", mass), ("inertia", inertia)):
             if not 0.0 <= val < 1.0:
-                raise ScenarioError(f"perturbed(): {name} must be a fraction in [0, 1), got {val}")
+                raise DefinitionError(f"perturbed(): {name} must be a fraction in [0, 1), got {val}")
         rng = np.random.default_rng(seed)
         other = self.copy()
         for i in range(1, other.model.njoints):
@@ -554,7 +554,7 @@ def muscle_matrix(moment_arms) -> np.ndarray:
     ``D[j, 2j] = −l_j`` (extensor) and ``D[j, 2j + 1] = +l_j`` (flexor); ``D`` is ``k × 2k``."""
     arms = as_real(moment_arms, "moment arms").reshape(-1)
     if np.any(arms <= 0) or not np.all(np.isfinite(arms)):
-        raise ScenarioError(f"moment arms must be finite and > 0, got {arms}")
+        raise DefinitionError(f"moment arms must be finite and > 0, got {arms}")
     D = np.zeros((arms.size, 2 * arms.size))
     for j, arm in enumerate(arms):
         D[j, 2 * j], D[j, 2 * j + 1] = -arm, arm
@@ -587,7 +587,7 @@ def _load_urdf(path: Path, name: str, floating_base: bool = False) -> Robot:
     spec = json.loads(sidecar.read_text()) if sidecar.is_file() else {}
     kw: dict = {"end_effector": spec.get("end_effector", end_effector), "q_rest": spec.get("q_rest")}
     if floating_base and ("moment_arms" in spec or "actuated" in spec):
-        raise ScenarioError(f"robot {name!r}: floating_base=True cannot be combined with the actuation in {sidecar.name}")
+        raise DefinitionError(f"robot {name!r}: floating_base=True cannot be combined with the actuation in {sidecar.name}")
     if "moment_arms" in spec:
         D = muscle_matrix(spec["moment_arms"])
         kw.update(D=D, u_min=spec["force_min"], u_max=np.full(D.shape[1], float(spec["force_max"])),

@@ -9,6 +9,7 @@ import pytest
 from conftest import random_state
 
 import gaussqp
+import gaussqp.sim
 
 
 @pytest.mark.parametrize("name,nv,nu,frame", [

@@ -13,6 +13,7 @@ from gaussqp.contacts import SoleContact, SurfaceContact
 from gaussqp.joint_laws import GravityCompensation, RestPosture
 from gaussqp.sim import simulate
 from gaussqp.tasks import (
+    AngularMomentumTask,
     CoMTask,
     ContactForceTask,
     ContactWrenchTask,
@@ -70,6 +71,7 @@ CASES = {
     PostureTask: ("talos", lambda r, q, **g: PostureTask(q.copy(), **g), lambda r, q: q.copy(), None),
 }
 FORCE_TASKS = (ContactWrenchTask, ContactForceTask)
+MOMENTUM_TASKS = (AngularMomentumTask,)  # no position to differentiate: tests/test_momentum.py
 
 
 def _all_subclasses(cls):
@@ -79,7 +81,7 @@ def _all_subclasses(cls):
 
 
 def test_every_task_type_is_covered():
-    assert set(_all_subclasses(Task)) == set(CASES) | set(FORCE_TASKS)
+    assert set(_all_subclasses(Task)) == set(CASES) | set(FORCE_TASKS) | set(MOMENTUM_TASKS)
 
 
 def _state(name, seed=3):
