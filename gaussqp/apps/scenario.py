@@ -23,6 +23,7 @@ from ..linalg import as_scalar
 from ..robot import Robot, load_robot
 from ..sim import INTEGRATORS, Push, SimulationResult, simulate, tick_count
 from ..tasks import (
+    AngularMomentumTask,
     CoMTask,
     ContactWrenchTask,
     FramePoseTask,
@@ -207,7 +208,8 @@ def _gain(s: _Section, key: str, default):
     return s.vector(key, None, default, scalar=True) if isinstance(s.data.get(key), list) else s.number(key, default, lo=0.0)
 
 
-TASK_TYPES = ("joint_trajectory", "frame_position", "frame_pose", "com", "posture", "orientation", "contact_wrench")
+TASK_TYPES = ("joint_trajectory", "frame_position", "frame_pose", "com", "posture", "orientation", "contact_wrench",
+              "angular_momentum")
 
 
 def _axes(s: _Section, where: str) -> str:
@@ -258,6 +260,13 @@ def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict |
         rotation = s.get("rotation")
         task = OrientationTask(s.string("frame", required=True), None if rotation is None else _rotation(rotation, where),
                                name=s.string("name"), **common)
+    elif kind == "angular_momentum":  # (damping only: kd, default 10 1/s; no kp)
+        if "kp" in s.data:
+            raise ScenarioError(f"{where}: an angular_momentum task has no kp (it damps the momentum: kd)")
+        axes = _axes(s, where)
+        target = s.vector("target", len(axes))
+        task = AngularMomentumTask(s.number("kd", 10.0, lo=0.0), target, common["weight"], common["priority"],
+                                   s.string("name", "angular momentum"), axes)
     elif kind == "contact_wrench":
         common.pop("kp"), common.pop("kd")
         name = s.string("contact", required=True)
