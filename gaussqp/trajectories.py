@@ -36,6 +36,29 @@ class Trajectory(ABC):
         ``t ≥ 0``; a NaN is caught by the controller and reported with the task's name."""
 
 
+class Orientation(ABC):
+    """A desired orientation over time: ``rotation(t) -> (R_d, ω_d, ω̇_d)`` — the rotation matrix
+    (world axes), its angular velocity and acceleration (world axes, rad/s, rad/s²) — for
+    :class:`~gaussqp.OrientationTask` and :class:`~gaussqp.FramePoseTask` (e.g. a swing foot
+    turning, :class:`gaussqp.walking.FootTrajectory`)."""
+
+    @abstractmethod
+    def rotation(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(R_d, ω_d, ω̇_d)`` at time ``t`` [s]."""
+
+
+class FixedRotation(Orientation):
+    """A constant orientation ``R`` (zero angular velocity and acceleration)."""
+
+    def __init__(self, R: np.ndarray) -> None:
+        self.R = R
+        self._zero = np.zeros(3)
+
+    def rotation(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(R, 0, 0)``."""
+        return self.R, self._zero, self._zero
+
+
 class Constant(Trajectory):
     """A fixed target: zero velocity and acceleration."""
 

@@ -168,10 +168,10 @@ def test_task_alone_converges_in_closed_loop(kind):
     if kind in (FramePositionTask, ImpedanceTask):
         task.trajectory.value = task.trajectory.value + OFFSETS[kind]
     elif kind is FramePoseTask:
-        task.trajectory.value = task.trajectory.value + OFFSETS[kind]
-        task.rotation = pin.exp3(np.array([0.0, 0.0, OFFSETS[kind]])) @ task.rotation
+        task.set_target((task.trajectory.value + OFFSETS[kind],
+                         pin.exp3(np.array([0.0, 0.0, OFFSETS[kind]])) @ task.rotation))
     elif kind is OrientationTask:
-        task._rotation = pin.exp3(np.array([OFFSETS[kind], 0.0, 0.0])) @ task._rotation
+        task.set_target(pin.exp3(np.array([OFFSETS[kind], 0.0, 0.0])) @ task.rotation)
     ctrl = Controller(robot, [task], "M^-1", RestPosture(10.0) + GravityCompensation())
     run = simulate(ctrl, 1.5, q0=q0, integrator="rk4")
     err = [np.linalg.norm(e.error) for e in (task.evaluate(robot.update(run.q[i], run.v[i]), run.t[i])

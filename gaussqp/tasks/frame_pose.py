@@ -9,14 +9,15 @@ from ..errors import DefinitionError
 from ..robot import Robot, RobotState
 from ..trajectories import Sample
 from .base import Task, TaskEquation, as_trajectory, frame_name, named
-from .orientation import as_rotation, rotation_error
+from .orientation import as_orientation, rotation_error
 
 
 class FramePoseTask(Task):
-    """Track a frame's position ``x_d(t)`` and a fixed orientation ``R_d`` (3×3 or ``pin.SE3``) (6 rows: linear; angular).
+    """Track a frame's position ``x_d(t)`` and orientation ``R_d`` (a fixed 3×3 or ``pin.SE3``, or an
+    :class:`~gaussqp.trajectories.Orientation` ``R_d(t), ω_d, ω̇_d``) (6 rows: linear; angular).
 
     Rows 0–2 are :class:`FramePositionTask`'s. Rows 3–5 use the world-frame rotation error
-    ``e_R = log₃(R_d Rᵀ)`` in the attractor ``ω̇* = K_D (0 − ω) + K_P e_R`` and
+    ``e_R = log₃(R_d Rᵀ)`` in the attractor ``ω̇* = ω̇_d + K_D (ω_d − ω) + K_P e_R`` and
     ``A = J_ω``, ``b = ω̇* − J̇_ω q̇`` (the angular part of eq. 25).
     """
 
@@ -28,9 +29,12 @@ class FramePoseTask(Task):
         super().__init__(named(name, frame), 6, kp, kd, weight, priority)
         self.frame = frame
         self.trajectory = as_trajectory(position, 3, self.name)
-        if isinstance(rotation, pin.SE3):
-            rotation = rotation.rotation
-        self.rotation = as_rotation(rotation, f"task {self.name!r} rotation")
+        self.orientation = as_orientation(rotation, f"task {self.name!r} rotation")
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """The desired rotation (a fixed one's matrix; an orientation trajectory's at ``t = 0``)."""
+        return self.orientation.rotation(0.0)[0]
 
     def bind(self, robot: Robot) -> None:
         """Resolve the frame."""
@@ -38,14 +42,15 @@ class FramePoseTask(Task):
 
     def set_target(self, target) -> None:
         """A new pose: a ``pinocchio.SE3``, or ``(position, rotation)`` with the position a
-        :class:`~gaussqp.Trajectory` or 3 numbers and the rotation 3 × 3 — checked now."""
+        :class:`~gaussqp.Trajectory` or 3 numbers and the rotation 3 × 3 or an
+        :class:`~gaussqp.trajectories.Orientation` — checked now."""
         if isinstance(target, pin.SE3):
             target = (target.translation.copy(), target.rotation)
         if not (isinstance(target, tuple) and len(target) == 2):
             raise DefinitionError(f"task {self.name!r}: a pose target is a pinocchio.SE3 or (position, rotation), "
                                   f"got {type(target).__name__}")
         trajectory = as_trajectory(target[0], 3, self.name)
-        self.rotation = as_rotation(target[1], f"task {self.name!r} rotation")
+        self.orientation = as_orientation(target[1], f"task {self.name!r} rotation")
         self.trajectory = trajectory
 
     def evaluate(self, state: RobotState, t: float) -> TaskEquation:
@@ -54,9 +59,9 @@ class FramePoseTask(Task):
         s = self.trajectory(t)
         J = robot.frame_jacobian(fid)
         placement = robot.frame_placement(fid)
-        R_d = self.rotation
+        R_d, w_d, dw_d = self.orientation.rotation(t)
         error = np.concatenate([s.pos - placement.translation, rotation_error(R_d, placement.rotation)])
-        sample6 = Sample(np.zeros(6), np.concatenate([s.vel, np.zeros(3)]), np.concatenate([s.acc, np.zeros(3)]))
+        sample6 = Sample(np.zeros(6), np.concatenate([s.vel, w_d]), np.concatenate([s.acc, dw_d]))
         b = self.attractor(sample6, error, J @ state.v, robot.frame_drift(fid))
         pose = np.concatenate([placement.translation, pin.log3(placement.rotation)])
         target = np.concatenate([s.pos, pin.log3(R_d)])
