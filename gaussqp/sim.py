@@ -548,8 +548,9 @@ def _task_logs(controller: Controller, plant: Robot, t, q, v):
 def contact_report(result: SimulationResult, plant: Robot, loaded: float = 1.0) -> dict:
     """What a legged robot's feet did in a run on an :class:`~gaussqp.environment.Floor`
     (plant contacts grouped by sole): per sole, the smallest total normal force while loaded
-    (> ``loaded`` N) [N], the largest horizontal slip of the sole frame while loaded [m], the
-    smallest centre-of-pressure margin to the sole's edge while loaded [m]; and whether the
+    (> ``loaded`` N) [N], the largest horizontal slip of the sole frame within one stance (a
+    stretch of ticks it is loaded, from where that stance began) [m], the number of stances,
+    the smallest centre-of-pressure margin to the sole's edge while loaded [m]; and whether the
     robot fell (its base below 60 % of its start height, or no sole loaded at some tick).
     """
     contacts = contacts_of(plant)
@@ -564,20 +565,23 @@ def contact_report(result: SimulationResult, plant: Robot, loaded: float = 1.0) 
         fid = plant.frame_id(contacts[idx[0]].frame)
         total = normals[:, idx].sum(axis=1)
         on = total > loaded
-        positions, margins = [], []
+        margins = []
         offsets = np.array([contacts[i].offset for i in idx])
         half = np.abs(offsets).max(axis=0)[:2]
-        for k in np.flatnonzero(on):
+        slip, first, stances = 0.0, None, 0
+        for k in range(len(result.t)):
+            if not on[k]:
+                first = None
+                continue
             pin.framesForwardKinematics(plant.model, data, result.q[k])
-            positions.append(data.oMf[fid].translation[:2].copy())
+            p = data.oMf[fid].translation[:2]
+            if first is None:  # a stance begins
+                first, stances = p.copy(), stances + 1
+            slip = max(slip, float(np.linalg.norm(p - first)))
             cop = (normals[k, idx] @ offsets[:, :2]) / total[k]
             margins.append(float(np.min(half - np.abs(cop))))
-        slip = 0.0
-        if positions:
-            p = np.array(positions)
-            slip = float(np.max(np.linalg.norm(p - p[0], axis=1)))
         report["soles"][group] = {"min_normal_force_n": float(total[on].min()) if on.any() else 0.0,
-                                  "loaded_share": float(on.mean()), "max_slip_m": slip,
+                                  "loaded_share": float(on.mean()), "max_slip_m": slip, "stances": stances,
                                   "min_cop_margin_m": float(min(margins)) if margins else None}
     base_z = result.q[:, 2]
     airborne = bool(np.any(normals.sum(axis=1) <= loaded))
