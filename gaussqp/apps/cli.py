@@ -227,13 +227,20 @@ def _run(args: argparse.Namespace) -> int:
             print(f"  sole {sole!r}: loaded {r['loaded_share']:.0%} of the run, min normal force "
                   f"{r['min_normal_force_n']:.1f} N, max slip {1e3 * r['max_slip_m']:.3f} mm, min CoP margin {margin}")
         print(f"  fell: {'YES' if report['fell'] else 'no'} (lowest base height {report['min_base_height_m']:.3f} m)")
+    walk = None if scenario.walk is None else scenario.walk.report(result, scenario.plant)
+    if walk is not None:
+        print(f"  walk: {walk['steps_completed']} of {walk['steps_planned']} steps landed where planned, "
+              f"{walk['distance_m']:.2f} m at {walk['mean_speed_mps']:.3f} m/s; CoM {1e3 * walk['com_rms_m']:.2f} mm RMS "
+              f"from the pattern, ZMP {1e3 * walk['zmp_rms_m']:.1f} mm RMS; largest one-tick torque change away from "
+              f"contact changes {walk['max_torque_jump']:.3g} {unit}; tick {1e6 * walk['tick_median_s']:.0f} µs (median)")
     elif result.closure_gap is not None and result.constraint_forces is not None:
         print(f"  loop closure: largest gap {result.closure_gap.max():.3g} m, "
               f"largest constraint force {np.abs(result.constraint_forces).max():.3g} N")
     if args.save:
         print(f"wrote {result.save(args.save)}")
     _write_json(args.json, {"scenario": scenario.name, "rms_errors": result.rms_errors,
-                            "realtime_factor": result.realtime_factor, "contacts": report, **result.meta})
+                            "realtime_factor": result.realtime_factor, "contacts": report,
+                            **({} if walk is None else {"walk": walk}), **result.meta})
     return 0
 
 

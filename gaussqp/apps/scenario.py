@@ -8,6 +8,7 @@ optional ``shift``. Every unknown key or type is an error that names the file, s
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,10 +35,12 @@ from ..tasks import (
     Task,
 )
 from ..trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory, Waypoints
+from ..walking import FEET, FootstepPlan, WalkPattern
+from ..walking.walk import Heading, Walk, start_footsteps
 from .names import close_matches, resolve, scenario_files, tomllib  # noqa: F401 (re-exported)
 
 SECTIONS = {"robot", "controller", "joint_law", "tasks", "constraints", "simulation", "description", "contacts",
-            "environment", "pushes", "events"}
+            "environment", "pushes", "events", "walk"}
 
 
 @dataclass
@@ -51,6 +54,8 @@ class Scenario:
     v0: np.ndarray
     duration: float
     sim_options: dict
+    #: the scenario's walk (``[walk]``): its tasks are in the controller, its events in the run
+    walk: Walk | None = None
 
     def run(self, duration: float | None = None, progress: bool = False) -> SimulationResult:
         """Simulate the scenario (its own duration unless ``duration`` is given) and return the logs."""
@@ -239,7 +244,8 @@ def _contact(spec: dict, where: str):
     return contact
 
 
-def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict | None = None) -> Task:
+def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict | None = None,
+          walk: Walk | None = None) -> Task:
     s = _Section(spec, where)
     kind = s.string("type", required=True, choices=TASK_TYPES)
     common = dict(kp=_gain(s, "kp", 10.0 if kind == "posture" else 100.0), kd=_gain(s, "kd", None),
@@ -256,10 +262,13 @@ def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict |
     elif kind == "posture":
         target = s.vector("target", robot.nq)
         task = PostureTask(target, name=s.string("name", "posture"), **common)
-    elif kind == "orientation":
+    elif kind == "orientation":  # rotation: a 3×3, "heading" (the walk's: upright, facing the feet), or the rest one
         rotation = s.get("rotation")
-        task = OrientationTask(s.string("frame", required=True), None if rotation is None else _rotation(rotation, where),
-                               name=s.string("name"), **common)
+        if rotation == "heading" and walk is None:
+            raise ScenarioError(f"{where}: rotation = \"heading\" follows the walk's heading; there is no [walk]")
+        facing: Heading | np.ndarray | None = walk.heading if rotation == "heading" and walk is not None else (
+            None if rotation is None else _rotation(rotation, where))
+        task = OrientationTask(s.string("frame", required=True), facing, name=s.string("name"), **common)
     elif kind == "angular_momentum":  # (damping only: kd, default 10 1/s; no kp)
         if "kp" in s.data:
             raise ScenarioError(f"{where}: an angular_momentum task has no kp (it damps the momentum: kd)")
@@ -414,7 +423,9 @@ def _build(data: dict, path: Path) -> Scenario:
             raise ScenarioError(f"{key} must be an array of tables ([[{key}]])")
     contact_list = [_contact(c, f"[[contacts]] #{i + 1}") for i, c in enumerate(data.get("contacts", []))]
     contacts = {c.name: c for c in contact_list}
-    tasks = [_task(t, plant, q0, f"[[tasks]] #{i + 1}", contacts) for i, t in enumerate(data.get("tasks", []))]
+    walk = None if "walk" not in data else _walk(data["walk"], plant, q0, contacts)
+    tasks = ([] if walk is None else walk.tasks) + [_task(t, plant, q0, f"[[tasks]] #{i + 1}", contacts, walk)
+                                                     for i, t in enumerate(data.get("tasks", []))]
     constraints = [_constraint(c, plant, f"[[constraints]] #{i + 1}") for i, c in enumerate(data.get("constraints", []))]
     law = _joint_law(data.get("joint_law", {}), plant, "[joint_law]")
     cs = _Section(data.get("controller", {}), "[controller]")
@@ -431,16 +442,76 @@ def _build(data: dict, path: Path) -> Scenario:
     v0 = _start_velocity(ss.get("v0", "zero"), plant, ctrl, q0, "[simulation].v0")
     sim: dict = {"pushes": [_push(p, f"[[pushes]] #{i + 1}") for i, p in enumerate(data.get("pushes", []))],
                  "events": [_event(e, contacts, {t.name: t for t in tasks}, f"[[events]] #{i + 1}")
-                            for i, e in enumerate(data.get("events", []))]}
+                            for i, e in enumerate(data.get("events", []))] + ([] if walk is None else walk.events())}
     for key in ("dt", "control_dt"):
         if key in ss.data:
             sim[key] = ss.number(key, lo=0.0, lo_open=True)
     if "integrator" in ss.data:
         sim["integrator"] = ss.string("integrator", choices=INTEGRATORS)
-    duration = ss.number("duration", required=True, lo=0.0, lo_open=True)
+    # a walk's run lasts the walk unless the file says otherwise
+    duration = ss.number("duration", None if walk is None else walk.pattern.duration, required=walk is None, lo=0.0,
+                         lo_open=True)
     ss.done()
     tick_count(duration, sim.get("control_dt", sim.get("dt", 1e-3)), plant)
-    return Scenario(path.stem, plant, ctrl, q0, v0, duration, sim)
+    return Scenario(path.stem, plant, ctrl, q0, v0, duration, sim, walk)
+
+
+def _walk(spec, robot: Robot, q0: np.ndarray, contacts: dict) -> Walk:
+    """``[walk]``: a footstep plan (``[[walk.plan]]`` segments in order: ``type = "straight"`` with
+    ``steps``, ``length`` [m], ``lateral`` [m]; ``type = "turn"`` with ``heading_deg`` (the world
+    heading to turn to), ``steps``, ``radius`` [m]; either with ``first``), its timing
+    (``step_duration``, ``double_support``, ``initial_double_support``, ``final_double_support``
+    [s]), ``lift_height`` [m], ``com_height`` [m] (default: the CoM's at the start), the contacts'
+    force ``ramp`` [s], and the gains and levels of its tasks (``com = {kp, kd, priority}``,
+    ``feet = {…}``) — walking the sole contacts named ``left`` and ``right``
+    (:class:`gaussqp.walking.Walk`; the walk's own checks name the step or field at fault)."""
+    s = _Section(spec, "[walk]")
+    soles: dict[str, SoleContact] = {foot: c for foot in FEET if isinstance(c := contacts.get(foot), SoleContact)}
+    if len(soles) != len(FEET):
+        raise ScenarioError(f"[walk]: walking needs two sole contacts named {list(FEET)} in [[contacts]], got "
+                            f"{ {n: type(c).__name__ for n, c in contacts.items()} }")
+    segments = s.get("plan", required=True)
+    if not isinstance(segments, list) or not segments:
+        raise ScenarioError("[walk]: plan must be a non-empty array of tables ([[walk.plan]])")
+    gains = {}
+    for key, default in (("com", (100.0, 20.0, 0)), ("feet", (400.0, 40.0, 1))):
+        g = _Section(s.get(key, {}), f"[walk].{key}")
+        level = g.get("priority", default[2])
+        if level != "none":
+            level = g.number("priority", default[2], lo=0, integer=True)
+        gains[key] = (g.number("kp", default[0], lo=0.0), g.number("kd", default[1], lo=0.0),
+                      None if level == "none" else int(level))
+        g.done()
+    timing = {key: s.number(key, value, lo=0.0, lo_open=True) for key, value in
+              (("step_duration", 0.8), ("double_support", 0.3), ("initial_double_support", 1.0),
+               ("final_double_support", 1.5))}
+    lift, ramp, height = s.number("lift_height", 0.05, lo=0.0), s.number("ramp", 0.05, lo=0.0), s.number("com_height")
+    s.done()
+    try:
+        left, right = start_footsteps(robot, soles, q0)
+        com = robot.com()
+        sole = (soles["left"].length, soles["left"].width)
+        plan = FootstepPlan(left, right, (), sole)
+        for i, raw in enumerate(segments):
+            g = _Section(raw, f"[[walk.plan]] #{i + 1}")
+            kind = g.string("type", required=True, choices=("straight", "turn"))
+            steps = int(g.number("steps", required=True, lo=1, integer=True))
+            first = g.string("first", choices=FEET)
+            if kind == "straight":
+                plan = plan.then_straight(steps, g.number("length", required=True), g.number("lateral", 0.0), first)
+            else:
+                plan = plan.then_turn(math.radians(g.number("heading_deg", required=True)), steps,
+                                      g.number("radius", 0.0, lo=0.0), first)
+            g.done()
+        pattern = WalkPattern(plan, timing["step_duration"], timing["double_support"],
+                              com[2] if height is None else height, lift, timing["initial_double_support"],
+                              timing["final_double_support"], com_start=com[:2])
+        return Walk(pattern, soles, com_gains=gains["com"][:2], foot_gains=gains["feet"][:2],
+                    com_priority=gains["com"][2], foot_priority=gains["feet"][2], ramp=ramp)
+    except ScenarioError:
+        raise
+    except GaussQPError as exc:
+        raise ScenarioError(f"[walk]: {exc}") from None
 
 
 def _environment(spec, plant: Robot, contacts: list) -> Robot:

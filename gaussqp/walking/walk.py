@@ -124,20 +124,35 @@ class Walk:
         sole frame landed within :data:`LANDED_TOL` of the planned footstep, before any fall);
         ``distance_m`` (length of the ground track of the two sole frames' midpoint — the CoM's
         sway left out) and ``mean_speed_mps`` over the walk;
-        ``com_rms_m`` (CoM against the pattern, over the run) and ``max_torque_jump`` (largest
-        one-tick change of any actuator command more than ``ramp + 0.05`` s from a touch-down or
-        lift-off, in the actuators' unit)."""
-        t, q = result.t, result.q
-        data = plant.model.createData()
+        ``com_rms_m`` (CoM against the pattern, over the run), ``zmp_rms_m`` (the floor's centre of
+        pressure — the normal-force-weighted mean of the plant's contact points — against the
+        pattern's ZMP), ``max_torque_jump`` (largest one-tick change of any actuator command more
+        than ``ramp + 0.05`` s from a touch-down or lift-off, in the actuators' unit) and
+        ``tick_median_s`` (the controller's compute time per tick)."""
         import pinocchio as pin
 
+        from ..environment import contacts_of
+
+        t, q = result.t, result.q
+        data = plant.model.createData()
         fids = {foot: plant.frame_id(self.soles[foot].frame) for foot in FEET}
-        com, mid = np.empty((t.size, 3)), np.empty((t.size, 2))
+        points = contacts_of(plant)
+        point_fids = [plant.frame_id(c.frame) for c in points]
+        normals = (np.zeros((t.size, 0)) if result.constraint_forces is None or not points else
+                   result.constraint_forces.reshape(t.size, len(points), 3)[:, :, 2])
+        com, mid, zmp = np.empty((t.size, 3)), np.empty((t.size, 2)), np.full((t.size, 2), np.nan)
         for k in range(t.size):
             com[k] = pin.centerOfMass(plant.model, data, q[k])
             pin.updateFramePlacements(plant.model, data)
             mid[k] = 0.5 * sum(data.oMf[fid].translation[:2] for fid in fids.values())
+            total = normals[k].sum() if normals.size else 0.0
+            if total > 1.0:
+                where = np.array([data.oMf[f].act(c.offset)[:2] for f, c in zip(point_fids, points)])
+                zmp[k] = normals[k] @ where / total
         target = np.array([self.pattern.com(float(tk)).pos for tk in t])
+        planned_zmp = np.array([self.pattern.zmp(float(tk)) for tk in t])
+        zmp_gap = np.linalg.norm(zmp - planned_zmp, axis=1)
+        zmp_gap = zmp_gap[np.isfinite(zmp_gap)]
         distance = float(np.sum(np.linalg.norm(np.diff(mid[::10], axis=0), axis=1)))
         walked = min(self.pattern.duration, float(t[-1]))
         completed = 0
@@ -161,4 +176,7 @@ class Walk:
         return {"steps_planned": len(self.pattern.plan.steps), "steps_completed": completed,
                 "distance_m": distance, "mean_speed_mps": distance / walked if walked > 0 else 0.0,
                 "com_rms_m": float(np.sqrt(np.mean(np.sum((com - target) ** 2, axis=1)))),
-                "max_torque_jump": float(jumps[quiet].max()) if quiet.any() else 0.0}
+                "zmp_rms_m": float(np.sqrt(np.mean(zmp_gap ** 2))) if zmp_gap.size else float("nan"),
+                "max_torque_jump": float(jumps[quiet].max()) if quiet.any() else 0.0,
+                "tick_median_s": float(np.median(result.ticks["tick_time_s"])) if "tick_time_s" in result.ticks
+                else float("nan")}
