@@ -122,3 +122,79 @@ def test_zero_length_segment_is_finite_and_invertible():
     assert np.all(np.isfinite(T)) and np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3)) and scale[1] == viz.MIN_LENGTH
     T, scale = viz._segment_transform(np.zeros(3), np.array([0.0, 0.0, -2.0]))  # along −Z: the other branch
     assert np.allclose(T[:3, 1], [0, 0, -1]) and scale[1] == 2.0 and np.allclose(T[:3, 3], [0, 0, -1])
+
+
+def _page_commands(html: str) -> list[dict]:
+    """The page's drawing commands, decoded: meshcat embeds each as base64 msgpack (umsgpack, its
+    own dependency; numpy arrays as extension types, ``.data`` their bytes)."""
+    import base64
+    import re
+
+    import umsgpack
+
+    return [umsgpack.unpackb(base64.b64decode(blob))
+            for blob in re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)]
+
+
+def test_walk_view_draws_the_plan_and_the_measured_tracks(tmp_path, capsys):
+    """`gaussqp view talos-walk --duration 2.5` (past the first lift-off, at 1 s) writes its page;
+    read back from the page: one sole outline per planned footstep at its corners (left and right
+    in their colours), the planned ZMP and CoM paths on the plan, the measured CoP and CoM markers
+    keyed every frame (every keyed value finite, the CoP near the planned ZMP) and their trails
+    growing piece by piece."""
+    from gaussqp.apps.scenario import load_scenario
+
+    with pytest.raises(SystemExit) as done:
+        main(["view", "--help"])
+    assert done.value.code == 0 and "talos_walk" in capsys.readouterr().out
+    page = tmp_path / "walk.html"
+    assert main(["view", "talos-walk", "--duration", "2.5", "--html", str(page)]) == 0
+    text = page.read_text()
+    assert "http://" not in text.replace("http://www.w3.org", "")
+    commands = _page_commands(text)
+    lines = {c["path"].removeprefix("/meshcat/overlays/"): c["object"] for c in commands
+             if c["type"] == "set_object" and c["object"]["object"]["type"] == "Line"}
+
+    def points(name: str) -> np.ndarray:
+        raw = lines[name]["geometries"][0]["data"]["attributes"]["position"]["array"].data
+        return np.frombuffer(raw, dtype=np.float32).reshape(-1, 3).astype(float)
+
+    walk = load_scenario("talos_walk").walk
+    pattern, steps = walk.pattern, walk.pattern.plan.steps
+    assert sorted(n for n in lines if n.startswith("footsteps/")) == sorted(
+        f"footsteps/{i} {s.foot}" for i, s in enumerate(steps)) and len(steps) == 16
+    for i, step in enumerate(steps):
+        outline = points(f"footsteps/{i} {step.foot}")
+        corners = step.corners(walk.soles[step.foot].length, walk.soles[step.foot].width)
+        np.testing.assert_allclose(outline[:, :2], corners[[0, 1, 2, 3, 0]], atol=1e-6)
+        np.testing.assert_allclose(outline[:, 2], demos.FLOOR_LIFT, atol=1e-9)
+        assert lines[f"footsteps/{i} {step.foot}"]["materials"][0]["color"] == demos.FOOTSTEP_COLOURS[step.foot]
+    for name, planned in (("planned zmp", pattern.zmp), ("planned com", lambda t: pattern.com(t).pos[:2])):
+        drawn = points(name)
+        times = np.linspace(0.0, pattern.duration, len(drawn))
+        assert times[1] <= 0.02 + 1e-9  # the whole plan (19.8 s), finely sampled
+        np.testing.assert_allclose(drawn[:, :2], [planned(t) for t in times], atol=1e-5)
+    np.testing.assert_allclose(points("planned zmp")[-1, :2], 0.5 * (pattern.plan.final("left").position
+                                                                      + pattern.plan.final("right").position), atol=1e-5)
+
+    anim = next(c for c in commands if c["type"] == "set_animation")["animations"]
+    tracks = {(a["path"].removeprefix("/meshcat/overlays/"), t["name"]): t["keys"] for a in anim
+              for t in a["clip"]["tracks"]}
+    numbers = [np.ravel(k["value"]) for (_, prop), keys in tracks.items() if prop != ".visible" for k in keys]
+    assert numbers and np.all(np.isfinite(np.concatenate(numbers).astype(float)))
+    frames = len(range(0, 2500, round(1.0 / (viz.FPS * 1e-3))))
+    cop = np.array([k["value"] for k in tracks[("cop", ".position")]])
+    com = np.array([k["value"] for k in tracks[("com on the ground", ".position")]])
+    assert len(cop) == len(com) == frames
+    zmp = np.array([pattern.zmp(n / viz.FPS) for n in range(frames)])
+    gap = np.linalg.norm(cop[:, :2] - zmp, axis=1)
+    assert gap.max() < 0.05 and np.sqrt(np.mean(gap ** 2)) < 0.02  # the floor followed the plan's ZMP
+    assert np.ptp(cop[:, 1]) > 0.05  # and it moved over to the left foot before the right one lifted
+    for trail, marker in (("cop track", cop), ("com track", com)):
+        pieces = sorted(int(n.split("/")[1]) for n in lines if n.startswith(f"{trail}/"))
+        assert pieces == list(range(len(pieces))) and len(pieces) == 13  # 0.2 s each over 2.5 s
+        np.testing.assert_allclose(points(f"{trail}/0")[0, :2], marker[0, :2], atol=1e-6)
+        shown = [tracks[(f"{trail}/{i}", ".visible")] for i in pieces]
+        assert all(keys[0] == {"time": 0, "value": False} and keys[-1]["value"] is True for keys in shown)
+        assert [keys[-1]["time"] for keys in shown] == sorted({keys[-1]["time"] for keys in shown})
+        assert shown[-1][-1]["time"] == frames - 1  # the last piece appears with the last frame

@@ -5,7 +5,9 @@ the names and what each shows: :data:`gaussqp.apps.names.VIEWS`).
 * ``muscle_arm`` — four muscles that only pull move a two-joint arm; colour shows activation;
 * ``five_bar`` — the closed chain tracing a circle (``tasks/five_bar_circle.toml``);
 * ``wall`` — hybrid control: the hand slides along a wall pressing 10 N, contact force as an arrow;
-* ``talos_sway``, ``talos_step``, ``talos_reach``, ``talos_push`` — the humanoid scenarios.
+* ``talos_sway``, ``talos_step``, ``talos_reach``, ``talos_push`` — the humanoid scenarios;
+* ``talos_walk`` — the walk (``tasks/talos_walk.toml``) with its plan on the floor: the footsteps,
+  the planned ZMP and CoM paths, and the measured centre of pressure and CoM as they go.
 """
 
 from __future__ import annotations
@@ -24,8 +26,17 @@ from ..robot import load_robot
 from ..sim import SimulationResult, simulate
 from ..tasks import ContactForceTask, FramePositionTask
 from ..trajectories import MinimumJerk, Sinusoid
+from ..walking.walk import Walk
 from .names import view_name
 from .viz import MeshcatScene
+
+#: The walk's drawings: planned footsteps by foot; planned ZMP and CoM paths (dark); the measured
+#: CoP and CoM (bright, the same hues; the CoM's is the humanoid scenes' marker colour).
+FOOTSTEP_COLOURS = {"left": 0x2060d0, "right": 0xd07010}
+PLANNED_ZMP, PLANNED_COM, MEASURED_COP, MEASURED_COM = 0x801080, 0x0a5a0a, 0xff40ff, 0x10a010
+FLOOR_LIFT = 0.002  # [m] the floor drawings sit this high (above meshcat's grid)
+PLAN_SAMPLE = 0.02  # [s] the planned paths' sampling
+COP_MIN_FORCE = 1.0  # [N] the least total normal force with a centre of pressure
 
 
 def figure_eight(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, SimulationResult]:
@@ -107,7 +118,8 @@ def wall(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, Simulatio
 def humanoid(scenario_name: str) -> Callable:
     """A whole-body scenario (``tasks/<scenario_name>.toml``) drawn with each sole's contact force
     (the sum over its corners, 1 mm per newton), the CoM's ground projection (green) and the
-    soles' outlines at the start (the support polygon)."""
+    soles' outlines at the start (the support polygon); a scenario with a ``[walk]`` adds its
+    plan and tracks (:func:`walk_overlays`)."""
 
     def build(scene_vis=None, duration: float | None = None) -> tuple[MeshcatScene, SimulationResult]:
         from ..sim import contact_report
@@ -130,13 +142,61 @@ def humanoid(scenario_name: str) -> Callable:
             scene.path(np.array(corners), name=f"sole {sole}")
         com = res.task_position["com"] if "com" in res.task_position and res.task_position["com"].shape[1] == 3 \
             else _com_track(plant, res)
-        scene.marker(np.column_stack([com[:, 0], com[:, 1], np.zeros(len(com))]), name="com on the ground")
+        ground = np.column_stack([com[:, 0], com[:, 1], np.zeros(len(com))])
+        scene.marker(ground, name="com on the ground", colour=MEASURED_COM)
+        if scenario.walk is not None:
+            walk_overlays(scene, scenario.walk, res, contacts, forces, ground)
         scene.animate(res)
-        scene.camera([2.2, -2.2, 1.4])
+        scene.camera([2.2, -2.2, 1.4] if scenario.walk is None else [1.0, -2.6, 2.8])  # a walk goes 2 m along +x
         contact_report(res, plant)  # the page shows what the report says: a run that stood
         return scene, res
 
     return build
+
+
+def walk_overlays(scene: MeshcatScene, walk: Walk, res: SimulationResult, contacts: list, forces: np.ndarray,
+                  com_ground: np.ndarray) -> None:
+    """A :class:`~gaussqp.walking.walk.Walk`'s plan on the floor of ``scene`` — each planned
+    footstep's sole outline (``footsteps/<i> <foot>``, plan order, left and right in
+    :data:`FOOTSTEP_COLOURS`), the planned ZMP and CoM paths over the whole plan (``planned zmp``,
+    ``planned com``) — and what the run ``res`` did: the measured centre of pressure
+    (:func:`centre_of_pressure` of the floor's corner ``forces``, ticks × corners × 3) as the
+    marker ``cop``, and it and the CoM's ground projection ``com_ground`` (ticks × 3) as trails
+    (``cop track``, ``com track``) that grow as the animation plays."""
+    pattern = walk.pattern
+    for i, step in enumerate(pattern.plan.steps):
+        sole = walk.soles[step.foot]
+        outline = step.corners(sole.length, sole.width)[[0, 1, 2, 3, 0]]
+        scene.path(_on_floor(outline), name=f"footsteps/{i} {step.foot}", colour=FOOTSTEP_COLOURS[step.foot])
+    times = np.linspace(0.0, pattern.duration, int(np.ceil(pattern.duration / PLAN_SAMPLE)) + 1)
+    scene.path(_on_floor(np.array([pattern.zmp(t) for t in times])), name="planned zmp", colour=PLANNED_ZMP)
+    scene.path(_on_floor(np.array([pattern.com(t).pos[:2] for t in times])), name="planned com", colour=PLANNED_COM)
+    cop = centre_of_pressure(scene.robot, res.q, contacts, forces, com_ground)
+    scene.marker(cop, name="cop", colour=MEASURED_COP, radius=0.015)
+    scene.trail(_on_floor(cop), name="cop track", colour=MEASURED_COP)
+    scene.trail(_on_floor(com_ground), name="com track", colour=MEASURED_COM)
+
+
+def centre_of_pressure(plant, q: np.ndarray, contacts: list, forces: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    """The floor's centre of pressure at each tick (ticks × 3, world): the mean of the contact
+    points ``contacts`` (of :func:`~gaussqp.environment.contacts_of`, at configurations ``q``)
+    weighted by their normal forces (``forces``: ticks × contacts × 3, world; the floor's normal
+    is +z); ``fallback`` (ticks × 3) where they carry less than :data:`COP_MIN_FORCE` in all."""
+    data = plant.model.createData()
+    frames = [plant.frame_id(c.frame) for c in contacts]
+    normal = np.clip(forces[:, :, 2], 0.0, None)
+    total = normal.sum(axis=1)
+    cop = np.array(fallback, dtype=float)
+    for k in np.flatnonzero(total > COP_MIN_FORCE):
+        pin.framesForwardKinematics(plant.model, data, q[k])
+        points = np.array([data.oMf[f].act(c.offset) for f, c in zip(frames, contacts)])
+        cop[k] = normal[k] @ points / total[k]
+    return cop
+
+
+def _on_floor(xy: np.ndarray) -> np.ndarray:
+    """Ground points ``(x, y)`` (n × 2 or more columns) at :data:`FLOOR_LIFT`."""
+    return np.column_stack([xy[:, 0], xy[:, 1], np.full(len(xy), FLOOR_LIFT)])
 
 
 def _com_track(robot, res: SimulationResult) -> np.ndarray:
@@ -148,7 +208,8 @@ def _com_track(robot, res: SimulationResult) -> np.ndarray:
 DEMOS: dict[str, Callable] = {"figure_eight": figure_eight, "muscle_arm": muscle_arm, "five_bar": five_bar,
                               "wall": wall, "talos_sway": humanoid("talos_com_sway"),
                               "talos_step": humanoid("talos_shift_and_step"),
-                              "talos_reach": humanoid("talos_reach_priorities"), "talos_push": humanoid("talos_push")}
+                              "talos_reach": humanoid("talos_reach_priorities"), "talos_push": humanoid("talos_push"),
+                              "talos_walk": humanoid("talos_walk")}
 
 
 def build(name: str, vis=None, duration: float | None = None) -> tuple[MeshcatScene, SimulationResult]:

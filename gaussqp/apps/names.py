@@ -32,6 +32,8 @@ VIEWS = {
     "talos_step": "tasks/talos_shift_and_step.toml",
     "talos_reach": "tasks/talos_reach_priorities.toml",
     "talos_push": "tasks/talos_push.toml",
+    "talos_walk": "tasks/talos_walk.toml, its footsteps and planned ZMP and CoM paths on the floor, the measured "
+                  "centre of pressure and CoM as moving markers with their tracks",
 }
 
 

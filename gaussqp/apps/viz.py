@@ -6,7 +6,9 @@ A :class:`MeshcatScene` draws one robot (its URDF visuals through Pinocchio's
 :class:`~gaussqp.sim.SimulationResult` into a meshcat animation. Overlays: the target path
 (a line), muscles (cylinders between their attachment points whose colour shows activation —
 recorded as one coloured copy per activation level, switched by visibility, since a page's
-animation can only key transforms and visibility reliably), and a force arrow.
+animation can only key transforms and visibility reliably), a force arrow, a marker (a sphere at
+logged points) and a trail (a logged track drawn as the animation reaches it, in pieces shown one
+after another, for the same reason).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from ..sim import SimulationResult
 
 FPS = 25
 MIN_LENGTH = 1e-6  # [m] the drawn length of a zero-length segment
+TRAIL_PIECE = 200  # [ticks] a trail's piece (0.2 s at 1 kHz): the most it lags the run it follows
 ACTIVATION_COLOURS = [0x3060ff, 0x40c0ff, 0xf0f040, 0xff9020, 0xff2020]  # low → high
 
 
@@ -76,9 +79,11 @@ class MeshcatScene:
 
     # -- overlays ------------------------------------------------------------------------------
     def path(self, points: np.ndarray, name: str = "target", colour: int = 0x101010) -> None:
-        """A static polyline (e.g. the desired hand path)."""
+        """A static polyline (e.g. the desired hand path) through world points (n × 3), checked finite."""
         import meshcat.geometry as g
 
+        if not np.all(np.isfinite(points)):
+            raise NonFiniteError(f"path {name!r}: its points are not finite")
         pts = np.asarray(points, dtype=float).T.astype(np.float32)
         self.vis[f"overlays/{name}"].set_object(g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=colour)))
 
@@ -109,13 +114,28 @@ class MeshcatScene:
         self.vis[f"overlays/{name}"].set_object(g.Sphere(radius), g.MeshLambertMaterial(color=colour))
         self._overlays.append(("marker", np.asarray(points, dtype=float), name))
 
+    def trail(self, points: np.ndarray, name: str = "trail", colour: int = 0x10a010, piece: int = TRAIL_PIECE) -> None:
+        """A polyline along logged world points (ticks × 3) that grows as the animation plays: cut
+        into pieces of ``piece`` ticks, each a :meth:`path` (at most 21 points) shown from the frame
+        whose interval holds the piece's last tick (a page keys visibility, not a line's points)."""
+        pts = np.asarray(points, dtype=float)
+        last = len(pts) - 1
+        ends = [*range(piece, last, piece), last] if last > 0 else []
+        stride = max(1, piece // 20)
+        for i, end in enumerate(ends):
+            start = ends[i - 1] if i else 0
+            self.path(pts[[*range(start, end, stride), end]], name=f"{name}/{i}", colour=colour)
+        self._overlays.append(("trail", ends, name))
+
     # -- poses and animation -------------------------------------------------------------------
-    def _place_overlays(self, frame, data: pin.Data, k: int, live: bool = False) -> None:
-        """Place the overlays for tick ``k`` in an animation ``frame`` (or, ``live``, in the scene).
+    def _place_overlays(self, frame, data: pin.Data, k: int, live: bool = False, step: int = 1) -> None:
+        """Place the overlays for tick ``k`` in an animation ``frame`` (or, ``live``, in the scene);
+        the frame stands for ticks ``k … k + step − 1``.
 
         An animation keys position, rotation and scale apart (meshcat's ``set_transform`` in an
         animation keeps only position and rotation), so an arrow's length and a muscle's follow
-        the log; every keyed value is checked finite first."""
+        the log; every keyed value is checked finite first. A trail's piece is keyed at the first
+        frame and at the frame it appears in (a boolean track holds its value between keys)."""
 
         def visible(node, flag: bool) -> None:
             node.set_property("visible", flag) if live else node.set_property("visible", "boolean", flag)
@@ -144,6 +164,11 @@ class MeshcatScene:
                         node = frame[f"overlays/muscles/{name}/{lv}"]
                         place(node, f"muscle {name}", T, scale)
                         visible(node, lv == level)
+            elif overlay[0] == "trail":
+                _, ends, name = overlay
+                for i, end in enumerate(ends):
+                    if live or k == 0 or k <= end < k + step:
+                        visible(frame[f"overlays/{name}/{i}"], end < k + step)
             elif overlay[0] == "marker":
                 _, points, name = overlay
                 T = np.eye(4)
@@ -174,7 +199,7 @@ class MeshcatScene:
             with anim.at_frame(self.vis, n) as frame:
                 for node, gid in nodes:  # rigid placements: each mesh keeps the scale display() gave it
                     frame[node].set_transform(gdata.oMg[gid].homogeneous)
-                self._place_overlays(frame, data, k)
+                self._place_overlays(frame, data, k, step=step)
         self.display(result.q[0])  # the page's still pose (before the animation plays) is the start
         pin.framesForwardKinematics(robot.model, data, result.q[0, :robot.nq])
         self._place_overlays(self.vis, data, 0, live=True)
