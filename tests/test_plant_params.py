@@ -146,7 +146,7 @@ def test_fell_is_reported_when_the_robot_falls(talos):
 def test_contact_report_reads_forces_and_motion_as_defined(talos):
     """contact_report on a hand-made run (three ticks; the corner forces and the base's motion
     chosen here): each sole's smallest loaded normal force, loaded share, centre of pressure
-    margin (half-size minus |CoP|, from the corner forces by hand) and slip of its frame; and
+    margin (half-size minus |CoP|, from the corner forces by hand) and slip of its frame within a stance; and
     'fell' for a base below 60 % of its start height, or a tick with no sole loaded."""
     from gaussqp.sim import SimulationResult
 
@@ -170,7 +170,10 @@ def test_contact_report_reads_forces_and_motion_as_defined(talos):
     half = np.array([0.10, 0.065])
     assert left["min_cop_margin_m"] == pytest.approx(min(np.min(half - np.abs(cop1)), 0.0), abs=1e-12)
     assert right["min_cop_margin_m"] == pytest.approx(np.min([0.11, 0.06]), abs=1e-12)  # centred: the half-width
-    assert left["max_slip_m"] == pytest.approx(0.004, abs=1e-12) and right["max_slip_m"] == pytest.approx(0.004, abs=1e-12)
+    # slip within a stance: the left sole's one stance slides 4 mm; the right one's two stances
+    # (broken at tick 1) each stay where they began
+    assert left["max_slip_m"] == pytest.approx(0.004, abs=1e-12) and left["stances"] == 1
+    assert right["max_slip_m"] == 0.0 and right["stances"] == 2
     assert not report["fell"] and report["min_base_height_m"] == pytest.approx(talos.q_rest[2])
     dropped = res.q.copy()
     dropped[2, 2] = 0.59 * talos.q_rest[2]

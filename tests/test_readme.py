@@ -34,8 +34,8 @@ def run(args: list[str], cwd: Path, timeout: float = 600) -> subprocess.Complete
     return out
 
 
-def test_readme_has_its_four_blocks():
-    assert len(BLOCKS) == 4
+def test_readme_has_its_five_blocks():
+    assert len(BLOCKS) == 5
     assert all(b.lstrip().startswith("import gaussqp") for b in BLOCKS)  # each block imports what it uses
 
 
@@ -48,6 +48,8 @@ def test_readme_block_runs_pasted_alone(index, tmp_path):
     if "load_log" in BLOCKS[index]:  # looking into a tick: the left sole carries the robot, the right is lifted
         assert "contacts now ['left']" in out[0] and out[-1].startswith("['left', 'right']")
         assert (tmp_path / "step.npz").exists()
+    elif "walking" in BLOCKS[index]:  # four steps and the closing one, each landed where planned
+        assert "'steps_planned': 5, 'steps_completed': 5" in out[-1]
     elif "talos" in BLOCKS[index]:
         assert 0.0 < float(out[-1]) < 2e-3  # metres: the CoM follows its 3 cm sway (measured 1.0e-5)
     else:
@@ -65,7 +67,7 @@ def test_example_runs_from_a_clean_folder(script, args, expect, tmp_path):
     out = run([sys.executable, str(ROOT / "examples" / script), *args], tmp_path).stdout
     assert expect in out
     if script == "meshcat_views.py":
-        assert len(list((tmp_path / "pages").glob("*.html"))) == 8
+        assert len(list((tmp_path / "pages").glob("*.html"))) == 9
 
 
 #: One short invocation of every command of the README's table (same options, small sizes).

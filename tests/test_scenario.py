@@ -32,6 +32,10 @@ MEASURED_RMS = {
     "talos_reach_torso_priorities": {"com": 1.068e-08, "hand": 1.029e-05, "torso": 5.986e-03},
     "talos_reach_weighted": {"com": 5.057e-04, "hand": 7.197e-05},
     "talos_shift_and_step": {"com": 8.212e-12, "right foot": 7.27e-09},
+    "talos_walk": {"com": 9.715e-07, "left foot": 2.087e-09, "right foot": 3.042e-09, "pelvis": 8.38e-11,
+                   "torso": 5.089e-03},
+    "talos_walk_push": {"com": 9.718e-07, "left foot": 2.103e-09, "right foot": 3.066e-09, "pelvis": 8.368e-11,
+                        "torso": 5.089e-03},
 }
 
 
@@ -44,8 +48,9 @@ def test_scenario_runs(path):
     scenario = load_scenario(path)
     result = scenario.run(duration=0.2)
     assert np.all(np.isfinite(result.u))
-    # the tracked tasks (a posture or wrench regulariser is not tracked: it only fills the null space)
-    tracked = [t.name for t in scenario.controller.tasks if type(t).__name__ not in ("PostureTask", "ContactWrenchTask")]
+    # the tracked tasks (a posture, wrench or momentum regulariser is not tracked: it only fills the null space)
+    tracked = [t.name for t in scenario.controller.tasks
+               if type(t).__name__ not in ("PostureTask", "ContactWrenchTask", "AngularMomentumTask")]
     expected = MEASURED_RMS[path.stem]
     assert sorted(tracked) == sorted(expected)
     for name in tracked:
