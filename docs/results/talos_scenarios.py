@@ -15,15 +15,24 @@ SCENARIOS = ("talos_shift_and_step", "talos_reach_priorities", "talos_reach_weig
 PUSHES_N = (50.0, 100.0, 150.0, 175.0, 200.0, 250.0, 300.0, 400.0)
 
 
-def run(name: str, overrides=()) -> None:
+def attempt(name: str, overrides=()):
+    """``(label, scenario, result)`` of one run of shipped scenario ``name`` with ``overrides``
+    (``(key, value)`` as ``gaussqp sweep --set``); ``result`` is the error's first line when a
+    GaussQPError stopped it (printed)."""
     path, _ = read_scenario(name)
     scenario = scenario_from_data(path, configure(path.read_text(encoding="utf-8"), overrides))
     label = name + "".join(f" {k}={v}" for k, v in overrides)
     try:
-        result = scenario.run()
+        return label, scenario, scenario.run()
     except GaussQPError as exc:
         first = str(exc).splitlines()[0]
         print(f"{label}: {type(exc).__name__} at t = {exc.t}: {first[:160]}")
+        return label, scenario, first
+
+
+def run(name: str, overrides=()) -> None:
+    label, scenario, result = attempt(name, overrides)
+    if isinstance(result, str):
         return
     report = contact_report(result, scenario.plant)
     rms = ", ".join(f"{task} {value * 1e3:.3g} mm" for task, value in result.rms_errors.items()

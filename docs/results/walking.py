@@ -11,9 +11,8 @@ the real-time factor — or the error that stopped it. Writes walking.json besid
 import json
 from pathlib import Path
 
-from gaussqp.apps.scenario import read_scenario, scenario_from_data
-from gaussqp.apps.sweep import configure
-from gaussqp.errors import GaussQPError
+from talos_scenarios import attempt  # (beside this file)
+
 from gaussqp.sim import contact_report
 
 SCENARIOS = ("talos_walk", "g1_walk", "talos_walk_push")
@@ -21,15 +20,9 @@ PUSHES_N = (100.0, 150.0, 175.0, 200.0)
 
 
 def run(name: str, overrides=()) -> dict:
-    path, _ = read_scenario(name)
-    scenario = scenario_from_data(path, configure(path.read_text(encoding="utf-8"), overrides))
-    label = name + "".join(f" {k}={v}" for k, v in overrides)
-    try:
-        result = scenario.run()
-    except GaussQPError as exc:
-        first = str(exc).splitlines()[0]
-        print(f"{label}: {type(exc).__name__} at t = {exc.t}: {first[:160]}")
-        return {"run": label, "error": first, "t": exc.t}
+    label, scenario, result = attempt(name, overrides)
+    if isinstance(result, str):
+        return {"run": label, "error": result}
     walk = scenario.walk.report(result, scenario.plant)
     contacts = contact_report(result, scenario.plant)
     rms = result.rms_errors
