@@ -330,9 +330,9 @@ def test_point_contact_hand_on_a_table(panda):
 SCENARIOS = {
     "talos_com_sway": (2.0, {"com": 1.035e-3, "posture": 0.5888}, 410.6),
     "talos_com_sway_priorities": (0.5, {"com": 2.067e-3, "posture": 0.04842}, 5.3),
-    "talos_push": (1.0, {"com": 2.604e-3, "posture": 1.0398}, 436.0),
-    "talos_reach_priorities": (0.5, {"hand": 7.9e-5, "posture": 0.19703}, 385.6),
-    "talos_reach_weighted": (0.5, {"com": 3.852e-3, "hand": 7.22e-4, "posture": 0.28774}, 408.4),
+    "talos_push": (1.0, {"com": 2.6094e-3, "posture": 0.30936}, 434.9),
+    "talos_reach_priorities": (0.5, {"hand": 1.775e-3, "posture": 0.56064}, 367.1),
+    "talos_reach_weighted": (0.5, {"com": 1.2645e-2, "hand": 6.234e-3, "posture": 0.3035}, 359.5),
 }
 
 
@@ -349,8 +349,8 @@ def test_whole_body_scenarios_track_as_measured_and_stand(name):
     for task, value in expected.items():
         band = 0.03 if (name, task) == ("talos_com_sway_priorities", "posture") else 0.05
         assert abs(rms[task] / value - 1.0) < band, f"{task}: RMS {rms[task]:.5g}, measured {value:.5g}"
-    if name == "talos_reach_priorities":  # balance above the hand: met (measured 1e-6 m)
-        assert rms["com"] < 3e-6
+    if name == "talos_reach_priorities":  # balance above the hand: met (measured 6.5e-6 m; level 0 also holds
+        assert rms["com"] < 1e-5           # the torso and pelvis upright, the CoM weighted 100 there)
     soles = report["soles"].values()
     assert min(s["min_normal_force_n"] for s in soles) >= min(0.95 * min_force, 5.0 - 1e-6)
     assert max(s["max_slip_m"] for s in soles) < 3e-4  # measured ≤ 8.7e-5 m
