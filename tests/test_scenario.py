@@ -32,6 +32,8 @@ MEASURED_RMS = {
     "talos_reach_torso_priorities": {"com": 2.779e-08, "torso": 5.986e-03, "pelvis": 4.377e-10, "hand": 1.093e-05},
     "talos_reach_weighted": {"com": 1.246e-03, "hand": 4.383e-04, "torso": 5.096e-03},
     "talos_shift_and_step": {"com": 8.212e-12, "right foot": 7.27e-09},
+    "g1_walk": {"com": 1.372e-06, "left foot": 1.617e-08, "right foot": 1.612e-08, "pelvis": 1.519e-07,
+                "torso": 2.385e-09},
     "talos_walk": {"com": 9.715e-07, "left foot": 2.087e-09, "right foot": 3.042e-09, "pelvis": 8.38e-11,
                    "torso": 5.089e-03},
     "talos_walk_push": {"com": 9.718e-07, "left foot": 2.103e-09, "right foot": 3.066e-09, "pelvis": 8.368e-11,
