@@ -545,13 +545,20 @@ def _task_logs(controller: Controller, plant: Robot, t, q, v):
     return {k: np.array(x) for k, x in pos.items()}, {k: np.array(x) for k, x in tgt.items()}
 
 
+#: A sole supports the robot (for :func:`contact_report`'s CoP margin while supporting) when it
+#: carries at least this share of the floor's total normal force.
+SUPPORT_SHARE = 0.25
+
+
 def contact_report(result: SimulationResult, plant: Robot, loaded: float = 1.0) -> dict:
     """What a legged robot's feet did in a run on an :class:`~gaussqp.environment.Floor`
     (plant contacts grouped by sole): per sole, the smallest total normal force while loaded
     (> ``loaded`` N) [N], the largest horizontal slip of the sole frame within one stance (a
     stretch of ticks it is loaded, from where that stance began) [m], the number of stances,
-    the smallest centre-of-pressure margin to the sole's edge while loaded [m]; and whether the
-    robot fell (its base below 60 % of its start height, or no sole loaded at some tick).
+    the smallest centre-of-pressure margin to the sole's edge while loaded [m] — and while it
+    supports the robot (carries at least :data:`SUPPORT_SHARE` of the floor's normal force: a foot
+    rolling onto its edge as it lands or lifts off left out) —; and whether the robot fell (its
+    base below 60 % of its start height, or no sole loaded at some tick).
     """
     contacts = contacts_of(plant)
     if result.constraint_forces is None or not contacts:
@@ -565,7 +572,8 @@ def contact_report(result: SimulationResult, plant: Robot, loaded: float = 1.0) 
         fid = plant.frame_id(contacts[idx[0]].frame)
         total = normals[:, idx].sum(axis=1)
         on = total > loaded
-        margins = []
+        support = total >= SUPPORT_SHARE * normals.sum(axis=1)
+        margins, supporting = [], []
         offsets = np.array([contacts[i].offset for i in idx])
         half = np.abs(offsets).max(axis=0)[:2]
         slip, first, stances = 0.0, None, 0
@@ -580,9 +588,12 @@ def contact_report(result: SimulationResult, plant: Robot, loaded: float = 1.0) 
             slip = max(slip, float(np.linalg.norm(p - first)))
             cop = (normals[k, idx] @ offsets[:, :2]) / total[k]
             margins.append(float(np.min(half - np.abs(cop))))
+            if support[k]:
+                supporting.append(margins[-1])
         report["soles"][group] = {"min_normal_force_n": float(total[on].min()) if on.any() else 0.0,
                                   "loaded_share": float(on.mean()), "max_slip_m": slip, "stances": stances,
-                                  "min_cop_margin_m": float(min(margins)) if margins else None}
+                                  "min_cop_margin_m": float(min(margins)) if margins else None,
+                                  "min_cop_margin_support_m": float(min(supporting)) if supporting else None}
     base_z = result.q[:, 2]
     airborne = bool(np.any(normals.sum(axis=1) <= loaded))
     report["fell"] = bool(base_z.min() < 0.6 * base_z[0] or airborne)

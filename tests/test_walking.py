@@ -29,8 +29,9 @@ def talos_walk():
 
 def test_talos_walks_four_steps_on_the_floor(talos_walk):
     """Four steps of 0.15 m and the closing one: each lands where planned, nothing slips or tips.
-    Measured on this stack: 5 of 5 steps, 0.6 m, slip ≤ 0.02 mm per stance, CoM 0.04 mm and ZMP
-    13–14 mm RMS from the pattern, torque steps ≤ 0.5 N·m away from contact changes."""
+    Measured on this stack: 5 of 5 steps, 0.6 m, slip ≤ 0.25 mm per stance, CoM 0.03 mm and ZMP
+    10 mm RMS from the pattern, torque steps ≤ 0.25 N·m away from contact changes, the CoP ≥ 9.98 mm
+    inside a supporting sole."""
     from gaussqp.sim import contact_report
 
     scenario, result = talos_walk
@@ -38,12 +39,13 @@ def test_talos_walks_four_steps_on_the_floor(talos_walk):
     assert walk["steps_planned"] == walk["steps_completed"] == 5
     assert walk["distance_m"] == pytest.approx(0.6, abs=0.02)  # the feet's midpoint: 4 × 0.15 m
     assert walk["com_rms_m"] < 2e-3 and walk["zmp_rms_m"] < 0.03
-    assert walk["max_torque_jump"] < 5.0
+    assert walk["max_torque_jump"] < 2.0
     report = contact_report(result, scenario.plant)
     assert not report["fell"]
     for sole in report["soles"].values():
         assert sole["max_slip_m"] < 2e-3 and sole["stances"] >= 3
-        assert sole["min_cop_margin_m"] >= -1e-9  # the CoP never leaves the sole
+        assert sole["min_cop_margin_m"] >= -1e-9  # the CoP never leaves the sole (at its edge as a foot lands)
+        assert sole["min_cop_margin_support_m"] > 9e-3  # while supporting: the controller's 1 cm (measured 9.98 mm)
 
 
 def test_g1_walks_four_steps_with_the_same_code():

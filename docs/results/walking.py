@@ -34,7 +34,8 @@ def run(name: str, overrides=()) -> dict:
           + ", ".join(f"{k} {v:.3g} rad" for k, v in upright.items()))
     for sole, r in contacts["soles"].items():
         print(f"  {sole}: {r['stances']} stances, min normal force {r['min_normal_force_n']:.3g} N, max slip "
-              f"{r['max_slip_m'] * 1e3:.3g} mm, min CoP margin {r['min_cop_margin_m'] * 1e3:.3g} mm")
+              f"{r['max_slip_m'] * 1e3:.3g} mm, min CoP margin {r['min_cop_margin_m'] * 1e3:.2f} mm "
+              f"({r['min_cop_margin_support_m'] * 1e3:.2f} mm while supporting)")
     return {"run": label, "walk": walk, "contacts": contacts, "rms_errors": rms,
             "realtime_factor": result.realtime_factor}
 

@@ -224,6 +224,8 @@ def _run(args: argparse.Namespace) -> int:
         report = contact_report(result, scenario.plant)
         for sole, r in report["soles"].items():
             margin = "—" if r["min_cop_margin_m"] is None else f"{round(1e3 * r['min_cop_margin_m'], 1) + 0.0:.1f} mm"
+            if r["min_cop_margin_support_m"] is not None:
+                margin += f" ({round(1e3 * r['min_cop_margin_support_m'], 1) + 0.0:.1f} mm while supporting)"
             print(f"  sole {sole!r}: loaded {r['loaded_share']:.0%} of the run, min normal force "
                   f"{r['min_normal_force_n']:.1f} N, max slip {1e3 * r['max_slip_m']:.3f} mm, min CoP margin {margin}")
         print(f"  fell: {'YES' if report['fell'] else 'no'} (lowest base height {report['min_base_height_m']:.3f} m)")

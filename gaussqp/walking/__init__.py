@@ -3,7 +3,8 @@
 Plan the footsteps (:class:`FootstepPlan`), turn them into a timed pattern (:class:`WalkPattern`),
 and feed its CoM (:meth:`WalkPattern.com_trajectory`) and feet (:meth:`WalkPattern.foot`) to the
 controller's tasks, its :attr:`~WalkPattern.events` to the contact set — :class:`Walk` does
-both, and reports what a run achieved. Importing it has no side effects. Derivation: ``docs/derivations.md``, "Walking: footsteps, DCM and swing feet".
+both, and reports what a run achieved. Importing it has no side effects. Derivation:
+``docs/derivations.md``, "Walking: footsteps, DCM and swing feet".
 """
 
 from .footsteps import FEET, SOLE, Footstep, FootstepPlan, StepLimits, wrap_angle
