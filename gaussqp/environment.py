@@ -20,7 +20,7 @@ and the carriage's 2 mg feel gravity (≈ 2e-5 N on the hand).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -153,8 +153,9 @@ class FrictionalContact:
 
 class Floor:
     """A flat floor at height ``height`` (normal +z) the robot stands on: each rectangular sole
-    touches it at its four corners, each corner a unilateral point contact with Coulomb friction
-    ``mu`` (as :class:`Table`) — so a foot can lift, tilt and slip."""
+    touches it at its four corners, each point foot at its one contact point, each point a
+    unilateral contact with Coulomb friction ``mu`` (as :class:`Table`) — so a foot can lift, tilt
+    and slip."""
 
     def __init__(self, height: float = 0.0, mu: float = 0.3, name: str = "floor") -> None:
         name = _named(name, "floor")
@@ -162,36 +163,81 @@ class Floor:
         self.mu = as_scalar(mu, "floor friction mu", lo=0.0)
         self.name = name
 
-    def attach(self, robot: Robot, soles: dict[str, tuple[float, float]]) -> Plant:
-        """A copy of ``robot`` (the plant) whose ``soles`` (frame → length × width [m]) rest on this floor."""
+    def attach(self, robot: Robot, soles: Mapping[str, tuple[float, float]] | None = None,
+               points: Mapping[str, object] | Sequence[str] | None = None) -> Plant:
+        """A copy of ``robot`` (the plant) whose ``soles`` (frame → length × width [m], the rectangle
+        centred on the frame) and point feet ``points`` rest on this floor.
+
+        A point foot touches the floor at one point fixed to its frame: ``points`` maps each foot
+        frame to that point's offset from the frame origin in the frame's axes (3 numbers [m]; e.g.
+        a foot sphere's lowest point, ``R_footᵀ (−r e_z)`` from its centre in the standing pose), or
+        is a list of frames that sit at their contact points (offset 0 — go2's ``FL_contact`` …,
+        :data:`gaussqp.robot.POINT_FEET`). Raises :class:`~gaussqp.DefinitionError` naming the
+        sole or foot at fault.
+        """
         if not isinstance(robot, Robot):
             raise DefinitionError(f"{self.name}: attach() needs a gaussqp.Robot, got {type(robot).__name__}")
-        if not isinstance(soles, Mapping) or not soles:
+        feet = self._point_feet(points)
+        if soles is None and feet:
+            soles = {}
+        if not isinstance(soles, Mapping) or not (soles or feet):
             raise DefinitionError(f"{self.name}: soles must be a non-empty mapping sole frame → (length, width) [m], "
-                                  f"e.g. {{'left_sole_link': (0.20, 0.13)}}, got {soles!r:.80}")
+                                  f"e.g. {{'left_sole_link': (0.20, 0.13)}} (or give point feet: points=[frame, …]), "
+                                  f"got {soles!r:.80}")
         if not robot.floating:
             raise DefinitionError(f"{self.name}: robot {robot.name!r} has no free-flyer root, so it cannot stand on its "
-                                  f"soles {sorted(map(str, soles))}; a floor is for a floating base (an arm's hand "
-                                  "on a plane: environment.Table)")
+                                  f"{'soles' if soles else 'feet'} {sorted(map(str, soles or feet))}; a floor is for a "
+                                  "floating base (an arm's hand on a plane: environment.Table)")
         contacts = []
         for frame, size in soles.items():
-            if not isinstance(frame, str):
-                raise DefinitionError(f"{self.name}: a sole is a frame name, got {frame!r:.80}")
-            robot.frame_id(frame)
-            if robot.model.frames[robot.frame_id(frame)].parentJoint == 0:
-                raise DefinitionError(f"{self.name}: sole frame {frame!r} is fixed to the world, not a foot")
+            self._foot_frame(robot, frame, "sole")
             dims = as_vector(size, 2, f"{self.name}: sole {frame!r} size (length, width) [m]")
             if np.any(dims <= 0):
                 raise DefinitionError(f"{self.name}: sole {frame!r}: length and width must be > 0 m, got {size!r}")
             length, width = float(dims[0]), float(dims[1])
             for sx in (1, -1):
                 for sy in (1, -1):
-                    contacts.append(FrictionalContact(frame, np.array([0.0, 0.0, self.height]), np.array([0.0, 0.0, 1.0]),
-                                                      self.mu, np.array([0.5 * sx * length, 0.5 * sy * width, 0.0]),
-                                                      frame))
+                    contacts.append(self._contact(frame, np.array([0.5 * sx * length, 0.5 * sy * width, 0.0])))
+        for frame, offset in feet.items():
+            if frame in soles:
+                raise DefinitionError(f"{self.name}: frame {frame!r} is given both as a sole and as a point foot")
+            self._foot_frame(robot, frame, "point foot")
+            contacts.append(self._contact(frame, offset))
         plant = Plant.around(robot, contacts)
         plant.name = f"{robot.name} on {self.name}"
         return plant
+
+    def _point_feet(self, points) -> dict[str, np.ndarray]:
+        """``points`` as frame → offset [m] (in the frame's axes), checked."""
+        if points is None:
+            return {}
+        if isinstance(points, Mapping):
+            items = list(points.items())
+        elif isinstance(points, (str, bytes)) or not hasattr(points, "__iter__"):
+            raise DefinitionError(f"{self.name}: points must be a list of foot frames or a mapping foot frame → offset "
+                                  f"(3 numbers [m] in the frame), got {points!r:.80}")
+        else:
+            items = [(frame, (0.0, 0.0, 0.0)) for frame in points]
+        feet: dict[str, np.ndarray] = {}
+        for frame, offset in items:
+            if not isinstance(frame, str):
+                raise DefinitionError(f"{self.name}: a point foot is a frame name, got {frame!r:.80}")
+            if frame in feet:
+                raise DefinitionError(f"{self.name}: point foot {frame!r} is given twice")
+            feet[frame] = as_vector(offset, 3, f"{self.name}: point foot {frame!r} offset (in the frame) [m]")
+        return feet
+
+    def _foot_frame(self, robot: Robot, frame, what: str) -> None:
+        """A frame of ``robot`` that a joint moves, else a :class:`~gaussqp.DefinitionError`."""
+        if not isinstance(frame, str):
+            raise DefinitionError(f"{self.name}: a {what} is a frame name, got {frame!r:.80}")
+        if robot.model.frames[robot.frame_id(frame)].parentJoint == 0:
+            raise DefinitionError(f"{self.name}: {what} frame {frame!r} is fixed to the world, not a foot")
+
+    def _contact(self, frame: str, offset: np.ndarray) -> FrictionalContact:
+        """The frictional contact of the point ``offset`` (in ``frame``) with this floor."""
+        return FrictionalContact(frame, np.array([0.0, 0.0, self.height]), np.array([0.0, 0.0, 1.0]), self.mu,
+                                 offset, frame)
 
 
 class Table:

@@ -52,6 +52,19 @@ FEET: dict[str, tuple[tuple[str, ...], tuple[float, float]]] = {
     "talos": (("left_sole_link", "right_sole_link"), (0.20, 0.13)),
     "g1": (("left_sole", "right_sole"), (0.17, 0.05)),
 }
+#: Quadrupeds standing on point feet: robot → (foot frames, centre of each foot's collision sphere
+#: in its foot frame [m], the sphere's radius [m]). A frame ``<leg>_contact`` (``FL_contact`` for
+#: ``FL_foot``) is added at the sphere's lowest point in the reference posture, world-aligned there
+#: (fixed to the foot: the contact point of a :class:`~gaussqp.PointContact` and of the floor), and
+#: the posture is lowered so that those points are at z = 0.
+#:
+#: * go2: ``go2.urdf``'s feet collide through ``foot_convex.stl``, a convex hull whose lower part is
+#:   a sphere — a least-squares fit to its 223 vertices below z = −5 mm gives the centre
+#:   (−0.002, 0, 0) in ``*_foot`` and r = 0.023 m, each vertex within 2.5 mm; its lowest vertex is
+#:   at z = −0.0229 (Unitree's MuJoCo model puts a 0.022 m sphere at the same centre).
+POINT_FEET: dict[str, tuple[tuple[str, ...], tuple[float, float, float], float]] = {
+    "go2": (("FL_foot", "FR_foot", "RL_foot", "RR_foot"), (-0.002, 0.0, 0.0), 0.023),
+}
 #: Frames added at load time where the URDF has none: robot → (frame, parent joint, translation
 #: from the joint [m] in its axes), each an ``OP_FRAME`` with the joint's orientation.
 _ADDED_FRAMES: dict[str, tuple[tuple[str, str, tuple[float, float, float]], ...]] = {
@@ -543,10 +556,32 @@ def _parse_erd(name: str) -> Robot:
         keep = [i for i in range(wrapper.model.nq) if not any(
             wrapper.model.idx_qs[j] <= i < wrapper.model.idx_qs[j] + wrapper.model.nqs[j] for j in ids)]
         q0 = q0[keep]
+    contacts = _add_point_feet(model, q0, *POINT_FEET[name]) if name in POINT_FEET else []
     robot = Robot(model, name, q_rest=q0, end_effector=frame, visual_model=visual)
     if name in FEET:
         robot.q_rest = robot.standing(robot.q_rest, *FEET[name])
+    if contacts:  # the point feet on z = 0
+        pin.framesForwardKinematics(model, robot.data, robot.q_rest)
+        robot.q_rest[2] -= min(robot.data.oMf[model.getFrameId(c)].translation[2] for c in contacts)
+        robot._fresh_data()
     return robot
+
+
+def _add_point_feet(model: pin.Model, q0: np.ndarray, feet: tuple[str, ...], centre, radius: float) -> list[str]:
+    """Add a frame ``<leg>_contact`` at the lowest point, at ``q0``, of each foot's sphere
+    (:data:`POINT_FEET`), world-aligned at ``q0``; returns their names."""
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q0)
+    added = []
+    for foot in feet:
+        fid = model.getFrameId(foot)
+        R = data.oMf[fid].rotation
+        lowest = np.asarray(centre, dtype=float) - radius * R.T[:, 2]  # −r·(world z) in the foot's axes
+        name = f"{foot.removesuffix('_foot')}_contact"
+        model.addFrame(pin.Frame(name, model.frames[fid].parentJoint, fid,
+                                 model.frames[fid].placement * pin.SE3(R.T, lowest), pin.FrameType.OP_FRAME), False)
+        added.append(name)
+    return added
 
 
 def muscle_matrix(moment_arms) -> np.ndarray:
@@ -626,6 +661,9 @@ def load_robot(name: str | Path, armature: float | np.ndarray | None = None, *,
     ``"g1"`` is Unitree's g1 (``g1_29dof_rev_1_0.urdf``, 33.3 kg; nq 36, nv 35, 29 actuators) with
     sole frames ``left_sole`` / ``right_sole`` added at the bottom of its feet (0.17 × 0.05 m, see
     :data:`FEET`), standing knees bent (:data:`_REFERENCE_POSTURES`) with its soles on z = 0.
+    ``"go2"`` is Unitree's go2 quadruped (16.1 kg; nq 19, nv 18, 12 actuators) in its SRDF
+    ``standing`` posture, with point-foot frames ``FL_contact``, ``FR_contact``, ``RL_contact``,
+    ``RR_contact`` at the bottom of its foot spheres, on z = 0 (:data:`POINT_FEET`).
     """
     if not isinstance(name, (str, Path)):
         raise UnknownRobotError(f"a robot is a name or a path to a .urdf file, got {name!r:.80} ({type(name).__name__})")

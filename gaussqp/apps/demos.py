@@ -144,7 +144,7 @@ def humanoid(scenario_name: str) -> Callable:
             else _com_track(plant, res)
         ground = np.column_stack([com[:, 0], com[:, 1], np.zeros(len(com))])
         scene.marker(ground, name="com on the ground", colour=MEASURED_COM)
-        if scenario.walk is not None:
+        if isinstance(scenario.walk, Walk):  # (a footstep plan to draw; a point-footed [gait] has none)
             walk_overlays(scene, scenario.walk, res, contacts, forces, ground)
         scene.animate(res)
         scene.camera([2.2, -2.2, 1.4] if scenario.walk is None else [1.0, -2.6, 2.8])  # a walk goes 2 m along +x

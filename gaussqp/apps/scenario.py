@@ -34,13 +34,14 @@ from ..tasks import (
     PostureTask,
     Task,
 )
-from ..trajectories import Constant, FigureEight, MinimumJerk, Sinusoid, Trajectory, Waypoints
+from ..trajectories import Constant, FigureEight, MinimumJerk, Orientation, Sinusoid, Trajectory, Waypoints
 from ..walking import FEET, FootstepPlan, WalkPattern
+from ..walking.gait import Gait, GaitWalk, RollPitchYaw
 from ..walking.walk import Heading, Walk, start_footsteps
 from .names import close_matches, resolve, scenario_files, tomllib  # noqa: F401 (re-exported)
 
 SECTIONS = {"robot", "controller", "joint_law", "tasks", "constraints", "simulation", "description", "contacts",
-            "environment", "pushes", "events", "walk"}
+            "environment", "pushes", "events", "walk", "gait"}
 
 
 @dataclass
@@ -54,8 +55,9 @@ class Scenario:
     v0: np.ndarray
     duration: float
     sim_options: dict
-    #: the scenario's walk (``[walk]``): its tasks are in the controller, its events in the run
-    walk: Walk | None = None
+    #: the scenario's walk (``[walk]``, or a point-footed ``[gait]``): its tasks are in the
+    #: controller, its events in the run
+    walk: Walk | GaitWalk | None = None
 
     def run(self, duration: float | None = None, progress: bool = False) -> SimulationResult:
         """Simulate the scenario (its own duration unless ``duration`` is given) and return the logs."""
@@ -245,7 +247,7 @@ def _contact(spec: dict, where: str):
 
 
 def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict | None = None,
-          walk: Walk | None = None) -> Task:
+          walk: Walk | GaitWalk | None = None) -> Task:
     s = _Section(spec, where)
     kind = s.string("type", required=True, choices=TASK_TYPES)
     common = dict(kp=_gain(s, "kp", 10.0 if kind == "posture" else 100.0), kd=_gain(s, "kd", None),
@@ -266,8 +268,9 @@ def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict |
         rotation = s.get("rotation")
         if rotation == "heading" and walk is None:
             raise ScenarioError(f"{where}: rotation = \"heading\" follows the walk's heading; there is no [walk]")
-        facing: Heading | np.ndarray | None = walk.heading if rotation == "heading" and walk is not None else (
-            None if rotation is None else _rotation(rotation, where))
+        facing: Heading | Orientation | np.ndarray | None = walk.heading if rotation == "heading" and walk is not None \
+            else None if rotation is None else _rotation(rotation, where) if not isinstance(rotation, dict) else \
+            RollPitchYaw(_trajectory(rotation, robot, None, q0, "xyz", f"{where}.rotation"))  # (roll, pitch, yaw) [rad]
         task = OrientationTask(s.string("frame", required=True), facing, name=s.string("name"), **common)
     elif kind == "angular_momentum":  # (damping only: kd, default 10 1/s; no kp)
         if "kp" in s.data:
@@ -423,7 +426,10 @@ def _build(data: dict, path: Path) -> Scenario:
             raise ScenarioError(f"{key} must be an array of tables ([[{key}]])")
     contact_list = [_contact(c, f"[[contacts]] #{i + 1}") for i, c in enumerate(data.get("contacts", []))]
     contacts = {c.name: c for c in contact_list}
-    walk = None if "walk" not in data else _walk(data["walk"], plant, q0, contacts)
+    if "walk" in data and "gait" in data:
+        raise ScenarioError("give one of [walk] (sole feet) and [gait] (point feet), not both")
+    walk: Walk | GaitWalk | None = (_walk(data["walk"], plant, q0, contacts) if "walk" in data else
+                                    _gait(data["gait"], plant, q0, contacts) if "gait" in data else None)
     tasks = ([] if walk is None else walk.tasks) + [_task(t, plant, q0, f"[[tasks]] #{i + 1}", contacts, walk)
                                                      for i, t in enumerate(data.get("tasks", []))]
     constraints = [_constraint(c, plant, f"[[constraints]] #{i + 1}") for i, c in enumerate(data.get("constraints", []))]
@@ -473,15 +479,7 @@ def _walk(spec, robot: Robot, q0: np.ndarray, contacts: dict) -> Walk:
     segments = s.get("plan", required=True)
     if not isinstance(segments, list) or not segments:
         raise ScenarioError("[walk]: plan must be a non-empty array of tables ([[walk.plan]])")
-    gains = {}
-    for key, default in (("com", (100.0, 20.0, 0)), ("feet", (400.0, 40.0, 1))):
-        g = _Section(s.get(key, {}), f"[walk].{key}")
-        level = g.get("priority", default[2])
-        if level != "none":
-            level = g.number("priority", default[2], lo=0, integer=True)
-        gains[key] = (g.number("kp", default[0], lo=0.0), g.number("kd", default[1], lo=0.0),
-                      None if level == "none" else int(level))
-        g.done()
+    gains = _walk_gains(s, "[walk]", {"com": (100.0, 20.0, 0), "feet": (400.0, 40.0, 1)})
     timing = {key: s.number(key, value, lo=0.0, lo_open=True) for key, value in
               (("step_duration", 0.8), ("double_support", 0.3), ("initial_double_support", 1.0),
                ("final_double_support", 1.5))}
@@ -514,10 +512,56 @@ def _walk(spec, robot: Robot, q0: np.ndarray, contacts: dict) -> Walk:
         raise ScenarioError(f"[walk]: {exc}") from None
 
 
+def _walk_gains(s: _Section, where: str, defaults: dict) -> dict:
+    """The ``{kp, kd, priority}`` table of each walk task (``defaults``: key → (kp, kd, level));
+    ``priority = "none"``: a hard task."""
+    gains = {}
+    for key, default in defaults.items():
+        g = _Section(s.get(key, {}), f"{where}.{key}")
+        level = g.get("priority", default[2])
+        if level != "none":
+            level = g.number("priority", default[2], lo=0, integer=True)
+        gains[key] = (g.number("kp", default[0], lo=0.0), g.number("kd", default[1], lo=0.0),
+                      None if level == "none" else int(level))
+        g.done()
+    return gains
+
+
+def _gait(spec, robot: Robot, q0: np.ndarray, contacts: dict) -> GaitWalk:
+    """``[gait]``: point feet walked by a gait (:class:`gaussqp.walking.GaitWalk`) — ``phases``
+    (groups of point-contact names swinging in turn; default the trot's diagonal pairs
+    ``[["FL", "RR"], ["FR", "RL"]]``), its timing (``swing``, ``support``, ``initial``,
+    ``final`` [s], ``cycles``), ``speed`` [m/s], ``lift_height`` [m], ``com_height`` [m]
+    (default: at the start), the contacts' force ``ramp`` [s], and ``com = {kp, kd, priority}``,
+    ``feet = {…}`` (the gait's own checks name the foot or field at fault)."""
+    s = _Section(spec, "[gait]")
+    trot = Gait.trot()
+    phases = s.get("phases", [list(group) for group in trot.phases])
+    timing = dict(swing=s.number("swing", 0.25), support=s.number("support", 0.05),
+                  cycles=int(s.number("cycles", 4, lo=1, integer=True)), initial=s.number("initial", 0.5),
+                  final=s.number("final", 0.5))
+    speed, lift = s.number("speed", required=True), s.number("lift_height", 0.05, lo=0.0)
+    ramp, height = s.number("ramp", 0.02, lo=0.0), s.number("com_height")
+    gains = _walk_gains(s, "[gait]", {"com": (100.0, 20.0, 1), "feet": (400.0, 40.0, 0)})
+    s.done()
+    try:
+        gait = Gait(phases, name="trot" if phases == [list(group) for group in trot.phases] else "gait", **timing)
+        points = {name: c for name, c in contacts.items() if isinstance(c, PointContact)}
+        gait.check_feet(list(points), "point contacts in [[contacts]]", every=False)
+        return GaitWalk(gait, {foot: points[foot] for foot in gait.feet}, robot, q0, speed, lift_height=lift,
+                        com_height=height, com_gains=gains["com"][:2], foot_gains=gains["feet"][:2],
+                        com_priority=gains["com"][2], foot_priority=gains["feet"][2], ramp=ramp)
+    except ScenarioError:
+        raise
+    except GaussQPError as exc:
+        raise ScenarioError(f"[gait]: {exc}") from None
+
+
 def _environment(spec, plant: Robot, contacts: list) -> Robot:
     """``[environment]``: ``type = "floor"`` (``mu``, ``height``): the plant stands on a floor
     touched at the corners of every sole contact — of the contact's size, or of ``sole_size``
-    (the real sole, when the controller's contacts use a smaller, safer one)."""
+    (the real sole, when the controller's contacts use a smaller, safer one) — and at the frame
+    origin of every point contact whose normal is the floor's (+z: a point foot)."""
     if spec is None:
         return plant
     s = _Section(spec, "[environment]")
@@ -529,9 +573,10 @@ def _environment(spec, plant: Robot, contacts: list) -> Robot:
         raise ScenarioError(f"[environment]: sole_size (length, width) must be > 0 m, got {list(size)}")
     soles = {c.frame: (c.length, c.width) if size is None else (float(size[0]), float(size[1]))
              for c in contacts if isinstance(c, SoleContact)}
-    if not soles:
-        raise ScenarioError("[environment]: a floor needs at least one sole contact in [[contacts]]")
-    return floor.attach(plant, soles)
+    points = [c.frame for c in contacts if isinstance(c, PointContact) and np.allclose(c.normal, (0.0, 0.0, 1.0))]
+    if not soles and not points:
+        raise ScenarioError("[environment]: a floor needs at least one sole or point-foot contact in [[contacts]]")
+    return floor.attach(plant, soles, points or None)
 
 
 def _push(spec, where: str) -> Push:

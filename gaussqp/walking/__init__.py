@@ -8,9 +8,11 @@ both, and reports what a run achieved. Importing it has no side effects. Derivat
 """
 
 from .footsteps import FEET, SOLE, Footstep, FootstepPlan, StepLimits, wrap_angle
+from .gait import Gait, GaitCoM, GaitWalk, RollPitchYaw
 from .pattern import CoMTrajectory, WalkPattern
 from .swing import FootTrajectory, SwingTrajectory, yaw_rotation
 from .walk import Heading, Walk, start_footsteps
 
 __all__ = ["FEET", "SOLE", "Footstep", "FootstepPlan", "StepLimits", "WalkPattern", "CoMTrajectory",
-           "SwingTrajectory", "FootTrajectory", "wrap_angle", "yaw_rotation", "Walk", "Heading", "start_footsteps"]
+           "SwingTrajectory", "FootTrajectory", "wrap_angle", "yaw_rotation", "Walk", "Heading", "start_footsteps",
+           "Gait", "GaitWalk", "GaitCoM", "RollPitchYaw"]
