@@ -145,3 +145,31 @@ def test_a_sole_made_yawed_gets_its_cone_in_the_landed_axes():
             assert inside == _in_cone_by_corners(w, M.translation, sole.axes, 0.1, 0.065, sole.mu), (foot, lam)
             agree += inside
         assert 5 < agree < 55  # both sides of the cone were tried
+
+
+def test_a_sole_on_a_tilted_surface_gets_its_cone_in_the_surface_axes():
+    """A sole contact on a surface tilted 0.25 rad about x (its normal given): the contact's axes
+    are the normal and the sole's forward axis projected on the surface (built here), and its cone
+    agrees with the corner-force LP in those axes for random wrenches."""
+    talos = gaussqp.load_robot("talos")
+    rng = np.random.default_rng(5)
+    normal = np.array([0.0, -math.sin(0.25), math.cos(0.25)])
+    sole = gaussqp.SoleContact("right_sole_link", name="right", normal=normal, mu=0.5)
+    talos.update(talos.q_rest)
+    ctrl = gaussqp.Controller(talos, [gaussqp.CoMTask(talos.com(), priority=0), gaussqp.PostureTask(priority=1)],
+                              metric="torque-limited", contacts=[sole])
+    ctrl.compute(talos.q_rest, np.zeros(talos.nv), 0.0)  # (placed at its first tick)
+    M = talos.frame_placement(talos.frame_id(sole.frame))
+    forward = M.rotation[:, 0] - (M.rotation[:, 0] @ normal) * normal
+    np.testing.assert_allclose(sole.axes[:, 2], normal, atol=1e-12)
+    np.testing.assert_allclose(sole.axes[:, 0], forward / np.linalg.norm(forward), atol=1e-9)
+    np.testing.assert_allclose(sole.axes[:, 1], np.cross(normal, sole.axes[:, 0]), atol=1e-12)
+    K = sole.cone()[0]
+    inside = 0
+    for _ in range(60):
+        lam = np.concatenate([rng.normal(0, 60, 2), [rng.uniform(50, 400)], rng.normal(0, 10, 3)])
+        ok = bool(np.all(K @ lam <= 1e-9 * np.abs(lam).sum()))
+        w = np.concatenate([sole.axes @ lam[:3], sole.axes @ lam[3:]])
+        assert ok == _in_cone_by_corners(w, M.translation, sole.axes, 0.1, 0.065, sole.mu), lam
+        inside += ok
+    assert 5 < inside < 55
