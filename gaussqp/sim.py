@@ -5,11 +5,12 @@ plant model's rotor armature); a robot with loop closures (a closed chain) is si
 with Pinocchio 4's ``constraintDynamics`` (rigid 3-D point constraints, Baumgarte-stabilised,
 proximal solver), and its constraint forces and loop gaps are logged; a robot on an
 ``environment.Table`` (unilateral contacts with friction) is time-stepped at velocity level with
-Pinocchio's ADMM constraint solver. The command is held constant between control ticks (zero-order
-hold). Integrators: semi-implicit Euler (``v ← v + h q̈``, then ``q ← q ⊕ h v``) or classical
-RK4 on the tangent space. Task positions and targets are logged at the plant's true state:
-read from the controller's own task evaluation when it saw that state (no sensor noise, same
-kinematics), evaluated again on the plant otherwise.
+Pinocchio's ADMM constraint solver; a :class:`~gaussqp.mujoco_plant.MujocoPlant` is stepped by
+MuJoCo (its state mapped to Pinocchio's for the controller and the logs). The command is held
+constant between control ticks (zero-order hold). Integrators: semi-implicit Euler
+(``v ← v + h q̈``, then ``q ← q ⊕ h v``) or classical RK4 on the tangent space. Task positions
+and targets are logged at the plant's true state: read from the controller's own task evaluation
+when it saw that state (no sensor noise, same kinematics), evaluated again on the plant otherwise.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from .environment import body_of, contacts_of
 from .errors import DefinitionError, GaussQPError, PlantError, ShapeError
 from .linalg import all_finite, as_scalar, as_vector
 from .log import Log, Recorder, load_log
+from .mujoco_plant import MujocoDynamics, MujocoPlant
 from .robot import Robot
 
 INTEGRATORS = ("euler", "rk4")
@@ -293,7 +295,7 @@ class Push:
         return J[:3].T @ self.force
 
 
-def _step_contacts(plant: _FrictionalPlant, q, v, tau, h):
+def _step_contacts(plant: _FrictionalPlant | MujocoDynamics, q, v, tau, h):
     return plant.step(q, v, tau, h)
 
 
@@ -373,8 +375,10 @@ def simulate(
         raise ShapeError(f"simulate: sensor_noise is (sigma_q [rad], sigma_v [rad/s]), got {sensor_noise!r}")
     sq, sv = (as_scalar(x, "simulate: sensor_noise", lo=0.0) for x in sensor_noise)
     step: Callable = _step_euler if integrator == "euler" else _step_rk4
-    dynamics: _Plant | _FrictionalPlant
-    if contacts_of(plant):
+    dynamics: _Plant | _FrictionalPlant | MujocoDynamics
+    if isinstance(plant, MujocoPlant):  # MuJoCo steps the robot (and its contacts) itself
+        dynamics, step = plant.dynamics(dt, integrator), _step_contacts
+    elif contacts_of(plant):
         if integrator != "euler":
             raise DefinitionError("frictional contacts are time-stepped at velocity level: use integrator='euler'")
         dynamics = _FrictionalPlant(plant)
@@ -481,6 +485,8 @@ def simulate(
             "task_units": {task.name: task.unit for task in controller.tasks},
             "actuator_unit": controller.robot.actuator_unit, "paths": recorder.paths,
             "active_ticks": recorder.active, "u_min": _bounds(controller.robot.u_min), "u_max": _bounds(controller.robot.u_max)}
+    if isinstance(dynamics, MujocoDynamics):
+        meta["mujoco"] = dynamics.settings
     return SimulationResult(log_t, log_q, log_v, log_u, pos, tgt, wall, meta, log_f if closed else None,
                             log_gap if closed else None, recorder.arrays)
 

@@ -203,6 +203,13 @@ def _run(args: argparse.Namespace) -> int:
     if args.scenario is None:
         raise ScenarioError("name a scenario file or a shipped scenario (gaussqp run --list)")
     scenario = load_scenario(args.scenario)
+    if args.plant == "mujoco":  # the same robot, floor and soles, stepped by MuJoCo
+        import dataclasses
+
+        from ..mujoco_plant import MujocoPlant
+
+        if not isinstance(scenario.plant, MujocoPlant):
+            scenario = dataclasses.replace(scenario, plant=MujocoPlant(scenario.plant))
     result = scenario.run(duration=args.duration, progress=not args.no_progress)
     ctrl = scenario.controller
     print(f"{scenario.name}: {scenario.plant.name}, metric {ctrl.metric.name}, solver {ctrl.solver}, "
@@ -399,6 +406,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", nargs="?", help="a .toml file, or the name of a shipped scenario (e.g. figure_eight)")
     run.add_argument("--list", action="store_true", help="list the shipped scenarios and exit")
     run.add_argument("--duration", type=_positive, metavar="S", help="simulated seconds (default: the file's)")
+    run.add_argument("--plant", choices=["scenario", "mujoco"], default="scenario",
+                     help="scenario = the file's plant (gaussqp's own); mujoco = the same robot and floor stepped by "
+                     'MuJoCo (pip install "gaussqp[mujoco]")')
     run.add_argument("--json", metavar="PATH", help="write the RMS errors and run settings as JSON")
     run.add_argument("--save", metavar="NPZ", help="write the logs (t, q, v, u, task positions and targets)")
     run.add_argument("--no-progress", action="store_true",

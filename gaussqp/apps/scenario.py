@@ -21,6 +21,7 @@ from ..environment import Floor, contacts_of
 from ..errors import GaussQPError, ScenarioError
 from ..joint_laws import GravityCompensation, JointLaw, RestPosture
 from ..linalg import as_scalar
+from ..mujoco_plant import MujocoPlant
 from ..robot import Robot, load_robot
 from ..sim import INTEGRATORS, Push, SimulationResult, simulate, tick_count
 from ..tasks import (
@@ -561,11 +562,13 @@ def _environment(spec, plant: Robot, contacts: list) -> Robot:
     """``[environment]``: ``type = "floor"`` (``mu``, ``height``): the plant stands on a floor
     touched at the corners of every sole contact — of the contact's size, or of ``sole_size``
     (the real sole, when the controller's contacts use a smaller, safer one) — and at the frame
-    origin of every point contact whose normal is the floor's (+z: a point foot)."""
+    origin of every point contact whose normal is the floor's (+z: a point foot).
+    ``type = "mujoco"``: the plant is MuJoCo (:class:`~gaussqp.mujoco_plant.MujocoPlant`), on that
+    floor when there are sole or point-foot contacts (an arm without)."""
     if spec is None:
         return plant
     s = _Section(spec, "[environment]")
-    s.string("type", required=True, choices=("floor",))
+    kind = s.string("type", required=True, choices=("floor", "mujoco"))
     floor = Floor(s.number("height", 0.0), s.number("mu", 0.3, lo=0.0))
     size = s.vector("sole_size", 2)
     s.done()
@@ -574,6 +577,8 @@ def _environment(spec, plant: Robot, contacts: list) -> Robot:
     soles = {c.frame: (c.length, c.width) if size is None else (float(size[0]), float(size[1]))
              for c in contacts if isinstance(c, SoleContact)}
     points = [c.frame for c in contacts if isinstance(c, PointContact) and np.allclose(c.normal, (0.0, 0.0, 1.0))]
+    if kind == "mujoco":
+        return MujocoPlant(floor.attach(plant, soles, points or None) if soles or points else plant)
     if not soles and not points:
         raise ScenarioError("[environment]: a floor needs at least one sole or point-foot contact in [[contacts]]")
     return floor.attach(plant, soles, points or None)
