@@ -27,6 +27,7 @@ from .errors import (
 from .joint_laws import GravityCompensation, JointLaw, RestPosture, paper_joint_law
 from .log import Log, load_log
 from .metrics import Metric, as_metric, torque_limited
+from .mujoco_plant import MujocoPlant
 from .robot import Robot, RobotState, load_robot
 from .sim import SimulationResult, simulate
 from .tasks import (
