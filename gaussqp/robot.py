@@ -36,6 +36,7 @@ _ERD_ROBOTS: dict[str, tuple[str, tuple[str, ...]]] = {
     "kinova": ("j2s6s200_end_effector", ()),
     "talos": ("gripper_left_base_link", ()),
     "g1": ("left_rubber_hand", ()),
+    "double_pendulum": ("tip", ()),
 }
 #: Humanoids standing on rectangular soles: robot → (sole frames, sole length × width [m]), the
 #: rectangle centred on each sole frame (x forward, z the sole's normal). Their reference posture
@@ -70,6 +71,8 @@ POINT_FEET: dict[str, tuple[tuple[str, ...], tuple[float, float, float], float]]
 _ADDED_FRAMES: dict[str, tuple[tuple[str, str, tuple[float, float, float]], ...]] = {
     "g1": (("left_sole", "left_ankle_roll_joint", (0.035, 0.0, -0.035)),
            ("right_sole", "right_ankle_roll_joint", (0.035, 0.0, -0.035))),
+    # the far end of link2's mesh (link2.stl spans z ∈ [−0.0105, 0.22] in the joint's axes)
+    "double_pendulum": (("tip", "joint2", (0.0, 0.0, 0.22)),),
 }
 #: Reference postures (joint → angle [rad]; the others at zero) for example-robot-data robots
 #: whose SRDF gives none. g1: Unitree's default standing angles for its legs (hip pitch −0.1, knee
@@ -260,6 +263,18 @@ class Robot:
             arm[:6] = 0.0
         other.model.armature = arm
         other._fresh_data()
+        return other
+
+    def with_actuated(self, joints) -> Robot:
+        """A copy driven at ``joints`` only (names of the model's joints, in the order of ``u``):
+        ``D`` is the matching columns of the identity (:func:`actuation`), every other joint is
+        passive — e.g. ``["joint2"]`` on ``"double_pendulum"`` makes the acrobot (elbow only),
+        ``["joint1"]`` the pendubot. The actuator limits are the URDF efforts (none where it gives
+        none); muscles declared for this robot are replaced. Its loop closures are kept."""
+        D, names, u_max = actuation(self.model, joints, self.name)
+        other = Robot(pin.Model(self.model), self.name, self.q_rest, D, u_max, end_effector=self.end_effector,
+                      visual_model=self.visual_model, actuator_names=names)
+        other.loop_closures = list(self.loop_closures)
         return other
 
     def with_payload(self, mass: float, frame: str | None = None) -> Robot:
@@ -584,6 +599,39 @@ def _add_point_feet(model: pin.Model, q0: np.ndarray, feet: tuple[str, ...], cen
     return added
 
 
+def actuation(model: pin.Model, joints, robot: str) -> tuple[np.ndarray, list[str], np.ndarray]:
+    """``(D, actuator names, u_max)`` for a robot driven at ``joints`` (joint names, each once, at
+    least one): ``D`` the ``nv × m`` columns of the identity of their velocities (a joint of
+    several velocities gives one actuator per velocity, ``name[k]``), ``u_max`` their URDF
+    efforts (``inf`` where it writes none, ``effort="0"``). An unknown name is refused naming
+    the close matches (:class:`~gaussqp.UnknownFrameError`), anything else misfit with a
+    :class:`~gaussqp.DefinitionError`."""
+    if isinstance(joints, (str, bytes)) or not hasattr(joints, "__iter__"):
+        raise DefinitionError(f"robot {robot!r}: actuated must be a list of joint names, got {joints!r:.80}")
+    joints = list(joints)
+    known = [model.names[j] for j in range(1, model.njoints)]
+    if not joints:
+        raise DefinitionError(f"robot {robot!r}: actuated is empty — a robot needs at least one actuated joint "
+                              f"(its joints: {known})")
+    for joint in joints:
+        if not isinstance(joint, str) or joint not in known:
+            hint = difflib.get_close_matches(str(joint), known, n=3, cutoff=0.5)
+            raise UnknownFrameError(f"robot {robot!r} has no joint {joint!r:.80} to actuate"
+                                    + (f"; did you mean {' or '.join(map(repr, hint))}?" if hint else
+                                       f"; its joints are {known if len(known) <= 12 else known[:12] + ['…']}"))
+    twice = sorted({j for j in joints if joints.count(j) > 1})
+    if twice:
+        raise DefinitionError(f"robot {robot!r}: joint(s) {twice} listed more than once in actuated")
+    idx: list[int] = []
+    names: list[str] = []
+    for joint in joints:
+        j = model.getJointId(joint)
+        idx += range(model.idx_vs[j], model.idx_vs[j] + model.nvs[j])
+        names += [joint] if model.nvs[j] == 1 else [f"{joint}[{k}]" for k in range(model.nvs[j])]
+    effort = np.asarray(model.effortLimit, dtype=float)[idx]
+    return np.eye(model.nv)[:, np.array(idx, dtype=int)], names, np.where(effort > 0, effort, np.inf)
+
+
 def muscle_matrix(moment_arms) -> np.ndarray:
     """The paper's eq. (20) for ``k`` joints: one antagonistic pair per joint,
     ``D[j, 2j] = −l_j`` (extensor) and ``D[j, 2j + 1] = +l_j`` (flexor); ``D`` is ``k × 2k``."""
@@ -628,8 +676,8 @@ def _load_urdf(path: Path, name: str, floating_base: bool = False) -> Robot:
         kw.update(D=D, u_min=spec["force_min"], u_max=np.full(D.shape[1], float(spec["force_max"])),
                   actuator_names=spec["muscles"])
     elif "actuated" in spec:
-        idx = [model.idx_vs[model.getJointId(j)] for j in spec["actuated"]]
-        kw.update(D=np.eye(model.nv)[:, idx], u_max=model.effortLimit[idx], actuator_names=spec["actuated"])
+        D, names, u_max = actuation(model, spec["actuated"], name)
+        kw.update(D=D, u_max=u_max, actuator_names=names)
     try:
         visual = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.VISUAL)
     except Exception:  # meshes the URDF names but that are not on this machine: no visuals
@@ -644,7 +692,7 @@ def _load_urdf(path: Path, name: str, floating_base: bool = False) -> Robot:
 
 
 def load_robot(name: str | Path, armature: float | np.ndarray | None = None, *,
-               floating_base: bool = False) -> Robot:
+               floating_base: bool = False, actuated: list[str] | None = None) -> Robot:
     """Load a robot by name or URDF path.
 
     Resolution order: a robot shipped in ``robots/`` (``"prismatic2"``, the paper's Example 1;
@@ -664,6 +712,11 @@ def load_robot(name: str | Path, armature: float | np.ndarray | None = None, *,
     ``"go2"`` is Unitree's go2 quadruped (16.1 kg; nq 19, nv 18, 12 actuators) in its SRDF
     ``standing`` posture, with point-foot frames ``FL_contact``, ``FR_contact``, ``RL_contact``,
     ``RR_contact`` at the bottom of its foot spheres, on z = 0 (:data:`POINT_FEET`).
+    ``"double_pendulum"`` (two revolute joints about x, upright at ``q = 0``) has a ``tip`` frame
+    added at the end of its second link.
+    ``actuated`` (joint names) declares which joints have motors, for any robot
+    (:meth:`Robot.with_actuated`): ``load_robot("double_pendulum", actuated=["joint2"])`` is the
+    acrobot, ``["joint1"]`` the pendubot.
     """
     if not isinstance(name, (str, Path)):
         raise UnknownRobotError(f"a robot is a name or a path to a .urdf file, got {name!r:.80} ({type(name).__name__})")
@@ -693,4 +746,5 @@ def load_robot(name: str | Path, armature: float | np.ndarray | None = None, *,
         if floating_base and not robot.floating:
             raise DefinitionError(f"load_robot({text!r}, floating_base=True): floating_base applies to URDF files; "
                                   f"example-robot-data's {text!r} comes with its own (fixed) base")
+    robot = robot if actuated is None else robot.with_actuated(actuated)
     return robot if armature is None else robot.with_armature(armature)
