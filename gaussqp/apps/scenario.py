@@ -9,19 +9,20 @@ optional ``shift``. Every unknown key or type is an error that names the file, s
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..constraints import Constraint, JointLimits, TorqueBounds
 from ..contacts import PointContact, SoleContact
-from ..controller import Controller
+from ..controller import Controller, SolverOptions
 from ..environment import Floor, contacts_of
 from ..errors import GaussQPError, ScenarioError
 from ..joint_laws import GravityCompensation, JointLaw, RestPosture
 from ..linalg import as_scalar
 from ..mujoco_plant import MujocoPlant
+from ..qp import RELAX_WEIGHT
 from ..robot import Robot, load_robot
 from ..sim import INTEGRATORS, Push, SimulationResult, simulate, tick_count
 from ..tasks import (
@@ -35,6 +36,7 @@ from ..tasks import (
     PostureTask,
     Task,
 )
+from ..tasks.energy import SwingUpTask
 from ..trajectories import Constant, FigureEight, MinimumJerk, Orientation, Sinusoid, Trajectory, Waypoints
 from ..walking import FEET, FootstepPlan, WalkPattern
 from ..walking.gait import Gait, GaitWalk, RollPitchYaw
@@ -59,11 +61,17 @@ class Scenario:
     #: the scenario's walk (``[walk]``, or a point-footed ``[gait]``): its tasks are in the
     #: controller, its events in the run
     walk: Walk | GaitWalk | None = None
+    #: what its tasks say about a run, added to the run's ``meta`` (and so to ``gaussqp run --json``):
+    #: a swing-up's ``reached_upright`` (:meth:`~gaussqp.tasks.energy.SwingUpTask.upright_report`)
+    reports: list = field(default_factory=list)
 
     def run(self, duration: float | None = None, progress: bool = False) -> SimulationResult:
         """Simulate the scenario (its own duration unless ``duration`` is given) and return the logs."""
-        return simulate(self.controller, self.duration if duration is None else duration, plant=self.plant,
-                        q0=self.q0, v0=self.v0, progress=progress, **self.sim_options)
+        result = simulate(self.controller, self.duration if duration is None else duration, plant=self.plant,
+                          q0=self.q0, v0=self.v0, progress=progress, **self.sim_options)
+        for report in self.reports:
+            result.meta.update(report(result))
+        return result
 
     @property
     def legged(self) -> bool:
@@ -217,7 +225,7 @@ def _gain(s: _Section, key: str, default):
 
 
 TASK_TYPES = ("joint_trajectory", "frame_position", "frame_pose", "com", "posture", "orientation", "contact_wrench",
-              "angular_momentum")
+              "angular_momentum", "swing_up")
 
 
 def _axes(s: _Section, where: str) -> str:
@@ -273,6 +281,16 @@ def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict |
             else None if rotation is None else _rotation(rotation, where) if not isinstance(rotation, dict) else \
             RollPitchYaw(_trajectory(rotation, robot, None, q0, "xyz", f"{where}.rotation"))  # (roll, pitch, yaw) [rad]
         task = OrientationTask(s.string("frame", required=True), facing, name=s.string("name"), **common)
+    elif kind == "swing_up":  # energy pumping, then a regulator upright (one joint's acceleration; hard)
+        if common["weight"] is not None or common["priority"] is not None:
+            raise ScenarioError(f"{where}: a swing_up task is hard (no weight, no priority)")
+        lqr_q = s.vector("lqr_q", None, (10.0, 10.0, 1.0, 1.0), scalar=True)
+        task = SwingUpTask(s.string("joint", required=True), s.vector("upright", robot.nq), common["kp"],
+                           10.0 if common["kd"] is None else common["kd"], s.number("k_energy", 50.0, lo=0.0),
+                           s.number("energy_sat", lo=0.0, lo_open=True), lqr_q,
+                           s.number("lqr_r", 1e-2, lo=0.0, lo_open=True),
+                           s.number("catch_torque", 1.5, lo=0.0, lo_open=True),
+                           s.number("catch_angle", 1.0, lo=0.0, lo_open=True), s.string("tip"), s.string("name"))
     elif kind == "angular_momentum":  # (damping only: kd, default 10 1/s; no kp)
         if "kp" in s.data:
             raise ScenarioError(f"{where}: an angular_momentum task has no kp (it damps the momentum: kd)")
@@ -403,6 +421,14 @@ def _build(data: dict, path: Path) -> Scenario:
     rs = _Section(data.get("robot", {}), "[robot]")
     plant = load_robot(rs.string("name", required=True), armature=rs.number("armature", lo=0.0),
                        floating_base=rs.boolean("floating_base", False))
+    actuated = rs.get("actuated")  # joint names: the joints with a motor (the others passive)
+    if actuated is not None:
+        if not isinstance(actuated, list) or not all(isinstance(j, str) for j in actuated):
+            raise ScenarioError(f"[robot]: actuated must be a list of joint names, got {_show(actuated)}")
+        try:
+            plant = plant.with_actuated(actuated)
+        except GaussQPError as exc:
+            raise ScenarioError(f"[robot]: actuated: {exc}") from None
     payload = rs.number("payload_kg", lo=0.0)
     if payload:
         plant = plant.with_payload(payload)
@@ -443,7 +469,8 @@ def _build(data: dict, path: Path) -> Scenario:
     ctrl = Controller(model, tasks, metric=metric, joint_law=law, constraints=constraints,
                       solver=cs.string("solver", "auto"), qp_backend=cs.string("qp_backend", "daqp-native"),
                       on_infeasible=cs.string("on_infeasible", "raise", choices=("raise", "relax")),
-                      contacts=[c for c in contact_list if not _starts_later(c.name, data)])
+                      contacts=[c for c in contact_list if not _starts_later(c.name, data)],
+                      options=SolverOptions(relax_weight=cs.number("relax_weight", RELAX_WEIGHT, lo=0.0, lo_open=True)))
     cs.done()
     plant = _environment(data.get("environment"), plant, contact_list)
     v0 = _start_velocity(ss.get("v0", "zero"), plant, ctrl, q0, "[simulation].v0")
@@ -460,7 +487,8 @@ def _build(data: dict, path: Path) -> Scenario:
                          lo_open=True)
     ss.done()
     tick_count(duration, sim.get("control_dt", sim.get("dt", 1e-3)), plant)
-    return Scenario(path.stem, plant, ctrl, q0, v0, duration, sim, walk)
+    return Scenario(path.stem, plant, ctrl, q0, v0, duration, sim, walk,
+                    [t.upright_report for t in tasks if isinstance(t, SwingUpTask)])
 
 
 def _walk(spec, robot: Robot, q0: np.ndarray, contacts: dict) -> Walk:
