@@ -198,3 +198,21 @@ def test_walk_view_draws_the_plan_and_the_measured_tracks(tmp_path, capsys):
         assert all(keys[0] == {"time": 0, "value": False} and keys[-1]["value"] is True for keys in shown)
         assert [keys[-1]["time"] for keys in shown] == sorted({keys[-1]["time"] for keys in shown})
         assert shown[-1][-1]["time"] == frames - 1  # the last piece appears with the last frame
+
+
+def test_acrobot_view_draws_the_tip_path():
+    """`gaussqp view acrobot` (1 s of tasks/acrobot_swing_up.toml): the page draws the path the
+    tip took — read back from the page, the tip's positions along the run, starting hanging
+    0.28 m below the shoulder — and every keyed transform is finite."""
+    scene, result = demos.build("acrobot", duration=1.0)
+    try:
+        tracks = _tracks(scene)
+        page = scene.html()
+    finally:
+        scene.close()
+    assert tracks and all(np.all(np.isfinite(v)) for _, v in tracks.values())
+    line = next(c for c in _page_commands(page) if c["type"] == "set_object" and c["path"] == "/meshcat/overlays/tip path")
+    raw = line["object"]["geometries"][0]["data"]["attributes"]["position"]["array"].data
+    drawn = np.frombuffer(raw, dtype=np.float32).reshape(-1, 3)
+    np.testing.assert_allclose(drawn, demos.frame_track(scene.robot, result.q, "tip"), atol=1e-6)
+    assert len(drawn) == len(result.t) == 1000 and drawn[0, 2] == pytest.approx(0.035 - 0.32 * np.cos(0.1), abs=2e-3)

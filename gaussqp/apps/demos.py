@@ -4,6 +4,8 @@ the names and what each shows: :data:`gaussqp.apps.names.VIEWS`).
 * ``figure_eight`` — the Panda's hand on the paper's figure-eight (``N = M⁻¹``), target path drawn;
 * ``muscle_arm`` — four muscles that only pull move a two-joint arm; colour shows activation;
 * ``five_bar`` — the closed chain tracing a circle (``tasks/five_bar_circle.toml``);
+* ``acrobot`` — the double pendulum with an elbow motor only, swung up by energy pumping and
+  balanced upright (``tasks/acrobot_swing_up.toml``), the tip's path drawn;
 * ``wall`` — hybrid control: the hand slides along a wall pressing 10 N, contact force as an arrow;
 * ``talos_sway``, ``talos_step``, ``talos_reach``, ``talos_push`` — the humanoid scenarios;
 * ``talos_walk`` — the walk (``tasks/talos_walk.toml``) with its plan on the floor: the footsteps,
@@ -22,7 +24,7 @@ from ..contacts import SurfaceContact
 from ..controller import Controller
 from ..environment import Surface, contacts_of
 from ..joint_laws import GravityCompensation, paper_joint_law
-from ..robot import load_robot
+from ..robot import Robot, load_robot
 from ..sim import SimulationResult, simulate
 from ..tasks import ContactForceTask, FramePositionTask
 from ..trajectories import MinimumJerk, Sinusoid
@@ -70,18 +72,43 @@ def muscle_arm(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, Sim
     return scene, res
 
 
-def five_bar(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, SimulationResult]:
-    """The five-bar closed chain tracing a circle."""
-    from .scenario import load_scenario
+def arm_scenario(scenario_name: str, path: Callable[[Robot, SimulationResult], np.ndarray], camera: list[float],
+                 doc: str, name: str = "target") -> Callable:
+    """A fixed-base scenario (``tasks/<scenario_name>.toml``) simulated and drawn with one static
+    path (``path(plant, result)``: world points, n × 3; overlay ``name``), seen from ``camera``;
+    ``doc`` is the view's docstring."""
 
-    scenario = load_scenario("five_bar_circle")
-    res = scenario.run(duration=duration)
-    scene = MeshcatScene(scenario.plant, scene_vis)
-    target = res.task_target["tip"]
-    scene.path(np.column_stack([target, np.zeros(len(target))]))
-    scene.animate(res)
-    scene.camera([0.0, -0.25, 1.1])
-    return scene, res
+    def build(scene_vis=None, duration: float | None = 4.0) -> tuple[MeshcatScene, SimulationResult]:
+        from .scenario import load_scenario
+
+        scenario = load_scenario(scenario_name)
+        res = scenario.run(duration=duration)
+        scene = MeshcatScene(scenario.plant, scene_vis)
+        scene.path(path(scenario.plant, res), name=name)
+        scene.animate(res)
+        scene.camera(camera)
+        return scene, res
+
+    build.__doc__ = doc
+    return build
+
+
+def frame_track(robot: Robot, q: np.ndarray, frame: str) -> np.ndarray:
+    """World positions (n × 3) of ``frame``'s origin at the configurations ``q`` (n × nq)."""
+    data, fid = robot.model.createData(), robot.frame_id(frame)
+    track = []
+    for qk in q:
+        pin.framesForwardKinematics(robot.model, data, qk)
+        track.append(data.oMf[fid].translation.copy())
+    return np.array(track)
+
+
+five_bar = arm_scenario("five_bar_circle", lambda plant, res: np.column_stack(
+    [res.task_target["tip"], np.zeros(len(res.t))]), [0.0, -0.25, 1.1],
+    "The five-bar closed chain tracing a circle (its target drawn, in the plane z = 0).")
+acrobot = arm_scenario("acrobot_swing_up", lambda plant, res: frame_track(plant, res.q, "tip"), [0.75, -0.25, 0.2],
+                       "The acrobot swung up and balanced (the path its tip took drawn; it turns in the y–z plane).",
+                       name="tip path")
 
 
 def wall(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, SimulationResult]:
@@ -206,6 +233,7 @@ def _com_track(robot, res: SimulationResult) -> np.ndarray:
 
 #: Every view of :data:`gaussqp.apps.names.VIEWS`, by name, and the function that builds it.
 DEMOS: dict[str, Callable] = {"figure_eight": figure_eight, "muscle_arm": muscle_arm, "five_bar": five_bar,
+                              "acrobot": acrobot,
                               "wall": wall, "talos_sway": humanoid("talos_com_sway"),
                               "talos_step": humanoid("talos_shift_and_step"),
                               "talos_reach": humanoid("talos_reach_priorities"), "talos_push": humanoid("talos_push"),
@@ -214,8 +242,8 @@ DEMOS: dict[str, Callable] = {"figure_eight": figure_eight, "muscle_arm": muscle
 
 def build(name: str, vis=None, duration: float | None = None) -> tuple[MeshcatScene, SimulationResult]:
     """Simulate and draw the view ``name`` (``figure_eight`` or ``figure-eight``; ``duration`` None:
-    the scene's own, 4 s for the arms)."""
+    the scene's own, 4 s for the arms; the acrobot's scenario's own, 10 s: swing-up and hold)."""
     name = view_name(name)
-    if duration is None and not name.startswith("talos"):
+    if duration is None and not name.startswith(("talos", "acrobot")):
         duration = 4.0
     return DEMOS[name](vis, duration)

@@ -27,6 +27,8 @@ VIEWS = {
     "figure_eight": "the Panda's hand on the paper's path",
     "muscle_arm": "four muscles that only pull, coloured by activation",
     "five_bar": "a closed chain tracing a circle",
+    "acrobot": "tasks/acrobot_swing_up.toml: a double pendulum with an elbow motor only, swung up by energy "
+               "pumping and balanced upright, the tip's path drawn",
     "wall": "the hand sliding along a wall while pressing on it",
     "talos_sway": "tasks/talos_com_sway.toml",
     "talos_step": "tasks/talos_shift_and_step.toml",
