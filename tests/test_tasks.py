@@ -25,6 +25,7 @@ from gaussqp.tasks import (
     PostureTask,
     Task,
 )
+from gaussqp.tasks.energy import SwingUpTask
 
 HAND = "panda_hand"
 EPS = 1e-6
@@ -72,6 +73,7 @@ CASES = {
 }
 FORCE_TASKS = (ContactWrenchTask, ContactForceTask)
 MOMENTUM_TASKS = (AngularMomentumTask,)  # no position to differentiate: tests/test_momentum.py
+STATE_LAW_TASKS = (SwingUpTask,)  # A = e_jᵀ, b a state law: tests/test_acrobot.py
 
 
 def _all_subclasses(cls):
@@ -81,7 +83,7 @@ def _all_subclasses(cls):
 
 
 def test_every_task_type_is_covered():
-    assert set(_all_subclasses(Task)) == set(CASES) | set(FORCE_TASKS) | set(MOMENTUM_TASKS)
+    assert set(_all_subclasses(Task)) == set(CASES) | set(FORCE_TASKS) | set(MOMENTUM_TASKS) | set(STATE_LAW_TASKS)
 
 
 def _state(name, seed=3):
