@@ -144,6 +144,16 @@ class ContactSet:
         slices = state.contact_slices
         return [(item, slices[id(item)][0]) for item in self.closures + self.contacts if id(item) in slices]
 
+    def snapshot(self) -> tuple:
+        """The set as it is (its contacts, their ramps, which are placed), for :meth:`restore`."""
+        return list(self.contacts), dict(self._ramps), set(self._placed)
+
+    def restore(self, snapshot: tuple) -> None:
+        """The set as it was at :meth:`snapshot` (a scenario run again starts from its own start)."""
+        contacts, ramps, placed = snapshot
+        self.contacts, self._ramps, self._placed = list(contacts), dict(ramps), set(placed)
+        self._version += 1
+
     @property
     def version(self) -> int:
         """Changes whenever the set of equalities changes (offsets into ``f`` move then)."""

@@ -187,3 +187,17 @@ def test_a_shipped_scenario_is_found_by_name_from_any_folder(tmp_path, monkeypat
         load_scenario(tmp_path)
     with pytest.raises(gaussqp.ScenarioError, match="did you mean"):
         load_scenario("figure_eigth")
+
+
+def test_a_scenario_runs_again_from_its_own_start():
+    """Run twice: the step's contact events (the right sole removed, then made again) and a task
+    event work the second time too, from the contacts and targets as loaded — the same motion."""
+    scenario = load_scenario("talos_shift_and_step")
+    com = scenario.controller.task("com")
+    scenario.sim_options["events"].append((0.05, lambda ctrl, now: ctrl.task("com").set_gains(50.0, 10.0)))
+    gain = com.Kp.copy()
+    first = scenario.run(duration=2.0)  # (the right sole gone from 1.8 s)
+    assert not np.array_equal(scenario.controller.task("com").Kp, gain)  # the event changed it
+    second = scenario.run(duration=2.0)
+    np.testing.assert_allclose(second.q, first.q, atol=1e-12)
+    np.testing.assert_allclose(second.u, first.u, atol=1e-9)

@@ -65,8 +65,20 @@ class Scenario:
     #: a swing-up's ``reached_upright`` (:meth:`~gaussqp.tasks.energy.SwingUpTask.upright_report`)
     reports: list = field(default_factory=list)
 
+    def __post_init__(self) -> None:
+        #: the controller's contact set and tasks as loaded: every run starts from them (its events
+        #: change both; a contact removed in one run is back for the next)
+        self._start = (self.controller.contacts.snapshot(), [dict(vars(t)) for t in self.controller.tasks])
+
     def run(self, duration: float | None = None, progress: bool = False) -> SimulationResult:
-        """Simulate the scenario (its own duration unless ``duration`` is given) and return the logs."""
+        """Simulate the scenario (its own duration unless ``duration`` is given) from its start —
+        the contacts and task targets, gains, weights and priorities as loaded, whatever an earlier
+        run's events changed — and return the logs."""
+        contacts, tasks = self._start
+        self.controller.contacts.restore(contacts)
+        for task, attributes in zip(self.controller.tasks, tasks):
+            vars(task).clear()
+            vars(task).update(attributes)
         result = simulate(self.controller, self.duration if duration is None else duration, plant=self.plant,
                           q0=self.q0, v0=self.v0, progress=progress, **self.sim_options)
         for report in self.reports:
