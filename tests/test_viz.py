@@ -136,6 +136,16 @@ def _page_commands(html: str) -> list[dict]:
             for blob in re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)]
 
 
+def _page_tracks(commands: list[dict]) -> dict:
+    """The page's animation keys by (overlay path, property), every keyed number checked finite."""
+    anim = next(c for c in commands if c["type"] == "set_animation")["animations"]
+    tracks = {(a["path"].removeprefix("/meshcat/overlays/"), t["name"]): t["keys"] for a in anim
+              for t in a["clip"]["tracks"]}
+    numbers = [np.ravel(k["value"]) for (_, prop), keys in tracks.items() if prop != ".visible" for k in keys]
+    assert numbers and np.all(np.isfinite(np.concatenate(numbers).astype(float)))
+    return tracks
+
+
 def test_walk_view_draws_the_plan_and_the_measured_tracks(tmp_path, capsys):
     """`gaussqp view talos-walk --duration 2.5` (past the first lift-off, at 1 s) writes its page;
     read back from the page: one sole outline per planned footstep at its corners (left and right
@@ -177,11 +187,7 @@ def test_walk_view_draws_the_plan_and_the_measured_tracks(tmp_path, capsys):
     np.testing.assert_allclose(points("planned zmp")[-1, :2], 0.5 * (pattern.plan.final("left").position
                                                                       + pattern.plan.final("right").position), atol=1e-5)
 
-    anim = next(c for c in commands if c["type"] == "set_animation")["animations"]
-    tracks = {(a["path"].removeprefix("/meshcat/overlays/"), t["name"]): t["keys"] for a in anim
-              for t in a["clip"]["tracks"]}
-    numbers = [np.ravel(k["value"]) for (_, prop), keys in tracks.items() if prop != ".visible" for k in keys]
-    assert numbers and np.all(np.isfinite(np.concatenate(numbers).astype(float)))
+    tracks = _page_tracks(commands)
     frames = len(range(0, 2500, round(1.0 / (viz.FPS * 1e-3))))
     cop = np.array([k["value"] for k in tracks[("cop", ".position")]])
     com = np.array([k["value"] for k in tracks[("com on the ground", ".position")]])
@@ -216,3 +222,50 @@ def test_acrobot_view_draws_the_tip_path():
     drawn = np.frombuffer(raw, dtype=np.float32).reshape(-1, 3)
     np.testing.assert_allclose(drawn, demos.frame_track(scene.robot, result.q, "tip"), atol=1e-6)
     assert len(drawn) == len(result.t) == 1000 and drawn[0, 2] == pytest.approx(0.035 - 0.32 * np.cos(0.1), abs=2e-3)
+
+
+def test_go2_trot_view_draws_each_foot_force_and_the_footholds(tmp_path):
+    """`gaussqp view go2-trot --duration 1.0` (past the first lift-off, FL and RR at 0.5 s) writes
+    its page; read back from the page: one force arrow per point foot (one contact point each),
+    keyed every frame with every keyed value finite, their lengths (1 mm per newton) carrying the
+    weight and the swinging pair's shrinking to nothing; the CoM marker keyed every frame; a small
+    sphere at each planned foothold of the gait (the whole plan), and the feet's support polygon."""
+    from gaussqp.apps.scenario import load_scenario
+    from gaussqp.environment import contacts_of
+
+    page = tmp_path / "go2.html"
+    assert main(["view", "go2-trot", "--duration", "1.0", "--html", str(page)]) == 0
+    text = page.read_text()
+    assert "http://" not in text.replace("http://www.w3.org", "")
+    commands = _page_commands(text)
+    objects = {c["path"].removeprefix("/meshcat/overlays/"): c["object"] for c in commands
+               if c["type"] == "set_object" and c["path"].startswith("/meshcat/overlays/")}
+    scenario = load_scenario("go2_trot")
+    feet = [c.frame for c in contacts_of(scenario.plant)]
+    assert len(feet) == 4 and len(set(feet)) == 4  # point feet: one contact point per foot
+    arrows = sorted(n for n in objects if n.startswith("force "))
+    assert arrows == sorted(f"force {f}" for f in feet)
+
+    tracks = _page_tracks(commands)
+    frames = len(range(0, 1000, round(1.0 / (viz.FPS * 1e-3))))
+    lengths = {f: np.array([k["value"][1] for k in tracks[(f"force {f}", ".scale")]]) for f in feet}
+    assert all(len(v) == frames for v in lengths.values())
+    assert len(tracks[("com on the ground", ".position")]) == frames
+    weight = 9.81 * sum(inertia.mass for inertia in scenario.plant.model.inertias)
+    assert np.all(sum(lengths.values()) / 0.001 > 0.8 * weight)  # the four arrows carry the weight
+    t = np.arange(frames) / viz.FPS
+    swinging = (t > 0.55) & (t < 0.7)  # FL and RR in the air (lift-off 0.5 s, touch-down 0.75 s)
+    for foot in ("FL_contact", "RR_contact"):
+        assert np.all(lengths[foot][swinging] == viz.MIN_LENGTH) and lengths[foot][0] > 0.02
+
+    footholds = scenario.walk.footholds
+    assert sorted(n for n in objects if n.startswith("footholds/")) == sorted(
+        f"footholds/{foot} {k}" for foot, points in footholds.items() for k in range(len(points)))
+    placed = {c["path"].removeprefix("/meshcat/overlays/"): np.array(c["matrix"], dtype=float).reshape(4, 4).T
+              for c in commands if c["type"] == "set_transform" and "/overlays/footholds/" in c["path"]}
+    for foot, points in footholds.items():
+        assert len(points) == 6  # one touch-down per cycle
+        for k, point in enumerate(points):
+            assert objects[f"footholds/{foot} {k}"]["geometries"][0]["type"] == "SphereGeometry"
+            np.testing.assert_allclose(placed[f"footholds/{foot} {k}"][:3, 3], point, atol=1e-9)
+    assert "support" in objects and objects["support"]["object"]["type"] == "Line"

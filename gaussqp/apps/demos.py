@@ -9,7 +9,10 @@ the names and what each shows: :data:`gaussqp.apps.names.VIEWS`).
 * ``wall`` — hybrid control: the hand slides along a wall pressing 10 N, contact force as an arrow;
 * ``talos_sway``, ``talos_step``, ``talos_reach``, ``talos_push`` — the humanoid scenarios;
 * ``talos_walk`` — the walk (``tasks/talos_walk.toml``) with its plan on the floor: the footsteps,
-  the planned ZMP and CoM paths, and the measured centre of pressure and CoM as they go.
+  the planned ZMP and CoM paths, and the measured centre of pressure and CoM as they go;
+* ``go2_trot`` — the quadruped's trot (``tasks/go2_trot.toml``) on four point feet: each foot's
+  force as an arrow, the CoM's ground projection, the feet's support polygon at the start and the
+  gait's planned footholds.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from ..robot import Robot, load_robot
 from ..sim import SimulationResult, simulate
 from ..tasks import ContactForceTask, FramePositionTask
 from ..trajectories import MinimumJerk, Sinusoid
+from ..walking.gait import GaitWalk
 from ..walking.walk import Walk
 from .names import view_name
 from .viz import MeshcatScene
@@ -39,6 +43,9 @@ PLANNED_ZMP, PLANNED_COM, MEASURED_COP, MEASURED_COM = 0x801080, 0x0a5a0a, 0xff4
 FLOOR_LIFT = 0.002  # [m] the floor drawings sit this high (above meshcat's grid)
 PLAN_SAMPLE = 0.02  # [s] the planned paths' sampling
 COP_MIN_FORCE = 1.0  # [N] the least total normal force with a centre of pressure
+#: A point-footed gait's planned footholds, one colour per foot (in the gait's foot order: go2's
+#: front left, front right, rear left, rear right).
+FOOTHOLD_COLOURS = [0x2060d0, 0xd07010, 0x40b0e0, 0xe0c020]
 
 
 def figure_eight(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, SimulationResult]:
@@ -142,11 +149,15 @@ def wall(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, Simulatio
     return scene, res
 
 
-def humanoid(scenario_name: str) -> Callable:
-    """A whole-body scenario (``tasks/<scenario_name>.toml``) drawn with each sole's contact force
-    (the sum over its corners, 1 mm per newton), the CoM's ground projection (green) and the
-    soles' outlines at the start (the support polygon); a scenario with a ``[walk]`` adds its
-    plan and tracks (:func:`walk_overlays`)."""
+def legged(scenario_name: str, camera: list[float] | None = None) -> Callable:
+    """A floating-base scenario on a floor (``tasks/<scenario_name>.toml``) drawn with each foot's
+    contact force (``force <frame>``: the sum over the foot's contact points — a sole's four
+    corners, a point foot's one — 1 mm per newton, world axes), the CoM's ground projection
+    (green) and the support polygon at the start: each sole's outline through its contact
+    points, or, for point feet, the outline through the feet (``support``). A scenario with a
+    ``[walk]`` adds its plan and tracks (:func:`walk_overlays`), one with a point-footed
+    ``[gait]`` its planned footholds (:func:`foothold_overlays`). ``camera``: where the camera
+    stands (default: one for a humanoid standing, or walking 2 m along +x)."""
 
     def build(scene_vis=None, duration: float | None = None) -> tuple[MeshcatScene, SimulationResult]:
         from ..sim import contact_report
@@ -161,24 +172,50 @@ def humanoid(scenario_name: str) -> Callable:
         forces = res.constraint_forces.reshape(len(res.t), len(contacts), 3)
         data = plant.model.createData()
         pin.framesForwardKinematics(plant.model, data, res.q[0])
-        for sole in dict.fromkeys(c.group or c.frame for c in contacts):
-            idx = [i for i, c in enumerate(contacts) if (c.group or c.frame) == sole]
-            scene.arrow(sole, forces[:, idx].sum(axis=1), scale=0.001, name=f"force {sole}")
-            M = data.oMf[plant.frame_id(sole)]
-            corners = [M.act(contacts[i].offset) for i in (idx[0], idx[1], idx[3], idx[2], idx[0])]
-            scene.path(np.array(corners), name=f"sole {sole}")
+        start = [data.oMf[plant.frame_id(c.frame)].act(c.offset) for c in contacts]  # world contact points
+        feet = []  # the start points of the one-point feet: together, their support polygon
+        for foot in dict.fromkeys(c.group or c.frame for c in contacts):
+            idx = [i for i, c in enumerate(contacts) if (c.group or c.frame) == foot]
+            scene.arrow(foot, forces[:, idx].sum(axis=1), scale=0.001, name=f"force {foot}")
+            if len(idx) >= 3:
+                scene.path(_outline([start[i] for i in idx]), name=f"sole {foot}")
+            else:
+                feet += [start[i] for i in idx]
+        if len(feet) >= 3:
+            scene.path(_outline(feet), name="support")
         com = res.task_position["com"] if "com" in res.task_position and res.task_position["com"].shape[1] == 3 \
             else _com_track(plant, res)
         ground = np.column_stack([com[:, 0], com[:, 1], np.zeros(len(com))])
         scene.marker(ground, name="com on the ground", colour=MEASURED_COM)
-        if isinstance(scenario.walk, Walk):  # (a footstep plan to draw; a point-footed [gait] has none)
+        if isinstance(scenario.walk, Walk):  # a footstep plan to draw
             walk_overlays(scene, scenario.walk, res, contacts, forces, ground)
+        elif isinstance(scenario.walk, GaitWalk):  # a point-footed gait: its touch-down points
+            foothold_overlays(scene, scenario.walk)
         scene.animate(res)
-        scene.camera([2.2, -2.2, 1.4] if scenario.walk is None else [1.0, -2.6, 2.8])  # a walk goes 2 m along +x
+        scene.camera(camera or ([2.2, -2.2, 1.4] if scenario.walk is None else [1.0, -2.6, 2.8]))
         contact_report(res, plant)  # the page shows what the report says: a run that stood
         return scene, res
 
     return build
+
+
+def _outline(points: list) -> np.ndarray:
+    """The closed outline (n + 1 × 3) through world ``points`` (a convex set, e.g. a sole's
+    corners or the feet on the floor) in turn around their centroid, seen from above."""
+    pts = np.array(points, dtype=float)
+    d = pts[:, :2] - pts[:, :2].mean(axis=0)
+    order = np.argsort(np.arctan2(d[:, 1], d[:, 0]))
+    return pts[[*order, order[0]]]
+
+
+def foothold_overlays(scene: MeshcatScene, gait: GaitWalk) -> None:
+    """A :class:`~gaussqp.walking.gait.GaitWalk`'s planned footholds, each foot's touch-down
+    points in its colour of :data:`FOOTHOLD_COLOURS` (in the gait's foot order): a small sphere
+    ``footholds/<foot> <k>`` at the ``k``-th (the whole plan, whatever the run's length)."""
+    for n, (foot, landings) in enumerate(gait.footholds.items()):
+        for k, point in enumerate(landings):
+            scene.dot(point, name=f"footholds/{foot} {k}", colour=FOOTHOLD_COLOURS[n % len(FOOTHOLD_COLOURS)],
+                      radius=0.008)
 
 
 def walk_overlays(scene: MeshcatScene, walk: Walk, res: SimulationResult, contacts: list, forces: np.ndarray,
@@ -231,19 +268,23 @@ def _com_track(robot, res: SimulationResult) -> np.ndarray:
     return np.array([pin.centerOfMass(robot.model, data, q).copy() for q in res.q])
 
 
+humanoid = legged  # (its name before the quadruped's view)
+GO2_CAMERA = [0.9, -1.1, 0.65]  # [m] go2 is 0.3 m tall and trots 0.76 m along +x
+
 #: Every view of :data:`gaussqp.apps.names.VIEWS`, by name, and the function that builds it.
 DEMOS: dict[str, Callable] = {"figure_eight": figure_eight, "muscle_arm": muscle_arm, "five_bar": five_bar,
                               "acrobot": acrobot,
-                              "wall": wall, "talos_sway": humanoid("talos_com_sway"),
-                              "talos_step": humanoid("talos_shift_and_step"),
-                              "talos_reach": humanoid("talos_reach_priorities"), "talos_push": humanoid("talos_push"),
-                              "talos_walk": humanoid("talos_walk")}
+                              "wall": wall, "talos_sway": legged("talos_com_sway"),
+                              "talos_step": legged("talos_shift_and_step"),
+                              "talos_reach": legged("talos_reach_priorities"), "talos_push": legged("talos_push"),
+                              "talos_walk": legged("talos_walk"), "go2_trot": legged("go2_trot", GO2_CAMERA)}
 
 
 def build(name: str, vis=None, duration: float | None = None) -> tuple[MeshcatScene, SimulationResult]:
     """Simulate and draw the view ``name`` (``figure_eight`` or ``figure-eight``; ``duration`` None:
-    the scene's own, 4 s for the arms; the acrobot's scenario's own, 10 s: swing-up and hold)."""
+    the scene's own, 4 s for the arms; the acrobot's scenario's own, 10 s: swing-up and hold; the
+    legged robots' their scenario's own: go2_trot's gait, 4.55 s)."""
     name = view_name(name)
-    if duration is None and not name.startswith(("talos", "acrobot")):
+    if duration is None and not name.startswith(("talos", "acrobot", "go2")):
         duration = 4.0
     return DEMOS[name](vis, duration)

@@ -36,6 +36,8 @@ VIEWS = {
     "talos_push": "tasks/talos_push.toml",
     "talos_walk": "tasks/talos_walk.toml, its footsteps and planned ZMP and CoM paths on the floor, the measured "
                   "centre of pressure and CoM as moving markers with their tracks",
+    "go2_trot": "tasks/go2_trot.toml, the quadruped trotting on point feet: each foot's contact force, the CoM's "
+                "ground projection and the gait's planned footholds",
 }
 
 

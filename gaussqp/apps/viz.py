@@ -7,8 +7,8 @@ A :class:`MeshcatScene` draws one robot (its URDF visuals through Pinocchio's
 (a line), muscles (cylinders between their attachment points whose colour shows activation —
 recorded as one coloured copy per activation level, switched by visibility, since a page's
 animation can only key transforms and visibility reliably), a force arrow, a marker (a sphere at
-logged points) and a trail (a logged track drawn as the animation reaches it, in pieces shown one
-after another, for the same reason).
+logged points), a dot (a sphere fixed at one point) and a trail (a logged track drawn as the
+animation reaches it, in pieces shown one after another, for the same reason).
 """
 
 from __future__ import annotations
@@ -113,6 +113,17 @@ class MeshcatScene:
 
         self.vis[f"overlays/{name}"].set_object(g.Sphere(radius), g.MeshLambertMaterial(color=colour))
         self._overlays.append(("marker", np.asarray(points, dtype=float), name))
+
+    def dot(self, point, name: str = "dot", colour: int = 0x10a010, radius: float = 0.01) -> None:
+        """A sphere fixed at one world point (3), e.g. a planned foothold, checked finite."""
+        import meshcat.geometry as g
+        import meshcat.transformations as tf
+
+        point = np.asarray(point, dtype=float)
+        if point.shape != (3,) or not np.all(np.isfinite(point)):
+            raise NonFiniteError(f"dot {name!r}: its point {point} is not 3 finite numbers")
+        self.vis[f"overlays/{name}"].set_object(g.Sphere(radius), g.MeshLambertMaterial(color=colour))
+        self.vis[f"overlays/{name}"].set_transform(tf.translation_matrix(point))
 
     def trail(self, points: np.ndarray, name: str = "trail", colour: int = 0x10a010, piece: int = TRAIL_PIECE) -> None:
         """A polyline along logged world points (ticks × 3) that grows as the animation plays: cut
