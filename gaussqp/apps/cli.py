@@ -430,7 +430,7 @@ def build_parser() -> argparse.ArgumentParser:
                       "contact force and the CoM's ground projection over the support polygon)")
     view.add_argument("--html", metavar="PATH", help="write a standalone animated page to PATH instead of serving")
     view.add_argument("--duration", type=_positive, default=None, metavar="S",
-                      help="simulated seconds (default: 4 for the arms, the scenario's own for Talos)")
+                      help="simulated seconds (default: 4 for the arms, the scenario's own for Talos, go2 and the acrobot)")
     view.set_defaults(func=_view)
     ben = sub.add_parser("bench", formatter_class=fmt, help="benchmarks: tick cost, QP backends",
                          description="tick: µs per control tick per metric against the Pinocchio floor on the same "
