@@ -124,6 +124,15 @@ def test_zero_length_segment_is_finite_and_invertible():
     assert np.allclose(T[:3, 1], [0, 0, -1]) and scale[1] == 2.0 and np.allclose(T[:3, 3], [0, 0, -1])
 
 
+def _view_commands(tmp_path, name: str, duration: float) -> list:
+    """``gaussqp view NAME --duration S --html PAGE``'s page, self-contained, decoded to its commands."""
+    page = tmp_path / f"{name}.html"
+    assert main(["view", name, "--duration", str(duration), "--html", str(page)]) == 0
+    text = page.read_text()
+    assert "http://" not in text.replace("http://www.w3.org", "")
+    return _page_commands(text)
+
+
 def _page_commands(html: str) -> list[dict]:
     """The page's drawing commands, decoded: meshcat embeds each as base64 msgpack (umsgpack, its
     own dependency; numpy arrays as extension types, ``.data`` their bytes)."""
@@ -157,11 +166,7 @@ def test_walk_view_draws_the_plan_and_the_measured_tracks(tmp_path, capsys):
     with pytest.raises(SystemExit) as done:
         main(["view", "--help"])
     assert done.value.code == 0 and "talos_walk" in capsys.readouterr().out
-    page = tmp_path / "walk.html"
-    assert main(["view", "talos-walk", "--duration", "2.5", "--html", str(page)]) == 0
-    text = page.read_text()
-    assert "http://" not in text.replace("http://www.w3.org", "")
-    commands = _page_commands(text)
+    commands = _view_commands(tmp_path, "talos-walk", 2.5)
     lines = {c["path"].removeprefix("/meshcat/overlays/"): c["object"] for c in commands
              if c["type"] == "set_object" and c["object"]["object"]["type"] == "Line"}
 
@@ -233,11 +238,7 @@ def test_go2_trot_view_draws_each_foot_force_and_the_footholds(tmp_path):
     from gaussqp.apps.scenario import load_scenario
     from gaussqp.environment import contacts_of
 
-    page = tmp_path / "go2.html"
-    assert main(["view", "go2-trot", "--duration", "1.0", "--html", str(page)]) == 0
-    text = page.read_text()
-    assert "http://" not in text.replace("http://www.w3.org", "")
-    commands = _page_commands(text)
+    commands = _view_commands(tmp_path, "go2-trot", 1.0)
     objects = {c["path"].removeprefix("/meshcat/overlays/"): c["object"] for c in commands
                if c["type"] == "set_object" and c["path"].startswith("/meshcat/overlays/")}
     scenario = load_scenario("go2_trot")

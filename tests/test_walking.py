@@ -136,15 +136,22 @@ def test_a_sole_made_yawed_gets_its_cone_in_the_landed_axes():
         forward = M.rotation[:, 0] - M.rotation[2, 0] * np.array([0.0, 0.0, 1.0])
         assert math.atan2(forward[1], forward[0]) == pytest.approx(yaw, abs=1e-6)
         np.testing.assert_allclose(sole.axes[:, 0], forward / np.linalg.norm(forward), atol=1e-9)
-        K = sole.cone()[0]
-        agree = 0
-        for _ in range(60):
-            lam = np.concatenate([rng.normal(0, 30, 2), [rng.uniform(50, 400)], rng.normal(0, 8, 3)])
-            inside = bool(np.all(K @ lam <= 1e-9 * np.abs(lam).sum()))
-            w = np.concatenate([sole.axes @ lam[:3], sole.axes @ lam[3:]])
-            assert inside == _in_cone_by_corners(w, M.translation, sole.axes, 0.1, 0.065, sole.mu), (foot, lam)
-            agree += inside
-        assert 5 < agree < 55  # both sides of the cone were tried
+        _cone_agrees_with_corners(sole, M.translation, rng, (30.0, 8.0))
+
+
+def _cone_agrees_with_corners(sole, origin, rng, spread) -> None:
+    """For 60 random wrenches λ (contact axes; tangential force and torques of standard deviations
+    ``spread``), ``K λ ≤ 0`` exactly when the world wrench is a sum of corner forces in their
+    pyramids (:func:`_in_cone_by_corners`) — with wrenches on both sides of the cone tried."""
+    K = sole.cone()[0]
+    inside = 0
+    for _ in range(60):
+        lam = np.concatenate([rng.normal(0, spread[0], 2), [rng.uniform(50, 400)], rng.normal(0, spread[1], 3)])
+        ok = bool(np.all(K @ lam <= 1e-9 * np.abs(lam).sum()))
+        w = np.concatenate([sole.axes @ lam[:3], sole.axes @ lam[3:]])
+        assert ok == _in_cone_by_corners(w, origin, sole.axes, 0.5 * sole.length, 0.5 * sole.width, sole.mu), lam
+        inside += ok
+    assert 5 < inside < 55
 
 
 def test_a_sole_on_a_tilted_surface_gets_its_cone_in_the_surface_axes():
@@ -164,12 +171,4 @@ def test_a_sole_on_a_tilted_surface_gets_its_cone_in_the_surface_axes():
     np.testing.assert_allclose(sole.axes[:, 2], normal, atol=1e-12)
     np.testing.assert_allclose(sole.axes[:, 0], forward / np.linalg.norm(forward), atol=1e-9)
     np.testing.assert_allclose(sole.axes[:, 1], np.cross(normal, sole.axes[:, 0]), atol=1e-12)
-    K = sole.cone()[0]
-    inside = 0
-    for _ in range(60):
-        lam = np.concatenate([rng.normal(0, 60, 2), [rng.uniform(50, 400)], rng.normal(0, 10, 3)])
-        ok = bool(np.all(K @ lam <= 1e-9 * np.abs(lam).sum()))
-        w = np.concatenate([sole.axes @ lam[:3], sole.axes @ lam[3:]])
-        assert ok == _in_cone_by_corners(w, M.translation, sole.axes, 0.1, 0.065, sole.mu), lam
-        inside += ok
-    assert 5 < inside < 55
+    _cone_agrees_with_corners(sole, M.translation, rng, (60.0, 10.0))
