@@ -487,3 +487,100 @@ def format_startup(r: dict) -> str:
     lines.append(f"  first import after an install (empty numba cache: every kernel compiled) "
                  f"{r['first_import_after_install_s']:.1f} s; the same from the cache {r['kernels_from_cache_s']:.2f} s")
     return "\n".join(lines)
+
+
+# -- simulation speed per plant ------------------------------------------------------------------
+#: The scenarios of :func:`bench_sim`, each with its kind: an arm and two humanoids (the walk cut to
+#: the benchmark's seconds)
+SIM_SCENARIOS = {"figure_eight": "arm", "talos_com_sway": "humanoid", "talos_walk": "humanoid"}
+#: The issue's target: every humanoid scenario at least this many times real time on MuJoCo
+SIM_TARGET_RT = 2.0
+
+
+def _sim_plants(name: str) -> tuple[dict, str | None]:
+    """Scenario ``name`` on each plant, ``{"own": scenario, "mujoco": scenario}`` (each loaded
+    afresh: no controller shared), and why MuJoCo is left out (``None`` when it is not)."""
+    import dataclasses
+
+    from ..mujoco_plant import MujocoMissingError, MujocoPlant, import_mujoco
+    from .scenario import load_scenario
+
+    runs = {"own": load_scenario(name)}
+    try:
+        import_mujoco()
+    except MujocoMissingError as exc:
+        return runs, str(exc)
+    on_mujoco = load_scenario(name)  # the same robot, floor and soles, stepped by MuJoCo
+    runs["mujoco"] = dataclasses.replace(on_mujoco, plant=MujocoPlant(on_mujoco.plant))
+    return runs, None
+
+
+def bench_sim(seconds: float = 3.0, repeats: int = 3, scenarios: dict[str, str] | None = None) -> dict:
+    """The real-time factor (simulated seconds per wall second of :func:`~gaussqp.sim.simulate`'s
+    loop) of each scenario (:data:`SIM_SCENARIOS`) on its own plant and on MuJoCo, ``seconds``
+    simulated per run. After a short warm-up run of each, ``repeats`` rounds each run every
+    (scenario, plant) once, the plants' order swapped every other round; medians over rounds, and
+    the MuJoCo / own ratio taken within a round (the VM's speed drifts). Where the time goes: the
+    controller's ticks (the log's ``tick_time_s``, summed) and the rest (the plant's steps and the
+    loop's bookkeeping); ``controller_ceiling_rt`` is the real-time factor the run would have with a
+    plant that cost nothing."""
+    scenarios = SIM_SCENARIOS if scenarios is None else scenarios
+    loaded, skipped = {}, None
+    for name in scenarios:
+        loaded[name], skipped = _sim_plants(name)
+    samples: dict[tuple[str, str], list[dict]] = {(n, p): [] for n, runs in loaded.items() for p in runs}
+    for runs in loaded.values():  # warm-up: compiled kernels, MuJoCo's first steps, caches
+        for scenario in runs.values():
+            scenario.run(duration=min(seconds, 0.05))
+    for rep in range(repeats):
+        for name, runs in loaded.items():
+            order = list(runs) if rep % 2 == 0 else list(runs)[::-1]
+            for plant in order:
+                result = runs[plant].run(duration=seconds)
+                tick = float(np.sum(result.ticks["tick_time_s"]))
+                samples[name, plant].append({"rt": result.realtime_factor, "wall_s": result.wall_s,
+                                             "controller_s": tick, "ticks": int(result.t.size),
+                                             "simulated_s": float(result.t[-1] - result.t[0])})
+    rows = []
+    for (name, plant), xs in samples.items():
+        med = lambda key, xs=xs: statistics.median(x[key] for x in xs)  # noqa: E731
+        wall, ctrl = med("wall_s"), med("controller_s")
+        rows.append({"scenario": name, "kind": scenarios[name], "plant": plant,
+                     "plant_name": type(loaded[name][plant].plant).__name__,
+                     "realtime_factor_median": med("rt"), "realtime_factors": [x["rt"] for x in xs],
+                     "wall_s_median": wall, "controller_s_median": ctrl, "rest_s_median": wall - ctrl,
+                     "controller_share": statistics.median(x["controller_s"] / x["wall_s"] for x in xs),
+                     "controller_ceiling_rt": statistics.median(x["simulated_s"] / x["controller_s"] for x in xs),
+                     "tick_us_median": 1e6 * ctrl / xs[0]["ticks"], "ticks": xs[0]["ticks"],
+                     "simulated_s": xs[0]["simulated_s"]})
+    ratios = {name: statistics.median(m["rt"] / o["rt"] for m, o in zip(samples[name, "mujoco"], samples[name, "own"]))
+              for name in loaded if (name, "mujoco") in samples}
+    humanoid = [r["realtime_factor_median"] for r in rows if r["kind"] == "humanoid" and r["plant"] == "mujoco"]
+    return {"seconds": seconds, "repeats": repeats, "mujoco_skipped": skipped, "rows": rows,
+            "mujoco_over_own": ratios,
+            "target": {"humanoid_mujoco_rt_at_least": SIM_TARGET_RT,
+                       "humanoid_mujoco_rt_min": min(humanoid) if humanoid else None,
+                       "met": bool(humanoid) and min(humanoid) >= SIM_TARGET_RT}}
+
+
+def format_sim(r: dict) -> str:
+    """The simulation-speed benchmark as text: a row per (scenario, plant), the ratios, the target."""
+    lines = [f"real-time factor, {r['seconds']:g} s simulated per run, median of {r['repeats']} interleaved rounds:",
+             f"  {'scenario':<15} {'plant':<7} {'×RT':>6} {'MuJoCo/own':>10} {'wall s':>7} {'controller s':>12} "
+             f"{'rest s':>7} {'ctrl share':>10} {'tick µs':>8} {'ctrl-only ×RT':>13}"]
+    for row in r["rows"]:
+        ratio = r["mujoco_over_own"].get(row["scenario"]) if row["plant"] == "mujoco" else None
+        lines.append(f"  {row['scenario']:<15} {row['plant']:<7} {row['realtime_factor_median']:>6.2f} "
+                     f"{'' if ratio is None else f'{ratio:.2f}×':>10} {row['wall_s_median']:>7.2f} "
+                     f"{row['controller_s_median']:>12.2f} {row['rest_s_median']:>7.2f} "
+                     f"{row['controller_share']:>10.0%} {row['tick_us_median']:>8.0f} {row['controller_ceiling_rt']:>13.2f}")
+    lines.append("  (×RT: simulated s per wall s of the simulation loop; controller s: the ticks' compute, the log's "
+                 "tick_time_s summed; rest: the plant's steps and the loop's bookkeeping; ctrl-only ×RT: the "
+                 "factor with a plant that cost nothing)")
+    if r["mujoco_skipped"]:
+        lines.append(f"  MuJoCo left out: {r['mujoco_skipped']}")
+    target = r["target"]
+    if target["humanoid_mujoco_rt_min"] is not None:
+        lines.append(f"  target: humanoid scenarios ≥ {target['humanoid_mujoco_rt_at_least']:g}× real time on MuJoCo — "
+                     f"slowest {target['humanoid_mujoco_rt_min']:.2f}×: {'met' if target['met'] else 'NOT met'}")
+    return "\n".join(lines)

@@ -173,8 +173,13 @@ def _bench(args: argparse.Namespace) -> int:
         _write_json(args.json, report)
         return 0
     elif args.what == "sweep":
-        report = bench.bench_sweep(n_runs=args.runs, duration=args.seconds, repeats=args.repeats)
+        report = bench.bench_sweep(n_runs=args.runs, duration=args.seconds or 12.0, repeats=args.repeats)
         print(bench.format_sweep(report))
+        _write_json(args.json, report)
+        return 0
+    elif args.what == "sim":
+        report = bench.bench_sim(seconds=args.seconds or 3.0, repeats=args.repeats)
+        print(bench.format_sim(report))
         _write_json(args.json, report)
         return 0
     elif args.what == "whole-body":
@@ -439,12 +444,14 @@ def build_parser() -> argparse.ArgumentParser:
                          "whole-body: Talos scenarios — the CoM sway weighted and with strict priorities, the step "
                          "(one sole, bounds binding), the reach with 3 and 4 levels: µs per tick and its parts against "
                          "the Pinocchio floor, the share of ticks needing a QP, QP size, CoM RMS, min normal force. sweep: "
-                         "12 simulations in a plain loop and on Dask with 1 and 2 workers.")
-    ben.add_argument("what", choices=["tick", "solvers", "whole-body", "sweep", "startup"],
+                         "12 simulations in a plain loop and on Dask with 1 and 2 workers. sim: the real-time factor of an "
+                         "arm and two humanoid scenarios on their own plant and on MuJoCo.")
+    ben.add_argument("what", choices=["tick", "solvers", "whole-body", "sweep", "startup", "sim"],
                      help="tick = control-tick cost; solvers = QP backends; whole-body = Talos scenarios, "
                      "weighted and strict priorities (--variant to pick); sweep = the sweep's per-run overhead against a plain "
                      "loop, and its speed-up from 1 to 2 workers; startup = seconds to import gaussqp, to print --help, "
-                     "to a first use, and the first import after an install (the kernels' compile)")
+                     "to a first use, and the first import after an install (the kernels' compile); sim = simulated seconds per "
+                     "wall second per scenario and plant (own, MuJoCo)")
     ben.add_argument("--plot", metavar="PNG", help="solvers: also write a bar chart")
     ben.add_argument("--variant", action="append", metavar="NAME",
                      help="whole-body: only this variant (repeatable; default all: weighted, priorities, step, "
@@ -453,7 +460,8 @@ def build_parser() -> argparse.ArgumentParser:
     ben.add_argument("--states", type=_count, default=400, help="states sampled from a closed-loop run")
     ben.add_argument("--repeats", type=_count, default=3, help="timing passes over the states (median reported)")
     ben.add_argument("--runs", type=_count, default=12, help="sweep: simulations timed each way")
-    ben.add_argument("--seconds", type=_positive, default=12.0, help="sweep: simulated seconds per run")
+    ben.add_argument("--seconds", type=_positive, metavar="S",
+                     help="sweep, sim: simulated seconds per run (default: sweep 12, sim 3)")
     ben.set_defaults(func=_bench)
     return parser
 
