@@ -84,6 +84,7 @@ COMMANDS = [
     ["bench", "whole-body", "--variant", "weighted", "--states", "5", "--repeats", "1", "--json", "wb.json"],
     ["bench", "startup", "--repeats", "1", "--json", "startup.json"],
     ["bench", "sweep", "--runs", "2", "--seconds", "0.5", "--repeats", "1", "--json", "bench_sweep.json"],
+    ["bench", "sim", "--seconds", "0.05", "--repeats", "1", "--json", "bench_sim.json"],
 ]
 
 
