@@ -396,7 +396,8 @@ class Controller:
                 residuals = ({self.tasks[0].name: sol.residual} if len(eqs) == 1
                              else self._split_residual(sol.task_error, eqs))
                 self._check_exact(eqs, residuals, sol.rank, t)
-                return Command(sol.u, sol.qdd, residuals, eqs, sol.rank, time.perf_counter() - start)
+                return Command(sol.u, sol.qdd, residuals, eqs, sol.rank, time.perf_counter() - start,
+                               feasibility_tol=self._options.feasibility_tol)
             return self._solve_qp(state, eqs, L, u1, rows, closures, t, start, closed_form_tried=True)
         self._check_inputs(eqs, u1, t)
         return self._solve_qp(state, eqs, L, u1, rows, closures, t, start)

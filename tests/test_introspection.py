@@ -424,6 +424,11 @@ def test_backend_settings_and_the_feasibility_tolerance_per_controller():
     strict, loose = (ctrl(limit=near, feasibility_tol=tol).compute(panda.q_rest, zero, 0.0) for tol in (1e-7, 1e-3))
     assert strict.path == loose.path == "closed-form" and strict.active == []
     assert loose.active == [f"actuator '{panda.actuator_names[i]}' [N·m] {'max' if free.u[i] > 0 else 'min'}"]
+    hard = gaussqp.FramePositionTask("panda_hand", x0 + [0.1, 0.0, 0.0], kp=100, name="hand")  # Theorem 3's path
+    peak = np.abs(gaussqp.Controller(panda, [hard], metric="M^-1").compute(panda.q_rest, zero, 0.0).u).max()
+    theorem3 = gaussqp.Controller(panda, [hard], metric="M^-1", constraints=[TorqueBounds(-(1 + 2e-4) * peak,
+                                  (1 + 2e-4) * peak)], options=gaussqp.SolverOptions(feasibility_tol=1e-3))
+    assert len(theorem3.compute(panda.q_rest, zero, 0.0).active) == 1
     for bad, match in (({"daqp-native": {"iter_lmit": 1}}, "iter_lmit"), ({"daqp_native": {}}, "daqp_native"),
                        ({"proxsuite": {"eps_abs": float("nan")}}, "eps_abs")):
         with pytest.raises(gaussqp.DefinitionError, match=match):
