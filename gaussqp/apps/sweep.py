@@ -347,6 +347,29 @@ def client_for(workers: int | None = None, scheduler: str | None = None):
     return Client(cluster)
 
 
+def _quiet_shutdown() -> None:
+    """Runs in each worker just before its cluster closes: a worker's heartbeat can race the
+    scheduler's close and log a harmless ``Failed to communicate with scheduler`` traceback
+    (dask/distributed#7105), so the closing cluster's workers log only what is critical."""
+    import logging
+
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
+
+
+def close(client, own_cluster: bool) -> None:
+    """Close ``client`` and, when this process made it, its ``LocalCluster`` (workers quietened
+    first: see ``_quiet_shutdown``). A cluster at a user's ``--scheduler`` is left running."""
+    cluster = getattr(client, "cluster", None) if own_cluster else None
+    if cluster is not None:
+        try:
+            client.run(_quiet_shutdown)
+        except (OSError, TimeoutError):  # a worker already gone: nothing left to quieten
+            pass
+    client.close()
+    if cluster is not None:
+        cluster.close()
+
+
 def execute(specs: list[RunSpec], store: RunStore, client, progress: bool = True) -> int:
     """Submit every run the store lacks; store each result as it completes. Returns how many ran."""
     from distributed import as_completed
@@ -393,10 +416,7 @@ def run_specs(specs: list[RunSpec], store: str | Path, workers=None, scheduler=N
             try:
                 execute(specs, db, client, progress)
             finally:
-                cluster = getattr(client, "cluster", None)
-                client.close()
-                if cluster is not None and scheduler is None:
-                    cluster.close()
+                close(client, own_cluster=scheduler is None)
         return db.results(specs)
     finally:
         db.close()
