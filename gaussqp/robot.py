@@ -210,6 +210,9 @@ class Robot:
         self.muscle_paths: dict[str, list] = {}
         #: Pairs of frames whose origins the mechanism keeps together (closed kinematic chains).
         self.loop_closures: list[tuple[str, str]] = []
+        #: Nonholonomic constraints of the mechanism (:class:`~gaussqp.constraints.DifferentialDrive`):
+        #: like a loop closure, rows ``a(q) q̈ = γ`` with reactions ``aᵀ λ``, always active.
+        self.nonholonomic: list = []
         self._frame_ids: dict[str, int] = {}
         self._mirror_M = not _crba_fills_lower_triangle(model)
         self._unit_blocks = _unit_norm_blocks(model)
@@ -270,11 +273,13 @@ class Robot:
         ``D`` is the matching columns of the identity (:func:`actuation`), every other joint is
         passive — e.g. ``["joint2"]`` on ``"double_pendulum"`` makes the acrobot (elbow only),
         ``["joint1"]`` the pendubot. The actuator limits are the URDF efforts (none where it gives
-        none); muscles declared for this robot are replaced. Its loop closures are kept."""
+        none); muscles declared for this robot are replaced. Its loop closures and nonholonomic
+        constraints are kept."""
         D, names, u_max = actuation(self.model, joints, self.name)
         other = Robot(pin.Model(self.model), self.name, self.q_rest, D, u_max, end_effector=self.end_effector,
                       visual_model=self.visual_model, actuator_names=names)
         other.loop_closures = list(self.loop_closures)
+        other.nonholonomic = list(self.nonholonomic)
         return other
 
     def with_payload(self, mass: float, frame: str | None = None) -> Robot:
@@ -511,6 +516,7 @@ class Robot:
         other.q_rest = self.q_rest.copy()
         other._fresh_data()
         other.loop_closures = list(self.loop_closures)
+        other.nonholonomic = list(self.nonholonomic)
         return other
 
     def __repr__(self) -> str:
@@ -599,35 +605,40 @@ def _add_point_feet(model: pin.Model, q0: np.ndarray, feet: tuple[str, ...], cen
     return added
 
 
-def actuation(model: pin.Model, joints, robot: str) -> tuple[np.ndarray, list[str], np.ndarray]:
-    """``(D, actuator names, u_max)`` for a robot driven at ``joints`` (joint names, each once, at
-    least one): ``D`` the ``nv × m`` columns of the identity of their velocities (a joint of
-    several velocities gives one actuator per velocity, ``name[k]``), ``u_max`` their URDF
-    efforts (``inf`` where it writes none, ``effort="0"``). An unknown name is refused naming
-    the close matches (:class:`~gaussqp.UnknownFrameError`), anything else misfit with a
-    :class:`~gaussqp.DefinitionError`."""
+def joint_velocities(model: pin.Model, joints, where: str, what: str = "actuated") -> tuple[list[int], list[str]]:
+    """The velocity indices of ``joints`` (joint names, each once, at least one; ``what`` names the
+    list in messages, ``where`` its owner) and their names (a joint of several velocities gives
+    ``name[k]`` per velocity). An unknown name is refused naming the close matches
+    (:class:`~gaussqp.UnknownFrameError`), anything else misfit with a :class:`~gaussqp.DefinitionError`."""
     if isinstance(joints, (str, bytes)) or not hasattr(joints, "__iter__"):
-        raise DefinitionError(f"robot {robot!r}: actuated must be a list of joint names, got {joints!r:.80}")
+        raise DefinitionError(f"{where}: {what} must be a list of joint names, got {joints!r:.80}")
     joints = list(joints)
     known = [model.names[j] for j in range(1, model.njoints)]
     if not joints:
-        raise DefinitionError(f"robot {robot!r}: actuated is empty — a robot needs at least one actuated joint "
-                              f"(its joints: {known})")
+        raise DefinitionError(f"{where}: {what} is empty — name at least one joint (the joints: {known})")
     for joint in joints:
         if not isinstance(joint, str) or joint not in known:
             hint = difflib.get_close_matches(str(joint), known, n=3, cutoff=0.5)
-            raise UnknownFrameError(f"robot {robot!r} has no joint {joint!r:.80} to actuate"
+            raise UnknownFrameError(f"{where}: no joint {joint!r:.80} ({what})"
                                     + (f"; did you mean {' or '.join(map(repr, hint))}?" if hint else
-                                       f"; its joints are {known if len(known) <= 12 else known[:12] + ['…']}"))
+                                       f"; the joints are {known if len(known) <= 12 else known[:12] + ['…']}"))
     twice = sorted({j for j in joints if joints.count(j) > 1})
     if twice:
-        raise DefinitionError(f"robot {robot!r}: joint(s) {twice} listed more than once in actuated")
+        raise DefinitionError(f"{where}: joint(s) {twice} listed more than once in {what}")
     idx: list[int] = []
     names: list[str] = []
     for joint in joints:
         j = model.getJointId(joint)
         idx += range(model.idx_vs[j], model.idx_vs[j] + model.nvs[j])
         names += [joint] if model.nvs[j] == 1 else [f"{joint}[{k}]" for k in range(model.nvs[j])]
+    return idx, names
+
+
+def actuation(model: pin.Model, joints, robot: str) -> tuple[np.ndarray, list[str], np.ndarray]:
+    """``(D, actuator names, u_max)`` for a robot driven at ``joints`` (:func:`joint_velocities`):
+    ``D`` the ``nv × m`` columns of the identity of their velocities (one actuator per velocity),
+    ``u_max`` their URDF efforts (``inf`` where it writes none, ``effort="0"``)."""
+    idx, names = joint_velocities(model, joints, f"robot {robot!r}")
     effort = np.asarray(model.effortLimit, dtype=float)[idx]
     return np.eye(model.nv)[:, np.array(idx, dtype=int)], names, np.where(effort > 0, effort, np.inf)
 
@@ -714,6 +725,9 @@ def load_robot(name: str | Path, armature: float | np.ndarray | None = None, *,
     ``RR_contact`` at the bottom of its foot spheres, on z = 0 (:data:`POINT_FEET`).
     ``"double_pendulum"`` (two revolute joints about x, upright at ``q = 0``) has a ``tip`` frame
     added at the end of its second link.
+    ``"panda_diff_drive"`` is the Panda on a differential-drive base (nq = nv = 12, 9 actuators:
+    two wheels and the arm; the wheels roll without slipping, a nonholonomic constraint), and
+    ``"panda_omni"`` the same on a holonomic base (nq = nv = 10, all actuated): :mod:`gaussqp.mobile`.
     ``actuated`` (joint names) declares which joints have motors, for any robot
     (:meth:`Robot.with_actuated`): ``load_robot("double_pendulum", actuated=["joint2"])`` is the
     acrobot, ``["joint1"]`` the pendubot.
@@ -722,10 +736,17 @@ def load_robot(name: str | Path, armature: float | np.ndarray | None = None, *,
         raise UnknownRobotError(f"a robot is a name or a path to a .urdf file, got {name!r:.80} ({type(name).__name__})")
     if not isinstance(floating_base, (bool, np.bool_)):
         raise DefinitionError(f"load_robot({name!r}): floating_base must be True or False, got {floating_base!r:.80}")
+    from .mobile import MOBILE_ROBOTS, mobile_panda
+
     text = str(name)
     shipped = shipped_robot_path(text)
     if shipped is not None:
         robot = _load_urdf(shipped, text, floating_base)
+    elif text in MOBILE_ROBOTS:
+        if floating_base:
+            raise DefinitionError(f"load_robot({text!r}, floating_base=True): a mobile manipulator's base is "
+                                  "planar (its own joints), not a free-flyer")
+        robot = mobile_panda(text)
     elif text.endswith(".urdf"):
         path = Path(text)
         if not path.is_file():
@@ -736,7 +757,8 @@ def load_robot(name: str | Path, armature: float | np.ndarray | None = None, *,
 
         if text not in example_robot_data.ROBOTS:
             ships = sorted(p.stem for d in SHIPPED_ROBOT_DIRS if d.is_dir() for p in d.glob("*.urdf"))
-            close = difflib.get_close_matches(text, ships + sorted(example_robot_data.ROBOTS), n=3, cutoff=0.6)
+            close = difflib.get_close_matches(text, ships + sorted(MOBILE_ROBOTS) + sorted(example_robot_data.ROBOTS),
+                                              n=3, cutoff=0.6)
             hint = f" — did you mean {' or '.join(repr(c) for c in close)}?" if close else ""
             raise UnknownRobotError(
                 f"unknown robot {text!r}{hint}: not shipped by gaussqp ({ships}), not in example-robot-data "

@@ -3,7 +3,9 @@
 Plant dynamics: ``q̈ = aba(q, q̇, D u)`` (Pinocchio's articulated-body algorithm, with the
 plant model's rotor armature); a robot with loop closures (a closed chain) is simulated as one
 with Pinocchio 4's ``constraintDynamics`` (rigid 3-D point constraints, Baumgarte-stabilised,
-proximal solver), and its constraint forces and loop gaps are logged; a robot on an
+proximal solver), and its constraint forces and loop gaps are logged; a robot with nonholonomic
+constraints (a :class:`~gaussqp.constraints.DifferentialDrive`) by Gauss's principle on ``aba``'s
+acceleration (:meth:`_Plant.acceleration`), the rows' drift damped; a robot on an
 ``environment.Table`` (unilateral contacts with friction) is time-stepped at velocity level with
 Pinocchio's ADMM constraint solver; a :class:`~gaussqp.mujoco_plant.MujocoPlant` is stepped by
 MuJoCo (its state mapped to Pinocchio's for the controller and the logs). The command is held
@@ -28,7 +30,7 @@ from . import kernels
 from .controller import Controller
 from .environment import body_of, contacts_of
 from .errors import DefinitionError, GaussQPError, PlantError, ShapeError
-from .linalg import all_finite, as_scalar, as_vector
+from .linalg import SPDSolver, all_finite, as_scalar, as_vector
 from .log import Log, Recorder, load_log
 from .mujoco_plant import MujocoDynamics, MujocoPlant
 from .robot import Robot
@@ -129,10 +131,17 @@ BAUMGARTE_KP, BAUMGARTE_KD = 400.0, 40.0
 
 
 class _Plant:
-    """Forward dynamics of the true robot: ``aba``, or ``constraintDynamics`` for closed chains."""
+    """Forward dynamics of the true robot: ``aba``, or ``constraintDynamics`` for closed chains,
+    or Gauss's principle for nonholonomic rows (:meth:`acceleration`)."""
 
     def __init__(self, robot: Robot) -> None:
         self.robot, self.model, self.data = robot, robot.model, robot.model.createData()
+        self.drives = list(robot.nonholonomic)
+        for drive in self.drives:
+            drive.bind(robot)
+        if self.drives and robot.loop_closures:
+            raise DefinitionError(f"plant {robot.name!r}: loop closures together with nonholonomic constraints "
+                                  "are not supported")
         self.cms, self.cds = [], []
         for a, b in robot.loop_closures:
             fa, fb = (self.model.frames[robot.frame_id(f)] for f in (a, b))
@@ -148,6 +157,21 @@ class _Plant:
             self._frames = [(robot.frame_id(a), robot.frame_id(b)) for a, b in robot.loop_closures]
 
     def acceleration(self, q, v, tau) -> np.ndarray:
+        """``q̈`` of the plant under ``τ``. With nonholonomic rows ``a q̈ = γ`` (velocity-level,
+        ``a q̇ = 0``), Gauss's principle of least constraint — the acceleration closest to the
+        unconstrained one ``q̈_f = aba(q, q̇, τ)`` in the metric ``M`` that meets them (Udwadia &
+        Kalaba 1992, the paper's eq. 6): ``q̈ = q̈_f + M⁻¹aᵀ (a M⁻¹ aᵀ)⁻¹ (γ − k a q̇ − a q̈_f)``,
+        with the drift of ``a q̇`` (integration error) damped at ``k`` = :data:`BAUMGARTE_KD`."""
+        if self.drives:
+            free = pin.aba(self.model, self.data, q, v, tau)
+            pin.crba(self.model, self.data, q)
+            M = SPDSolver(np.triu(self.data.M) + np.triu(self.data.M, 1).T, "the plant's M")
+            rows = [drive.rows(q, v) for drive in self.drives]
+            a = np.vstack([r[0] for r in rows])
+            gamma = np.concatenate([r[1] for r in rows]) - BAUMGARTE_KD * (a @ v)
+            Minv_at = M.solve(a.T)
+            S = SPDSolver(a @ Minv_at, "the plant's a M⁻¹ aᵀ")
+            return free + Minv_at @ S.solve(gamma - a @ free)
         if not self.cms:
             return pin.aba(self.model, self.data, q, v, tau)
         return pin.constraintDynamics(self.model, self.data, q, v, tau, self.cms, self.cds, self.prox)
@@ -184,8 +208,9 @@ class _FrictionalPlant:
     """
 
     def __init__(self, robot: Robot) -> None:
-        if robot.loop_closures:
-            raise DefinitionError(f"plant {robot.name!r}: frictional contacts with loop closures are not supported")
+        if robot.loop_closures or robot.nonholonomic:
+            raise DefinitionError(f"plant {robot.name!r}: frictional contacts with loop closures or nonholonomic "
+                                  "constraints are not supported")
         self.robot, self.model, self.data = robot, robot.model, robot.model.createData()
         self.contacts = contacts_of(robot)
         self._fids = [robot.frame_id(c.frame) for c in self.contacts]

@@ -37,11 +37,11 @@ class _Ramp:
 
 
 class ContactSet:
-    """Loop closures (always active) and contacts (each active, being made, or being removed)."""
+    """Loop closures and nonholonomic constraints (always active) and contacts (each active, being made, or being removed)."""
 
     def __init__(self, robot: Robot, contacts: list) -> None:
         self.robot = robot
-        self.closures = [LoopClosure(a, b) for a, b in robot.loop_closures]
+        self.closures = [LoopClosure(a, b) for a, b in robot.loop_closures] + list(robot.nonholonomic)
         for closure in self.closures:
             closure.bind(robot)
         self.contacts: list = []

@@ -20,6 +20,7 @@ def test_scenarios_are_shipped():
 #: sign slip makes them orders of magnitude larger, which 1e-2 for all would not have seen.
 MEASURED_RMS = {
     "acrobot_swing_up": {"swing-up": 3.008},
+    "diff_drive_reach": {"hand": 9.17e-07, "heading": 6.822e-07},
     "figure_eight": {"hand": 2.281e-05},
     "five_bar_circle": {"tip": 1.695e-05},
     "muscle_arm_circle": {"hand": 2.695e-05},

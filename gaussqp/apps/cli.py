@@ -207,14 +207,10 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.scenario is None:
         raise ScenarioError("name a scenario file or a shipped scenario (gaussqp run --list)")
-    scenario = load_scenario(args.scenario)
-    if args.plant == "mujoco":  # the same robot, floor and soles, stepped by MuJoCo
-        import dataclasses
+    from .plants import scenario_on
 
-        from ..mujoco_plant import MujocoPlant
-
-        if not isinstance(scenario.plant, MujocoPlant):
-            scenario = dataclasses.replace(scenario, plant=MujocoPlant(scenario.plant))
+    # mujoco: the same robot, floor and soles, stepped by MuJoCo (a closed chain or a Surface refused here)
+    scenario = scenario_on(load_scenario(args.scenario), args.plant)
     result = scenario.run(duration=args.duration, progress=not args.no_progress)
     ctrl = scenario.controller
     print(f"{scenario.name}: {scenario.plant.name}, metric {ctrl.metric.name}, solver {ctrl.solver}, "
@@ -247,6 +243,10 @@ def _run(args: argparse.Namespace) -> int:
               f"{walk['distance_m']:.2f} m at {walk['mean_speed_mps']:.3f} m/s; CoM {1e3 * walk['com_rms_m']:.2f} mm RMS "
               f"from the pattern, ZMP {1e3 * walk['zmp_rms_m']:.1f} mm RMS; largest one-tick torque change away from "
               f"contact changes {walk['max_torque_jump']:.3g} {unit}; tick {1e6 * walk['tick_median_s']:.0f} µs (median)")
+    if "max_lateral_velocity_mps" in result.meta:  # a nonholonomic base (constraints.DifferentialDrive)
+        base = result.meta["base"]
+        print(f"  base: drove {base['distance_m']:.2f} m, turned {base['turn_rad']:.2f} rad; largest velocity across "
+              f"its wheels {result.meta['max_lateral_velocity_mps']:.2g} m/s")
     elif result.closure_gap is not None and result.constraint_forces is not None:
         print(f"  loop closure: largest gap {result.closure_gap.max():.3g} m, "
               f"largest constraint force {np.abs(result.constraint_forces).max():.3g} N")

@@ -62,7 +62,8 @@ class Scenario:
     #: controller, its events in the run
     walk: Walk | GaitWalk | None = None
     #: what its tasks say about a run, added to the run's ``meta`` (and so to ``gaussqp run --json``):
-    #: a swing-up's ``reached_upright`` (:meth:`~gaussqp.tasks.energy.SwingUpTask.upright_report`)
+    #: a swing-up's ``reached_upright`` (:meth:`~gaussqp.tasks.energy.SwingUpTask.upright_report`), a
+    #: differential drive's ``max_lateral_velocity_mps`` (:meth:`~gaussqp.constraints.DifferentialDrive.report`)
     reports: list = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -231,6 +232,14 @@ def _trajectory(spec: dict, robot: Robot, frame: str | None, q0: np.ndarray, axe
     return traj
 
 
+def _joints(s: _Section, where: str) -> list[str] | None:
+    """``joints``: the joint names a joint task is on (default: all of them)."""
+    joints = s.get("joints")
+    if joints is not None and not (isinstance(joints, list) and joints and all(isinstance(j, str) for j in joints)):
+        raise ScenarioError(f"{where}: joints must be a non-empty list of joint names, got {_show(joints)}")
+    return joints
+
+
 def _gain(s: _Section, key: str, default):
     """A gain: one number, or one per task row."""
     return s.vector(key, None, default, scalar=True) if isinstance(s.data.get(key), list) else s.number(key, default, lo=0.0)
@@ -284,7 +293,7 @@ def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict |
         task = CoMTask(target, name=s.string("name", "com"), axes=axes, **common)
     elif kind == "posture":
         target = s.vector("target", robot.nq)
-        task = PostureTask(target, name=s.string("name", "posture"), **common)
+        task = PostureTask(target, name=s.string("name", "posture"), joints=_joints(s, where), **common)
     elif kind == "orientation":  # rotation: a 3×3, "heading" (the walk's: upright, facing the feet), or the rest one
         rotation = s.get("rotation")
         if rotation == "heading" and walk is None:
@@ -319,12 +328,13 @@ def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict |
         task = ContactWrenchTask(contact, s.vector("reference", contact.n_forces), name=s.string("name"),
                                  weight=common["weight"] if common["weight"] is not None or common["priority"] is not None
                                  else 1e-3, priority=common["priority"])
-    elif kind == "joint_trajectory":
+    elif kind == "joint_trajectory":  # all joints, or `joints` (one-coordinate ones): a base's heading
+        joints = _joints(s, where)
         if isinstance(s.data.get("target"), dict):
             target = _trajectory(s.get("target"), robot, None, q0, "", f"{where}.target")
         else:
-            target = s.vector("target", robot.nv, required=True)
-        task = JointTrajectoryTask(target, name=s.string("name", "joints"), **common)
+            target = s.vector("target", robot.nv if joints is None else len(joints), required=True)
+        task = JointTrajectoryTask(target, name=s.string("name", "joints"), joints=joints, **common)
     else:
         frame = s.string("frame", required=True)
         axes = _axes(s, where) if kind == "frame_position" else "xyz"
@@ -500,7 +510,8 @@ def _build(data: dict, path: Path) -> Scenario:
     ss.done()
     tick_count(duration, sim.get("control_dt", sim.get("dt", 1e-3)), plant)
     return Scenario(path.stem, plant, ctrl, q0, v0, duration, sim, walk,
-                    [t.upright_report for t in tasks if isinstance(t, SwingUpTask)])
+                    [t.upright_report for t in tasks if isinstance(t, SwingUpTask)]
+                    + [lambda result, drive=drive: drive.report(result.q, result.v) for drive in plant.nonholonomic])
 
 
 def _walk(spec, robot: Robot, q0: np.ndarray, contacts: dict) -> Walk:
