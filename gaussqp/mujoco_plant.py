@@ -6,6 +6,8 @@ of gaussqp's own plants (``aba`` / ``constraintDynamics`` / the ADMM floor). ``r
 :class:`~gaussqp.Robot` — an arm (a fixed base) or a floating base standing on an
 :class:`~gaussqp.environment.Floor` (a :class:`~gaussqp.environment.Plant` with frictional contacts);
 its Pinocchio model stays the plant's reference for everything the controller and the logs read.
+A closed chain (loop closures), a :class:`~gaussqp.environment.Surface` (a bilateral plane
+through a carriage) and a nonholonomic base are refused, with the reason (:func:`unsupported`).
 
 The MuJoCo model
 ----------------
@@ -74,6 +76,15 @@ down), against the own rigid floor (slip 0.07 mm; the stepping foot's RMS error 
 * **impratio** 10 (:data:`IMPRATIO`): friction rows 10× less soft than the normal one (an elliptic
   cone's option against creep); measured effect small here (sway slip 0.063 mm against 0.077 mm
   with 1).
+* **margin** 1 µm (:data:`MARGIN`): a contact acts from 1 µm apart, so a foot that starts a
+  fraction of a micrometre above its surface stands on it — as the own floor, whose contact acts
+  when the point would reach the plane within the step. Without it g1_walk (its base height
+  written to 6 decimals: the soles 0.23 µm up) dropped for one step, the first tick had no contact
+  force (``contact_report``'s "fell"), and the landing rocked the soles (0.33 mm corner
+  penetration, the CoP on a sole's edge); with it the start is the own floor's (smallest sole
+  force 146.8 N on both plants). On Talos it changes little: sway slip 0.063 mm either way,
+  penetration 0.0084 → 0.0065 mm, smallest sole force 397 → 404 N, the stepping foot 0.311 →
+  0.314 mm RMS.
 
 Contact forces are read back after each control tick's last step (``mj_contactForce``, rotated to
 world axes) and handed to the log per :class:`~gaussqp.environment.FrictionalContact` — a sole's
@@ -100,6 +111,8 @@ from .robot import POINT_FEET, Robot, shipped_robot_path
 SOLREF = (0.002, 1.0)
 #: Contact impedance (MuJoCo ``solimp``: d0, d_width, width [m], midpoint, power).
 SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+#: Distance [m] below which a contact acts (MuJoCo ``margin``): a foot this close to its surface is touching it.
+MARGIN = 1e-6
 #: Friction cone.
 CONE = "elliptic"
 #: Ratio of frictional to normal constraint impedance (MuJoCo ``impratio``).
@@ -151,7 +164,8 @@ def urdf_path(name: str) -> Path:
 
 def stripped_urdf(path: Path) -> str:
     """The URDF at ``path`` with its ``<visual>`` and ``<collision>`` elements removed and only its
-    links and joints kept (no meshes for MuJoCo's compiler to find)."""
+    links and joints kept (no meshes for MuJoCo's compiler to find); a ``<limit>`` whose lower and
+    upper bounds are equal (no range) loses both."""
     try:
         root = ET.parse(path).getroot()
     except (OSError, ET.ParseError) as exc:
@@ -162,7 +176,37 @@ def stripped_urdf(path: Path) -> str:
     for link in root.iter("link"):
         for element in [e for e in link if e.tag in ("visual", "collision")]:
             link.remove(element)
+    for limit in root.iter("limit"):  # lower = upper: no range (MuJoCo ignores it, and logs a warning to a file)
+        if limit.get("lower") is not None and limit.get("lower") == limit.get("upper"):
+            del limit.attrib["lower"], limit.attrib["upper"]
     return ET.tostring(root, encoding="unicode")
+
+
+def unsupported(robot: Robot) -> str | None:
+    """Why :class:`MujocoPlant` cannot simulate ``robot`` (a sentence naming the feature), or ``None``.
+
+    Refused: a :class:`~gaussqp.environment.Surface` (the own plant adds a carriage of two prismatic
+    joints and closes the frame onto it: a bilateral, frictionless contact this plant has no model
+    of) and a loop closure (two frames held together by Pinocchio's constraint dynamics; MuJoCo's
+    URDF compiler reads an open chain and this plant adds no equality constraints) and a nonholonomic
+    constraint (:class:`~gaussqp.constraints.DifferentialDrive`'s rolling without slipping)."""
+    if body_of(robot) is not robot:
+        frame, carriage = robot.loop_closures[-1]
+        surface = carriage.removesuffix("_carriage")
+        return (f"robot {robot.name!r} touches the Surface {surface!r} at {frame!r} through a carriage (two prismatic "
+                "joints the own plant adds, the frame closed onto them: a bilateral, frictionless contact); the MuJoCo "
+                "plant has no bilateral contact — a Table (unilateral, with friction) or the own plant can run it")
+    if robot.nonholonomic:
+        names = ", ".join(type(c).__name__ + (f" {c.name!r}" if getattr(c, "name", "") else "") for c in robot.nonholonomic)
+        return (f"robot {robot.name!r} has nonholonomic constraints ({names}: rolling without slipping, rows on the "
+                "velocity the own plant meets by Gauss's principle); the MuJoCo plant has no such rows, its base would "
+                "slide freely — run it on its own plant")
+    if robot.loop_closures:
+        pairs = ", ".join(f"{a!r} = {b!r}" for a, b in robot.loop_closures)
+        return (f"robot {robot.name!r} is a closed chain (loop closure {pairs}, held by Pinocchio's constraint dynamics "
+                "in the own plant); the MuJoCo plant takes open chains only (MuJoCo's URDF compiler reads the tree, and "
+                "no equality constraint closes the loop) — run it on its own plant")
+    return None
 
 
 def _wxyz(rotation: np.ndarray) -> np.ndarray:
@@ -309,26 +353,28 @@ class MujocoPlant(Plant):
         ``robot.name``).
     inertia: ``"model"`` (the Pinocchio model's, default) or ``"urdf"`` (MuJoCo's reading).
     integrator: a MuJoCo integrator (:data:`INTEGRATORS`) instead of ``simulate``'s.
-    solref, solimp, impratio, cone: contact parameters (defaults :data:`SOLREF` …).
+    solref, solimp, impratio, cone, margin: contact parameters (defaults :data:`SOLREF` …, :data:`MARGIN`).
     joint_limits: turn on MuJoCo's joint limits (the URDF's ranges); off like the Pinocchio plant.
     """
 
     def __init__(self, robot: Robot, *, urdf: str | Path | None = None, inertia: str = "model",
                  integrator: str | None = None, solref: tuple[float, float] = SOLREF,
                  solimp: tuple[float, ...] = SOLIMP, impratio: float = IMPRATIO, cone: str = CONE,
-                 joint_limits: bool = False) -> None:
+                 margin: float = MARGIN, joint_limits: bool = False) -> None:
         mujoco = import_mujoco()
         if not isinstance(robot, Robot):
             raise DefinitionError(f"MujocoPlant needs a gaussqp.Robot, got {type(robot).__name__}")
-        if body_of(robot) is not robot or robot.loop_closures:
-            raise DefinitionError(f"MujocoPlant: robot {robot.name!r} has loop closures or a Surface's carriage; "
-                                  "the MuJoCo plant supports open chains with floors and tables")
+        refused = unsupported(robot)
+        if refused:
+            raise DefinitionError(f"MujocoPlant: {refused}")
         if inertia not in ("model", "urdf"):
             raise DefinitionError(f"MujocoPlant: inertia must be 'model' or 'urdf', got {inertia!r:.80}")
         if integrator is not None and integrator not in INTEGRATORS:
             raise DefinitionError(f"MujocoPlant: unknown integrator {integrator!r:.80}; choose one of {sorted(INTEGRATORS)}")
         if cone not in ("elliptic", "pyramidal"):
             raise DefinitionError(f"MujocoPlant: cone must be 'elliptic' or 'pyramidal', got {cone!r:.80}")
+        if not (isinstance(margin, (int, float)) and 0.0 <= margin < SOLE_THICKNESS):
+            raise DefinitionError(f"MujocoPlant: margin must be a distance in [0, {SOLE_THICKNESS:g}) m, got {margin!r:.80}")
         source = robot.copy()
         vars(self).update(vars(source))  # a Robot copy (its own model and data), plus the environment's
         self.frictional_contacts = list(contacts_of(robot))
@@ -339,10 +385,10 @@ class MujocoPlant(Plant):
         self.integrator = integrator
         self.settings = {"plant": "mujoco", "mujoco_version": mujoco.__version__, "urdf": str(self.urdf),
                          "inertia": inertia, "cone": cone, "condim": 3, "solref": [float(x) for x in solref],
-                         "solimp": [float(x) for x in solimp], "impratio": float(impratio),
+                         "solimp": [float(x) for x in solimp], "impratio": float(impratio), "margin": float(margin),
                          "joint_limits": bool(joint_limits)}
         spec = self._spec(mujoco, inertia, joint_limits)
-        self._feet = self._add_contacts(mujoco, spec, solref, solimp)
+        self._feet = self._add_contacts(mujoco, spec, solref, solimp, float(margin))
         spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC if cone == "elliptic" else mujoco.mjtCone.mjCONE_PYRAMIDAL
         spec.option.impratio = float(impratio)
         spec.option.timestep = 1e-3
@@ -426,7 +472,7 @@ class MujocoPlant(Plant):
             raise DefinitionError(f"frame {frame!r}: its joint {joint!r} is not in the MuJoCo model")
         return body, fr.placement
 
-    def _add_contacts(self, mujoco, spec, solref, solimp) -> list[_Foot]:
+    def _add_contacts(self, mujoco, spec, solref, solimp, margin: float) -> list[_Foot]:
         """A plane per surface the contacts touch and a box per sole (four corners of one frame on
         its z = 0) or a sphere per other contact point."""
         contacts = self.frictional_contacts
@@ -439,7 +485,7 @@ class MujocoPlant(Plant):
             R = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), n).matrix()
             spec.worldbody.add_geom(name=f"surface_{k}", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
                                     pos=offset * n, quat=_wxyz(R), friction=[mu, 0.0, 0.0], condim=3,
-                                    contype=0, conaffinity=1, solref=list(solref), solimp=list(solimp))
+                                    contype=0, conaffinity=1, solref=list(solref), solimp=list(solimp), margin=margin)
         groups: dict[str, list[int]] = {}
         for i, c in enumerate(contacts):
             groups.setdefault(f"{c.group or c.frame}@{c.frame}", []).append(i)
@@ -454,7 +500,7 @@ class MujocoPlant(Plant):
             half = np.abs(offsets[:, :2]).max(axis=0)
             corners = {(float(np.sign(o[0])) * half[0], float(np.sign(o[1])) * half[1]) for o in offsets}
             common = dict(friction=[contacts[idx[0]].mu, 0.0, 0.0], condim=3, contype=1, conaffinity=0,
-                          solref=list(solref), solimp=list(solimp))
+                          solref=list(solref), solimp=list(solimp), margin=margin)
             rectangle = (len(idx) == 4 and np.all(half > 0) and np.allclose(offsets[:, 2], 0.0)
                          and np.allclose(np.abs(offsets[:, :2]), half) and len(corners) == 4)
             if rectangle:
