@@ -3,7 +3,7 @@ stub at import; type checkers read it as the package's interface)."""
 
 from .apps.scenario import load_scenario
 from .closed_form import Solution, TaskResidualWarning, closed_form
-from .constraints import JointLimits, LinearInequality, LoopClosure, TorqueBounds
+from .constraints import DifferentialDrive, JointLimits, LinearInequality, LoopClosure, TorqueBounds
 from .contacts import PointContact, SoleContact, SurfaceContact
 from .controller import Command, Controller, SolverOptions
 from .environment import Floor, Surface, Table
