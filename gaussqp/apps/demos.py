@@ -6,6 +6,8 @@ the names and what each shows: :data:`gaussqp.apps.names.VIEWS`).
 * ``five_bar`` — the closed chain tracing a circle (``tasks/five_bar_circle.toml``);
 * ``acrobot`` — the double pendulum with an elbow motor only, swung up by energy pumping and
   balanced upright (``tasks/acrobot_swing_up.toml``), the tip's path drawn;
+* ``diff_drive`` — the Panda on a differential-drive base (``tasks/diff_drive_reach.toml``)
+  reaching out of its arm's reach: the wheels drive and turn, never sideways; the hand's path drawn;
 * ``wall`` — hybrid control: the hand slides along a wall pressing 10 N, contact force as an arrow;
 * ``talos_sway``, ``talos_step``, ``talos_reach``, ``talos_push`` — the humanoid scenarios;
 * ``talos_walk`` — the walk (``tasks/talos_walk.toml``) with its plan on the floor: the footsteps,
@@ -13,6 +15,11 @@ the names and what each shows: :data:`gaussqp.apps.names.VIEWS`).
 * ``go2_trot`` — the quadruped's trot (``tasks/go2_trot.toml``) on four point feet: each foot's
   force as an arrow, the CoM's ground projection, the feet's support polygon at the start and the
   gait's planned footholds.
+
+Each view runs on its own plant or, with ``plant="mujoco"`` (``gaussqp view NAME --plant mujoco``),
+the same robot, floor and soles stepped by MuJoCo (:mod:`gaussqp.apps.plants`) and drawn from the
+same log; a view MuJoCo cannot simulate (the five-bar's loop closure, the wall's Surface) is refused
+before it runs, with the reason.
 """
 
 from __future__ import annotations
@@ -34,6 +41,7 @@ from ..trajectories import MinimumJerk, Sinusoid
 from ..walking.gait import GaitWalk
 from ..walking.walk import Walk
 from .names import view_name
+from .plants import robot_on, scenario_on
 from .viz import MeshcatScene
 
 #: The walk's drawings: planned footsteps by foot; planned ZMP and CoM paths (dark); the measured
@@ -48,12 +56,13 @@ COP_MIN_FORCE = 1.0  # [N] the least total normal force with a centre of pressur
 FOOTHOLD_COLOURS = [0x2060d0, 0xd07010, 0x40b0e0, 0xe0c020]
 
 
-def figure_eight(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, SimulationResult]:
-    """The Panda's hand on the paper's figure-eight (``N = M⁻¹``), with the path drawn."""
+def figure_eight(scene_vis=None, duration: float = 4.0, plant: str = "scenario") -> tuple[MeshcatScene, SimulationResult]:
+    """The Panda's hand on the paper's figure-eight (``N = M⁻¹``), with the path drawn; ``plant``:
+    ``"scenario"`` (the own plant) or ``"mujoco"``."""
     from .evaluation import ARMATURE, run_figure_eight
 
     robot = load_robot("panda", armature=ARMATURE)
-    res = run_figure_eight(robot, robot, "M^-1", 4.0, cycles=duration / 4.0)
+    res = run_figure_eight(robot_on(robot, plant, "view 'figure_eight'"), robot, "M^-1", 4.0, cycles=duration / 4.0)
     scene = MeshcatScene(robot, scene_vis)
     scene.path(res.task_target["hand"])
     scene.animate(res)
@@ -61,15 +70,15 @@ def figure_eight(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, S
     return scene, res
 
 
-def muscle_arm(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, SimulationResult]:
-    """The planar muscle arm, its four muscles coloured by activation."""
+def muscle_arm(scene_vis=None, duration: float = 4.0, plant: str = "scenario") -> tuple[MeshcatScene, SimulationResult]:
+    """The planar muscle arm, its four muscles coloured by activation (``plant``: as :func:`figure_eight`)."""
     from .bench import MUSCLE_START, muscle_arm_circle
 
     arm = load_robot("muscle_arm")
     circle, v0 = muscle_arm_circle(arm)
     task = FramePositionTask("hand", circle, kp=100, axes="xz", name="hand")
     ctrl = Controller(arm, [task], metric="I", joint_law=GravityCompensation(), constraints=[TorqueBounds()])
-    res = simulate(ctrl, duration, q0=MUSCLE_START, v0=v0)
+    res = simulate(ctrl, duration, plant=robot_on(arm, plant, "view 'muscle_arm'"), q0=MUSCLE_START, v0=v0)
     scene = MeshcatScene(arm, scene_vis)
     scene.muscles(res.u, float(arm.u_max.max()) / 4.0)
     target = res.task_target["hand"]
@@ -83,12 +92,12 @@ def arm_scenario(scenario_name: str, path: Callable[[Robot, SimulationResult], n
                  doc: str, name: str = "target") -> Callable:
     """A fixed-base scenario (``tasks/<scenario_name>.toml``) simulated and drawn with one static
     path (``path(plant, result)``: world points, n × 3; overlay ``name``), seen from ``camera``;
-    ``doc`` is the view's docstring."""
+    ``doc`` is the view's docstring; the view's ``plant``: as :func:`figure_eight`."""
 
-    def build(scene_vis=None, duration: float | None = 4.0) -> tuple[MeshcatScene, SimulationResult]:
+    def build(scene_vis=None, duration: float | None = 4.0, plant: str = "scenario") -> tuple[MeshcatScene, SimulationResult]:
         from .scenario import load_scenario
 
-        scenario = load_scenario(scenario_name)
+        scenario = scenario_on(load_scenario(scenario_name), plant)
         res = scenario.run(duration=duration)
         scene = MeshcatScene(scenario.plant, scene_vis)
         scene.path(path(scenario.plant, res), name=name)
@@ -116,10 +125,14 @@ five_bar = arm_scenario("five_bar_circle", lambda plant, res: np.column_stack(
 acrobot = arm_scenario("acrobot_swing_up", lambda plant, res: frame_track(plant, res.q, "tip"), [0.75, -0.25, 0.2],
                        "The acrobot swung up and balanced (the path its tip took drawn; it turns in the y–z plane).",
                        name="tip path")
+diff_drive = arm_scenario("diff_drive_reach", lambda plant, res: frame_track(plant, res.q, "panda_hand"),
+                          [1.8, -1.6, 1.6], "The Panda on a differential-drive base reaching 1.5 m to its left: "
+                          "the wheels roll, turn and never slip sideways (the hand's path drawn).", name="hand path")
 
 
-def wall(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, SimulationResult]:
-    """The hand sliding along a wall while pressing on it (hybrid force/position control)."""
+def wall(scene_vis=None, duration: float = 4.0, plant: str = "scenario") -> tuple[MeshcatScene, SimulationResult]:
+    """The hand sliding along a wall while pressing on it (hybrid force/position control); on
+    ``plant="mujoco"`` refused (the wall is a :class:`~gaussqp.environment.Surface`)."""
     import meshcat.geometry as g
     import meshcat.transformations as tf
 
@@ -129,14 +142,15 @@ def wall(scene_vis=None, duration: float = 4.0) -> tuple[MeshcatScene, Simulatio
     robot.update(robot.q_rest, np.zeros(robot.nv))
     hand = robot.frame_placement(robot.frame_id("panda_hand")).translation.copy()
     normal = np.array([-1.0, 0.0, 0.0])
-    plant, q0 = Surface(hand, normal, "wall").attach(robot, "panda_hand", robot.q_rest)
+    on_wall, q0 = Surface(hand, normal, "wall").attach(robot, "panda_hand", robot.q_rest)
+    on_wall = robot_on(on_wall, plant, "view 'wall'")
     contact = SurfaceContact("panda_hand", normal)
     slide = FramePositionTask("panda_hand", Sinusoid(hand[1:], [0.08, 0.0], period=4.0), kp=100, axes="yz",
                               name="slide")
     press = ContactForceTask(contact, MinimumJerk([0.0], [10.0], 1.0), name="press")
     ctrl = Controller(robot, [slide, press], metric="M^-1", joint_law=paper_joint_law(), contacts=[contact],
                       constraints=[TorqueBounds()])
-    res = simulate(ctrl, duration, plant=plant, q0=q0)
+    res = simulate(ctrl, duration, plant=on_wall, q0=q0)
     scene = MeshcatScene(robot, scene_vis)
     scene.vis["overlays/wall"].set_object(g.Box([0.004, 0.5, 0.4]), g.MeshLambertMaterial(color=0x909090, opacity=0.5))
     scene.vis["overlays/wall"].set_transform(tf.translation_matrix(hand + [0.004, 0.0, 0.0]))
@@ -157,13 +171,14 @@ def legged(scenario_name: str, camera: list[float] | None = None) -> Callable:
     points, or, for point feet, the outline through the feet (``support``). A scenario with a
     ``[walk]`` adds its plan and tracks (:func:`walk_overlays`), one with a point-footed
     ``[gait]`` its planned footholds (:func:`foothold_overlays`). ``camera``: where the camera
-    stands (default: one for a humanoid standing, or walking 2 m along +x)."""
+    stands (default: one for a humanoid standing, or walking 2 m along +x). The view's ``plant``:
+    as :func:`figure_eight` (on MuJoCo the forces are MuJoCo's, read back per contact point)."""
 
-    def build(scene_vis=None, duration: float | None = None) -> tuple[MeshcatScene, SimulationResult]:
+    def build(scene_vis=None, duration: float | None = None, plant: str = "scenario") -> tuple[MeshcatScene, SimulationResult]:
         from ..sim import contact_report
         from .scenario import load_scenario
 
-        scenario = load_scenario(scenario_name)
+        scenario = scenario_on(load_scenario(scenario_name), plant)
         res = scenario.run(duration=duration)
         plant = scenario.plant
         scene = MeshcatScene(plant, scene_vis)
@@ -273,18 +288,21 @@ GO2_CAMERA = [0.9, -1.1, 0.65]  # [m] go2 is 0.3 m tall and trots 0.76 m along +
 
 #: Every view of :data:`gaussqp.apps.names.VIEWS`, by name, and the function that builds it.
 DEMOS: dict[str, Callable] = {"figure_eight": figure_eight, "muscle_arm": muscle_arm, "five_bar": five_bar,
-                              "acrobot": acrobot,
+                              "acrobot": acrobot, "diff_drive": diff_drive,
                               "wall": wall, "talos_sway": legged("talos_com_sway"),
                               "talos_step": legged("talos_shift_and_step"),
                               "talos_reach": legged("talos_reach_priorities"), "talos_push": legged("talos_push"),
                               "talos_walk": legged("talos_walk"), "go2_trot": legged("go2_trot", GO2_CAMERA)}
 
 
-def build(name: str, vis=None, duration: float | None = None) -> tuple[MeshcatScene, SimulationResult]:
+def build(name: str, vis=None, duration: float | None = None,
+          plant: str = "scenario") -> tuple[MeshcatScene, SimulationResult]:
     """Simulate and draw the view ``name`` (``figure_eight`` or ``figure-eight``; ``duration`` None:
     the scene's own, 4 s for the arms; the acrobot's scenario's own, 10 s: swing-up and hold; the
-    legged robots' their scenario's own: go2_trot's gait, 4.55 s)."""
+    legged robots' their scenario's own: go2_trot's gait, 4.55 s) on ``plant``: ``"scenario"`` (its
+    own) or ``"mujoco"`` (:mod:`gaussqp.apps.plants`; the five-bar and the wall refused with the
+    reason, a :class:`~gaussqp.ScenarioError`)."""
     name = view_name(name)
-    if duration is None and not name.startswith(("talos", "acrobot", "go2")):
+    if duration is None and not name.startswith(("talos", "acrobot", "go2", "diff_drive")):
         duration = 4.0
-    return DEMOS[name](vis, duration)
+    return DEMOS[name](vis, duration, plant=plant)

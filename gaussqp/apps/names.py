@@ -29,6 +29,8 @@ VIEWS = {
     "five_bar": "a closed chain tracing a circle",
     "acrobot": "tasks/acrobot_swing_up.toml: a double pendulum with an elbow motor only, swung up by energy "
                "pumping and balanced upright, the tip's path drawn",
+    "diff_drive": "tasks/diff_drive_reach.toml: the Panda on a differential-drive base reaching 1.5 m to its left, "
+                  "the wheels rolling without slipping, the hand's path drawn",
     "wall": "the hand sliding along a wall while pressing on it",
     "talos_sway": "tasks/talos_com_sway.toml",
     "talos_step": "tasks/talos_shift_and_step.toml",
