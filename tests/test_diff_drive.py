@@ -218,3 +218,12 @@ def test_bad_definitions_are_refused(mobile):
     with pytest.raises(UnknownFrameError, match="diff_drive_reach.toml: task 'heading': no joint 'base_yow'.*did you "
                                                 "mean 'base_yaw'"):
         scenario_from_data(path, data)
+
+
+def test_mujoco_refuses_the_rolling_constraint():
+    """MuJoCo's plant has no velocity rows: the drive would slide, so it is refused up front."""
+    pytest.importorskip("mujoco")
+    from gaussqp.apps.plants import scenario_on
+
+    with pytest.raises(ScenarioError, match="cannot run on MuJoCo.*nonholonomic"):
+        scenario_on(load_scenario("diff_drive_reach"), "mujoco")
