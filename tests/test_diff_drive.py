@@ -227,3 +227,25 @@ def test_mujoco_refuses_the_rolling_constraint():
 
     with pytest.raises(ScenarioError, match="cannot run on MuJoCo.*nonholonomic"):
         scenario_on(load_scenario("diff_drive_reach"), "mujoco")
+
+
+def test_joint_tasks_on_some_joints(mobile):
+    """``joints=`` selects rows: ``A`` is those rows of the identity, ``b = K_P e − K_D q̇`` on them
+    (a joint trajectory: plus its target's velocity and acceleration), zero at the target."""
+    arm = [f"panda_joint{i}" for i in range(1, 8)]
+    posture = PostureTask(kp=4.0, joints=arm)
+    heading = JointTrajectoryTask(np.array([0.3]), kp=9.0, kd=2.0, joints=["base_yaw"])
+    for task in (posture, heading):
+        task.bind(mobile)
+    rng = np.random.default_rng(4)
+    q, v = _random_state(mobile, rng, on_constraint=True)
+    state = mobile.update(q, v)
+    eq = posture.evaluate(state, 0.0)
+    np.testing.assert_array_equal(eq.A, np.eye(mobile.nv)[5:])
+    np.testing.assert_allclose(eq.b, 4.0 * (mobile.q_rest[5:] - q[5:]) - 4.0 * v[5:], atol=1e-12)  # kd = 2 √kp
+    eq = heading.evaluate(state, 0.0)
+    np.testing.assert_array_equal(eq.A, np.eye(mobile.nv)[[2]])
+    np.testing.assert_allclose(eq.b, [9.0 * (0.3 - q[2]) - 2.0 * v[2]], atol=1e-12)
+    at_target = q.copy()
+    at_target[2] = 0.3
+    assert np.abs(heading.evaluate(mobile.update(at_target, np.zeros(mobile.nv)), 0.0).error).max() == 0.0
