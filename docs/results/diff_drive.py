@@ -42,7 +42,8 @@ def run(robot: str) -> dict:
           f"{end['arm']:.3g} rad")
     print(f"  largest velocity across the wheels {out['max_lateral_velocity_mps']:.3g} m/s; base drove "
           f"{out['base_distance_m']:.2f} m to ({x[-1]:.3f}, {y[-1]:.3f}) m, heading {result.q[-1, 2]:.3f} rad")
-    print(f"  largest base actuator {out['max_base_actuator']:.3g} ({'N·m per wheel' if robot.endswith('drive') else 'N or N·m'}), "
+    unit = "N·m per wheel" if robot.endswith("drive") else "N or N·m"
+    print(f"  largest base actuator {out['max_base_actuator']:.3g} ({unit}), "
           f"arm torque {out['max_arm_torque_nm']:.3g} N·m, one-tick change {out['max_torque_jump']:.3g}; tick "
           f"{out['tick_median_s'] * 1e6:.0f} µs (median), {out['realtime_factor']:.2f}× real time")
     return out

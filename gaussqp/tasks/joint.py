@@ -37,6 +37,8 @@ class JointTrajectoryTask(Task):
     def bind(self, robot: Robot) -> None:
         """Check the target's size against the robot (``nq = nv`` joints) or the task's joints."""
         self._model = robot.model
+        self._rows: np.ndarray | None = None  # (all joints)
+        self._iq: np.ndarray | None = None
         if self.joints is not None:
             rows, names = joint_velocities(robot.model, self.joints, f"task {self.name!r}", "joints")
             model = robot.model
@@ -50,7 +52,6 @@ class JointTrajectoryTask(Task):
             self._iq = np.array([model.idx_qs[model.getJointId(j)] for j in self.joints])
             self._A = np.eye(robot.nv)[self._rows]
             return
-        self._rows = self._iq = None
         if robot.nq != robot.nv:
             raise DefinitionError(f"task {self.name!r}: robot {robot.name!r} has nq = {robot.nq} ≠ nv = {robot.nv} "
                                 "(continuous joints or a floating base); joint tracking needs nq = nv")
