@@ -500,9 +500,8 @@ SIM_TARGET_RT = 2.0
 def _sim_plants(name: str) -> tuple[dict, str | None]:
     """Scenario ``name`` on each plant, ``{"own": scenario, "mujoco": scenario}`` (each loaded
     afresh: no controller shared), and why MuJoCo is left out (``None`` when it is not)."""
-    import dataclasses
-
-    from ..mujoco_plant import MujocoMissingError, MujocoPlant, import_mujoco
+    from ..mujoco_plant import MujocoMissingError, import_mujoco
+    from .plants import scenario_on
     from .scenario import load_scenario
 
     runs = {"own": load_scenario(name)}
@@ -510,8 +509,7 @@ def _sim_plants(name: str) -> tuple[dict, str | None]:
         import_mujoco()
     except MujocoMissingError as exc:
         return runs, str(exc)
-    on_mujoco = load_scenario(name)  # the same robot, floor and soles, stepped by MuJoCo
-    runs["mujoco"] = dataclasses.replace(on_mujoco, plant=MujocoPlant(on_mujoco.plant))
+    runs["mujoco"] = scenario_on(load_scenario(name), "mujoco")  # the same robot, floor and soles, stepped by MuJoCo
     return runs, None
 
 
@@ -583,4 +581,98 @@ def format_sim(r: dict) -> str:
     if target["humanoid_mujoco_rt_min"] is not None:
         lines.append(f"  target: humanoid scenarios ≥ {target['humanoid_mujoco_rt_at_least']:g}× real time on MuJoCo — "
                      f"slowest {target['humanoid_mujoco_rt_min']:.2f}×: {'met' if target['met'] else 'NOT met'}")
+    return "\n".join(lines)
+
+
+# -- every shipped scenario on both plants -------------------------------------------------------
+#: Simulated seconds per scenario in :func:`bench_plants` (a scenario whose file says less runs its own)
+PLANTS_SECONDS = 3.0
+
+
+def _plant_run(scenario, duration: float) -> dict:
+    """One run of ``scenario`` for :func:`bench_plants`: its tasks' RMS errors and units, ``fell``
+    (a legged run's :func:`~gaussqp.sim.contact_report`; ``None`` without contacts), a walk's steps
+    landed where planned, the real-time factor — or ``failed``, the error that stopped it."""
+    from ..sim import contact_report
+
+    try:
+        result = scenario.run(duration=duration)
+    except GaussQPError as exc:
+        return {"plant_name": scenario.plant.name, "failed": f"{type(exc).__name__}: {exc}"}
+    walk = None if scenario.walk is None else scenario.walk.report(result, scenario.plant)
+    return {"plant_name": scenario.plant.name, "failed": None,
+            "rms_errors": {k: float(v) for k, v in result.rms_errors.items()},
+            "units": {t.name: t.unit for t in scenario.controller.tasks},
+            "fell": contact_report(result, scenario.plant)["fell"] if scenario.legged else None,
+            "steps_landed": None if walk is None else [walk["steps_completed"], walk["steps_planned"]],
+            "realtime_factor": result.realtime_factor, "wall_s": result.wall_s}
+
+
+def bench_plants(seconds: float = PLANTS_SECONDS, scenarios: list[str] | None = None) -> dict:
+    """Every shipped scenario (``gaussqp run --list``; or ``scenarios``) on its own plant and on
+    MuJoCo (:func:`~gaussqp.apps.plants.scenario_on`: the same robot, floor and soles), ``seconds``
+    simulated (the file's duration when shorter), one run each, one after the other. Per scenario:
+    each task's RMS error on each plant and their difference (MuJoCo − own), ``fell`` on each (a
+    legged scenario), a walk's steps landed, each run's real-time factor (one run, on whatever else
+    the machine runs: :func:`bench_sim` measures speed) — or why MuJoCo refused it (the scenario's
+    own run still made), or the error that stopped a run. Needs MuJoCo
+    (:class:`~gaussqp.mujoco_plant.MujocoMissingError` otherwise)."""
+    from ..mujoco_plant import import_mujoco
+    from .names import scenario_files
+    from .plants import scenario_on
+    from .scenario import load_scenario
+
+    mujoco = import_mujoco()
+    names = [path.stem for path in scenario_files()] if scenarios is None else list(scenarios)
+    rows = []
+    for name in names:
+        own = load_scenario(name)
+        row: dict[str, Any] = {"scenario": name, "simulated_s": min(seconds, own.duration), "refused": None,
+                               "plants": {"own": _plant_run(own, min(seconds, own.duration))}}
+        try:
+            on_mujoco = scenario_on(load_scenario(name), "mujoco")
+        except ScenarioError as exc:
+            row["refused"] = str(exc)
+        else:
+            row["plants"]["mujoco"] = _plant_run(on_mujoco, row["simulated_s"])
+        rows.append(row)
+    return {"seconds": seconds, "mujoco_version": mujoco.__version__, "rows": rows}
+
+
+def _g(x: float) -> str:
+    return f"{x:.4g}"
+
+
+def format_plants(r: dict) -> str:
+    """:func:`bench_plants` as a Markdown table (a row per scenario and task) and the refusals' reasons."""
+    lines = [f"every shipped scenario on its own plant and on MuJoCo {r['mujoco_version']}, {r['seconds']:g} s "
+             "simulated (or the file's duration when shorter), one run each:", "",
+             "| scenario | s | task | unit | own RMS | MuJoCo RMS | MuJoCo − own | fell own / MuJoCo | "
+             "×RT own / MuJoCo |", "|---|---|---|---|---|---|---|---|---|"]
+    notes = []
+    for row in r["rows"]:
+        own, mj = row["plants"]["own"], row["plants"].get("mujoco")
+        for run, plant in ((own, "own"), (mj, "MuJoCo")):
+            if run is not None and run["failed"]:
+                notes.append(f"- `{row['scenario']}` failed on {plant}: {run['failed']}")
+        fell = " / ".join("—" if run is None or run["failed"] or run["fell"] is None else
+                          ("YES" if run["fell"] else "no") for run in (own, mj))
+        rt = " / ".join("—" if run is None or run["failed"] else f"{run['realtime_factor']:.2f}" for run in (own, mj))
+        if row["refused"]:
+            notes.append(f"- `{row['scenario']}` refused by MuJoCo: {row['refused']}")
+        tasks = list(own.get("rms_errors") or (mj or {}).get("rms_errors") or {"—": None})
+        for k, task in enumerate(tasks):
+            a = (own.get("rms_errors") or {}).get(task)
+            b = None if mj is None else (mj.get("rms_errors") or {}).get(task)
+            mj_cell = "refused" if row["refused"] else "failed" if mj is not None and mj["failed"] else \
+                "—" if b is None else _g(b)
+            diff = "" if a is None or b is None else f"{b - a:+.2g}"
+            unit = (own.get("units") or (mj or {}).get("units") or {}).get(task, "")
+            first = k == 0
+            lines.append(f"| {row['scenario'] if first else ''} | {format(row['simulated_s'], 'g') if first else ''} | "
+                         f"{task} | {unit} | "
+                         f"{'—' if a is None else _g(a)} | {mj_cell} | {diff} | {fell if first else ''} | "
+                         f"{rt if first else ''} |")
+    lines += [""] + notes + ["", "(RMS: over time, of each task's error norm ‖x_d − x‖; fell: contact_report's, "
+                             "— without contacts; ×RT: simulated s per wall s of the run, one run each)"]
     return "\n".join(lines)

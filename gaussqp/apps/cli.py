@@ -182,6 +182,11 @@ def _bench(args: argparse.Namespace) -> int:
         print(bench.format_sim(report))
         _write_json(args.json, report)
         return 0
+    elif args.what == "plants":
+        report = bench.bench_plants(seconds=args.seconds or bench.PLANTS_SECONDS, scenarios=args.scenario)
+        print(bench.format_plants(report))
+        _write_json(args.json, report)
+        return 0
     elif args.what == "whole-body":
         rows = bench.bench_whole_body(n_states=min(args.states, 200), repeats=args.repeats,
                                       variants=tuple(args.variant) if args.variant else None)
@@ -272,9 +277,10 @@ def _view(args: argparse.Namespace) -> int:
 
     from . import demos
 
-    scene, result = demos.build(args.name, duration=args.duration)
+    scene, result = demos.build(args.name, duration=args.duration, plant=args.plant)
     units = result.meta.get("task_units", {})
-    print(f"{args.name}: {result.t[-1] + result.meta['control_dt']:g} s simulated; RMS over time of each task's "
+    print(f"{args.name}: {result.t[-1] + result.meta['control_dt']:g} s simulated"
+          f"{' in MuJoCo' if args.plant == 'mujoco' else ''}; RMS over time of each task's "
           "error norm ‖x_d − x‖: "
           + ", ".join(f"{k} {v:.3g} {units.get(k, '')}".rstrip() for k, v in result.rms_errors.items()))
     try:
@@ -436,6 +442,9 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--html", metavar="PATH", help="write a standalone animated page to PATH instead of serving")
     view.add_argument("--duration", type=_positive, default=None, metavar="S",
                       help="simulated seconds (default: 4 for the arms, the scenario's own for Talos, go2 and the acrobot)")
+    view.add_argument("--plant", choices=["scenario", "mujoco"], default="scenario",
+                      help="scenario = the scene's own plant; mujoco = the same robot and floor stepped by MuJoCo, drawn "
+                      "from its log (five_bar and wall refused: a loop closure, a Surface)")
     view.set_defaults(func=_view)
     ben = sub.add_parser("bench", formatter_class=fmt, help="benchmarks: tick cost, QP backends",
                          description="tick: µs per control tick per metric against the Pinocchio floor on the same "
@@ -445,13 +454,16 @@ def build_parser() -> argparse.ArgumentParser:
                          "(one sole, bounds binding), the reach with 3 and 4 levels: µs per tick and its parts against "
                          "the Pinocchio floor, the share of ticks needing a QP, QP size, CoM RMS, min normal force. sweep: "
                          "12 simulations in a plain loop and on Dask with 1 and 2 workers. sim: the real-time factor of an "
-                         "arm and two humanoid scenarios on their own plant and on MuJoCo.")
-    ben.add_argument("what", choices=["tick", "solvers", "whole-body", "sweep", "startup", "sim"],
+                         "arm and two humanoid scenarios on their own plant and on MuJoCo. plants: every shipped "
+                         "scenario on its own plant and on MuJoCo — each task's RMS error on both and the difference, "
+                         "whether it fell, the real-time factor, or why MuJoCo refused it.")
+    ben.add_argument("what", choices=["tick", "solvers", "whole-body", "sweep", "startup", "sim", "plants"],
                      help="tick = control-tick cost; solvers = QP backends; whole-body = Talos scenarios, "
                      "weighted and strict priorities (--variant to pick); sweep = the sweep's per-run overhead against a plain "
                      "loop, and its speed-up from 1 to 2 workers; startup = seconds to import gaussqp, to print --help, "
                      "to a first use, and the first import after an install (the kernels' compile); sim = simulated seconds per "
-                     "wall second per scenario and plant (own, MuJoCo)")
+                     "wall second per scenario and plant (own, MuJoCo); plants = every shipped scenario on both plants, "
+                     "compared")
     ben.add_argument("--plot", metavar="PNG", help="solvers: also write a bar chart")
     ben.add_argument("--variant", action="append", metavar="NAME",
                      help="whole-body: only this variant (repeatable; default all: weighted, priorities, step, "
@@ -461,7 +473,10 @@ def build_parser() -> argparse.ArgumentParser:
     ben.add_argument("--repeats", type=_count, default=3, help="timing passes over the states (median reported)")
     ben.add_argument("--runs", type=_count, default=12, help="sweep: simulations timed each way")
     ben.add_argument("--seconds", type=_positive, metavar="S",
-                     help="sweep, sim: simulated seconds per run (default: sweep 12, sim 3)")
+                     help="sweep, sim, plants: simulated seconds per run (default: sweep 12, sim 3, plants 3 or the "
+                     "scenario's own when shorter)")
+    ben.add_argument("--scenario", action="append", metavar="NAME",
+                     help="plants: only this shipped scenario (repeatable; default every one of gaussqp run --list)")
     ben.set_defaults(func=_bench)
     return parser
 
