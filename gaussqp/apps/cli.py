@@ -444,7 +444,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="simulated seconds (default: 4 for the arms, the scenario's own for Talos, go2 and the acrobot)")
     view.add_argument("--plant", choices=["scenario", "mujoco"], default="scenario",
                       help="scenario = the scene's own plant; mujoco = the same robot and floor stepped by MuJoCo, drawn "
-                      "from its log (five_bar and wall refused: a loop closure, a Surface)")
+                      "from its log (five_bar, wall and diff_drive refused: a loop closure, a Surface, a nonholonomic base)")
     view.set_defaults(func=_view)
     ben = sub.add_parser("bench", formatter_class=fmt, help="benchmarks: tick cost, QP backends",
                          description="tick: µs per control tick per metric against the Pinocchio floor on the same "
