@@ -5,7 +5,7 @@ Measured (MuJoCo 4.1, 1 ms steps): M and h equal Pinocchio's to ~1e-15 relative 
 (panda, Talos; either inertia source); the panda's figure eight on MuJoCo's RK4 equals the own RK4
 plant to 4e-16 rad over 8 s, on MuJoCo's Euler the own Euler (hand RMS 0.0702 mm against 0.0147 mm
 with RK4); Talos's CoM sway: CoM RMS 1.035 mm on both floors, slip 0.063 mm (own 0.067 mm), smallest
-sole force 397 N (own 411 N), penetration 0.008 mm, mean total normal force = m g.
+sole force 404 N (own 411 N), penetration 0.0065 mm, mean total normal force = m g.
 """
 
 import dataclasses
@@ -149,7 +149,7 @@ def test_talos_sways_on_mujoco_as_on_the_own_floor():
         assert sole["loaded_share"] == 1.0 and sole["min_normal_force_n"] > 300.0
         assert sole["max_slip_m"] < 5e-4 and sole["min_cop_margin_m"] > 0.0
     assert abs(result.rms_errors["com"] - own.rms_errors["com"]) < 5e-5
-    assert result.closure_gap.min() > -2e-4  # [m] the soft contacts' penetration (measured 0.008 mm)
+    assert result.closure_gap.min() > -2e-4  # [m] the soft contacts' penetration (measured 0.0065 mm)
 
 
 @needs_mujoco
@@ -185,30 +185,99 @@ def test_cli_run_with_the_mujoco_plant(tmp_path, capsys):
 @needs_mujoco
 @pytest.mark.parametrize("push,expect", [([2.0, 0.0, -10.0], "stick"), ([8.0, 0.0, -10.0], "slide")])
 def test_hand_on_a_table(panda, push, expect):
-    """A Table's contact in MuJoCo (a sphere on the hand): sticks below μ f_n (the table's force
-    balances the push, measured 0.4 µm of creep), slides above it (17.4 mm in 0.3 s; own 17.6 mm)."""
+    """A Table's contact in MuJoCo (a sphere on the hand) against the own Table plant (ADMM):
+    sticks below μ f_n (the table's force balances the push; measured creep 1.8 µm in 0.3 s, own
+    1.4 nm), slides above it the same distance (measured 17.44 mm in 0.3 s, own 17.57 mm). Not
+    the same: on MuJoCo the sliding hand hops (touching on 7 % of the ticks, up to 0.67 mm above
+    the table; mean normal force 9.05 N, own 9.50 N, in contact throughout)."""
     from gaussqp.mujoco_plant import MujocoPlant
 
     panda.update(panda.q_rest, np.zeros(7))
     hand = panda.frame_placement(panda.frame_id("panda_hand")).translation.copy()
-    plant = MujocoPlant(Table(hand, (0.0, 0.0, 1.0), mu=0.5).attach(panda, "panda_hand"))
-    hold = gaussqp.FramePositionTask("panda_hand", [0.0, 0.0, 0.0], kp=0.0, kd=0.0, name="hand", weight=1e-12)
+    own = Table(hand, (0.0, 0.0, 1.0), mu=0.5).attach(panda, "panda_hand")
     fid = panda.frame_id("panda_hand")
 
     class Push(gaussqp.JointLaw):
         def torque(self, state):
             return state.h + state.robot.frame_jacobian(fid)[:3].T @ np.asarray(push)
 
-    result = gaussqp.simulate(gaussqp.Controller(panda, [hold], metric="I", joint_law=Push(), solver="closed-form"),
-                              0.3, plant=plant)
-    moved = np.linalg.norm(result.task_position["hand"][-1] - result.task_position["hand"][0])
-    f = result.constraint_forces
+    moved = {}
+    for name, plant in (("own", own), ("mujoco", MujocoPlant(own))):
+        hold = gaussqp.FramePositionTask("panda_hand", [0.0, 0.0, 0.0], kp=0.0, kd=0.0, name="hand", weight=1e-12)
+        result = gaussqp.simulate(gaussqp.Controller(panda, [hold], metric="I", joint_law=Push(),
+                                                     solver="closed-form"), 0.3, plant=plant)
+        moved[name] = np.linalg.norm(result.task_position["hand"][-1] - result.task_position["hand"][0])
+    f = result.constraint_forces  # MuJoCo's
     touching = f[:, 2] > 1.0
     assert np.all(np.linalg.norm(f[touching, :2], axis=1) <= 0.5 * f[touching, 2] * (1 + 1e-6))  # in the cone
     if expect == "stick":
-        assert f[-1] == pytest.approx([-2.0, 0.0, 10.0], abs=1e-3) and moved < 1e-5
+        assert f[-1] == pytest.approx([-2.0, 0.0, 10.0], abs=1e-3) and moved["mujoco"] < 1e-5
     else:
-        assert moved > 5e-3
+        assert moved["mujoco"] > 5e-3
+        assert abs(moved["mujoco"] - moved["own"]) < 5e-4  # [m] (measured 0.13 mm)
+
+
+@needs_mujoco
+def test_what_mujoco_cannot_simulate_is_refused_up_front_with_the_reason(panda):
+    """A closed chain, a Surface (its carriage) and a nonholonomic base: a DefinitionError from
+    MujocoPlant, a ScenarioError naming the scenario from apps.plants — before anything runs."""
+    from gaussqp.apps.plants import scenario_on
+    from gaussqp.environment import Surface
+    from gaussqp.mujoco_plant import MujocoPlant, unsupported
+
+    with pytest.raises(gaussqp.ScenarioError, match=r"^scenario 'five_bar_circle' cannot run on MuJoCo \(--plant "
+                       r"mujoco\): robot 'five_bar' is a closed chain \(loop closure 'left_tip' = 'right_tip'"):
+        scenario_on(load_scenario("five_bar_circle"), "mujoco")
+    with pytest.raises(gaussqp.DefinitionError, match="closed chain"):
+        MujocoPlant(gaussqp.load_robot("five_bar"))
+    panda.update(panda.q_rest, np.zeros(7))
+    hand = panda.frame_placement(panda.frame_id("panda_hand")).translation.copy()
+    on_wall, _ = Surface(hand, (-1.0, 0.0, 0.0), "wall").attach(panda, "panda_hand", panda.q_rest)
+    with pytest.raises(gaussqp.DefinitionError, match="touches the Surface 'wall' at 'panda_hand' through a carriage"):
+        MujocoPlant(on_wall)
+    with pytest.raises(gaussqp.ScenarioError, match=r"nonholonomic constraints \(DifferentialDrive"):
+        scenario_on(load_scenario("diff_drive_reach"), "mujoco")
+    assert unsupported(panda) is None
+    with pytest.raises(gaussqp.ScenarioError, match="unknown plant 'bullet'"):
+        scenario_on(load_scenario("figure_eight"), "bullet")
+
+
+@needs_mujoco
+def test_cli_refuses_a_closed_chain_on_mujoco_in_one_line():
+    """`gaussqp run five_bar_circle --plant mujoco`: exit 2, the reason on one line, no traceback, nothing run."""
+    import subprocess
+    from pathlib import Path
+
+    script = Path(sys.executable).with_name("gaussqp")
+    argv = [str(script)] if script.exists() else [sys.executable, "-m", "gaussqp.apps.cli"]
+    out = subprocess.run(argv + ["run", "five_bar_circle", "--plant", "mujoco", "--no-progress"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and out.stdout == "" and "Traceback" not in out.stderr, out.stderr
+    assert out.stderr.startswith("gaussqp: error: scenario 'five_bar_circle' cannot run on MuJoCo")
+    assert "closed chain" in out.stderr and out.stderr.count("\n") == 1
+
+
+@needs_mujoco
+def test_a_start_a_fraction_of_a_micrometre_up_stands_on_mujoco():
+    """g1_walk's q0 (6 decimals) puts the soles 0.23 µm above the floor. With MuJoCo's contacts acting
+    from MARGIN (1 µm) the first tick carries the weight and the start is the own floor's: measured
+    (0.3 s) first-tick normal force 312.5 N (own 324.1 N), smallest sole forces 146.8 and 156.3 N
+    (own 146.8 and 162.1 N), CoP margins 22.05 and 23.66 mm (own 22.0 and 23.7 mm); with margin 0 the robot dropped for one step (no force: "fell"), and
+    the landing put the CoP on a sole's edge."""
+    from gaussqp.apps.plants import scenario_on
+
+    runs = {}
+    for plant in ("scenario", "mujoco"):
+        scenario = scenario_on(load_scenario("g1_walk"), plant)
+        result = scenario.run(duration=0.3)
+        runs[plant] = result, contact_report(result, scenario.plant)
+    (own, own_report), (mj, mj_report) = runs["scenario"], runs["mujoco"]
+    assert not own_report["fell"] and not mj_report["fell"]
+    first = [r.constraint_forces[0].reshape(-1, 3)[:, 2].sum() for r in (own, mj)]
+    assert first[1] == pytest.approx(first[0], rel=0.05)
+    for sole, r in mj_report["soles"].items():
+        assert r["min_cop_margin_m"] > 0.015 and r["loaded_share"] == 1.0
+        assert r["min_normal_force_n"] == pytest.approx(own_report["soles"][sole]["min_normal_force_n"], rel=0.05)
 
 
 def test_missing_mujoco_is_one_clear_error(monkeypatch, panda, capsys):

@@ -1,11 +1,13 @@
 """Meshcat views: pages are written with the animation, and a real browser draws the robot."""
 
+import importlib.util
 import shutil
 import subprocess
 
 import numpy as np
 import pytest
 
+from gaussqp import ScenarioError
 from gaussqp.apps import demos, viz
 from gaussqp.apps.cli import main
 
@@ -270,3 +272,34 @@ def test_go2_trot_view_draws_each_foot_force_and_the_footholds(tmp_path):
             assert objects[f"footholds/{foot} {k}"]["geometries"][0]["type"] == "SphereGeometry"
             np.testing.assert_allclose(placed[f"footholds/{foot} {k}"][:3, 3], point, atol=1e-9)
     assert "support" in objects and objects["support"]["object"]["type"] == "Line"
+
+
+@pytest.mark.skipif(importlib.util.find_spec("mujoco") is None, reason='MuJoCo is not installed (pip install "gaussqp[mujoco]")')
+def test_views_of_mujoco_runs(tmp_path, capsys):
+    """`gaussqp view figure-eight --plant mujoco` writes the arm's page from a MuJoCo run (0.3 s);
+    go2_trot on MuJoCo (0.3 s) is the same scene drawn from MuJoCo's log: one arrow per point foot
+    keyed with MuJoCo's contact forces (1 mm per newton), carrying the weight, every key finite;
+    the wall (a Surface) is refused before it runs."""
+    page = tmp_path / "figure_eight.html"
+    assert main(["view", "figure-eight", "--plant", "mujoco", "--duration", "0.3", "--html", str(page)]) == 0
+    assert "0.3 s simulated in MuJoCo" in capsys.readouterr().out
+    commands = _page_commands(page.read_text())
+    _page_tracks(commands)  # keyed, every number finite
+    assert "/meshcat/overlays/target" in {c["path"] for c in commands if c["type"] == "set_object"}
+
+    scene, result = demos.build("go2-trot", duration=0.3, plant="mujoco")
+    try:
+        assert result.meta["mujoco"]["cone"] == "elliptic" and "in MuJoCo" in scene.robot.name
+        arrows = {o[-1]: o[2] for o in scene._overlays if o[0] == "arrow"}
+        forces = result.constraint_forces.reshape(len(result.t), -1, 3)
+        assert sorted(arrows) == ["force FL_contact", "force FR_contact", "force RL_contact", "force RR_contact"]
+        for i, contact in enumerate(scene.robot.frictional_contacts):  # a point foot: one contact each
+            np.testing.assert_array_equal(arrows[f"force {contact.frame}"], forces[:, i])
+        weight = 9.81 * sum(inertia.mass for inertia in scene.robot.model.inertias)
+        assert sum(f[:, 2] for f in arrows.values()).mean() == pytest.approx(weight, rel=0.05)
+        tracks = _tracks(scene)
+        assert tracks and all(np.all(np.isfinite(v)) for _, v in tracks.values())
+    finally:
+        scene.close()
+    with pytest.raises(ScenarioError, match="view 'wall' cannot run on MuJoCo .*Surface 'wall'"):
+        demos.build("wall", duration=0.3, plant="mujoco")

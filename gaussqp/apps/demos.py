@@ -18,8 +18,8 @@ the names and what each shows: :data:`gaussqp.apps.names.VIEWS`).
 
 Each view runs on its own plant or, with ``plant="mujoco"`` (``gaussqp view NAME --plant mujoco``),
 the same robot, floor and soles stepped by MuJoCo (:mod:`gaussqp.apps.plants`) and drawn from the
-same log; a view MuJoCo cannot simulate (the five-bar's loop closure, the wall's Surface) is refused
-before it runs, with the reason.
+same log; a view MuJoCo cannot simulate (the five-bar's loop closure, the wall's Surface, the
+diff-drive's rolling constraint) is refused before it runs, with the reason.
 """
 
 from __future__ import annotations
@@ -300,8 +300,8 @@ def build(name: str, vis=None, duration: float | None = None,
     """Simulate and draw the view ``name`` (``figure_eight`` or ``figure-eight``; ``duration`` None:
     the scene's own, 4 s for the arms; the acrobot's scenario's own, 10 s: swing-up and hold; the
     legged robots' their scenario's own: go2_trot's gait, 4.55 s) on ``plant``: ``"scenario"`` (its
-    own) or ``"mujoco"`` (:mod:`gaussqp.apps.plants`; the five-bar and the wall refused with the
-    reason, a :class:`~gaussqp.ScenarioError`)."""
+    own) or ``"mujoco"`` (:mod:`gaussqp.apps.plants`; the five-bar, the wall and the diff-drive
+    refused with the reason, a :class:`~gaussqp.ScenarioError`)."""
     name = view_name(name)
     if duration is None and not name.startswith(("talos", "acrobot", "go2", "diff_drive")):
         duration = 4.0
