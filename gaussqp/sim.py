@@ -588,8 +588,9 @@ def contact_report(result: SimulationResult, plant: Robot, loaded: float = 1.0) 
     stretch of ticks it is loaded, from where that stance began) [m], the number of stances,
     the smallest centre-of-pressure margin to the sole's edge while loaded [m] — and while it
     supports the robot (carries at least :data:`SUPPORT_SHARE` of the floor's normal force: a foot
-    rolling onto its edge as it lands or lifts off left out) —; and whether the robot fell (its
-    base below 60 % of its start height, or no sole loaded at some tick).
+    rolling onto its edge as it lands or lifts off left out) —, ``None`` for a point foot (one
+    contact point: no area, no margin); and whether the robot fell (its base below 60 % of its
+    start height, or no sole loaded at some tick).
     """
     contacts = contacts_of(plant)
     if result.constraint_forces is None or not contacts:
@@ -617,12 +618,15 @@ def contact_report(result: SimulationResult, plant: Robot, loaded: float = 1.0) 
             if first is None:  # a stance begins
                 first, stances = p.copy(), stances + 1
             slip = max(slip, float(np.linalg.norm(p - first)))
+            if len(idx) == 1:  # a point foot: its centre of pressure is the point
+                continue
             cop = (normals[k, idx] @ offsets[:, :2]) / total[k]
             margins.append(float(np.min(half - np.abs(cop))))
             if support[k]:
                 supporting.append(margins[-1])
         report["soles"][group] = {"min_normal_force_n": float(total[on].min()) if on.any() else 0.0,
                                   "loaded_share": float(on.mean()), "max_slip_m": slip, "stances": stances,
+                                  "contact_points": len(idx),
                                   "min_cop_margin_m": float(min(margins)) if margins else None,
                                   "min_cop_margin_support_m": float(min(supporting)) if supporting else None}
     base_z = result.q[:, 2]
