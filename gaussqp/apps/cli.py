@@ -239,7 +239,8 @@ def _run(args: argparse.Namespace) -> int:
             margin = "—" if r["min_cop_margin_m"] is None else f"{round(1e3 * r['min_cop_margin_m'], 1) + 0.0:.1f} mm"
             if r["min_cop_margin_support_m"] is not None:
                 margin += f" ({round(1e3 * r['min_cop_margin_support_m'], 1) + 0.0:.1f} mm while supporting)"
-            print(f"  sole {sole!r}: loaded {r['loaded_share']:.0%} of the run, min normal force "
+            kind = "foot" if r["contact_points"] == 1 else "sole"
+            print(f"  {kind} {sole!r}: loaded {r['loaded_share']:.0%} of the run, min normal force "
                   f"{r['min_normal_force_n']:.1f} N, max slip {1e3 * r['max_slip_m']:.3f} mm, min CoP margin {margin}")
         print(f"  fell: {'YES' if report['fell'] else 'no'} (lowest base height {report['min_base_height_m']:.3f} m)")
     walk = None if scenario.walk is None else scenario.walk.report(result, scenario.plant)
@@ -248,11 +249,11 @@ def _run(args: argparse.Namespace) -> int:
               f"{walk['distance_m']:.2f} m at {walk['mean_speed_mps']:.3f} m/s; CoM {1e3 * walk['com_rms_m']:.2f} mm RMS "
               f"from the pattern, ZMP {1e3 * walk['zmp_rms_m']:.1f} mm RMS; largest one-tick torque change away from "
               f"contact changes {walk['max_torque_jump']:.3g} {unit}; tick {1e6 * walk['tick_median_s']:.0f} µs (median)")
-    if "max_lateral_velocity_mps" in result.meta:  # a nonholonomic base (constraints.DifferentialDrive)
+    elif "max_lateral_velocity_mps" in result.meta:  # a nonholonomic base (constraints.DifferentialDrive)
         base = result.meta["base"]
         print(f"  base: drove {base['distance_m']:.2f} m, turned {base['turn_rad']:.2f} rad; largest velocity across "
               f"its wheels {result.meta['max_lateral_velocity_mps']:.2g} m/s")
-    elif result.closure_gap is not None and result.constraint_forces is not None:
+    elif not scenario.legged and result.closure_gap is not None and result.constraint_forces is not None:
         print(f"  loop closure: largest gap {result.closure_gap.max():.3g} m, "
               f"largest constraint force {np.abs(result.constraint_forces).max():.3g} N")
     if args.save:
