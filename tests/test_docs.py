@@ -40,3 +40,17 @@ def test_every_public_callable_has_a_docstring():
     missing = _undocumented()
     print(f"public callables without a docstring: {len(missing)}")
     assert missing == []
+
+
+def test_the_plants_table_in_the_docs_is_the_commands_output():
+    """``docs/benchmarks.md`` shows the table ``gaussqp bench plants`` printed (``docs/results/bench_plants.txt``),
+    which is :func:`~gaussqp.apps.bench.format_plants` of the run's JSON (``docs/results/bench_plants.json``)."""
+    import json
+
+    from gaussqp.apps.bench import format_plants
+
+    report = json.loads((ROOT / "docs" / "results" / "bench_plants.json").read_text())
+    table = "\n".join(line for line in format_plants(report).splitlines() if line.startswith("|"))
+    assert table.count("\n") > 20 and "| five_bar_circle | 3 | tip | m |" in table
+    assert table in (ROOT / "docs" / "results" / "bench_plants.txt").read_text()
+    assert table in (ROOT / "docs" / "benchmarks.md").read_text()

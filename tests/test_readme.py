@@ -3,6 +3,7 @@ interpreter, every ``examples/`` script and every command of the README's comman
 its own process in an empty folder outside the checkout (so nothing is found through the
 working directory), on short settings."""
 
+import importlib.util
 import os
 import re
 import signal
@@ -85,11 +86,15 @@ COMMANDS = [
     ["bench", "startup", "--repeats", "1", "--json", "startup.json"],
     ["bench", "sweep", "--runs", "2", "--seconds", "0.5", "--repeats", "1", "--json", "bench_sweep.json"],
     ["bench", "sim", "--seconds", "0.05", "--repeats", "1", "--json", "bench_sim.json"],
+    ["bench", "plants", "--scenario", "figure_eight", "--scenario", "five_bar_circle", "--seconds", "0.05",
+     "--json", "bench_plants.json"],  # (MuJoCo needed)
 ]
 
 
 @pytest.mark.parametrize("argv", COMMANDS, ids=lambda a: " ".join(a[:2]))
 def test_command_runs_from_a_clean_folder(argv, tmp_path):
+    if argv[:2] == ["bench", "plants"] and importlib.util.find_spec("mujoco") is None:
+        pytest.skip('bench plants compares with MuJoCo, which is not installed (pip install "gaussqp[mujoco]")')
     run(GAUSSQP + argv, tmp_path)
     for i, option in enumerate(argv):
         if option in ("--json", "--save", "--html", "--store", "--figures"):
