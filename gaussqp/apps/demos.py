@@ -143,14 +143,14 @@ def wall(scene_vis=None, duration: float = 4.0, plant: str = "scenario") -> tupl
     hand = robot.frame_placement(robot.frame_id("panda_hand")).translation.copy()
     normal = np.array([-1.0, 0.0, 0.0])
     on_wall, q0 = Surface(hand, normal, "wall").attach(robot, "panda_hand", robot.q_rest)
-    on_wall = robot_on(on_wall, plant, "view 'wall'")
+    stepped = robot_on(on_wall, plant, "view 'wall'")  # (MuJoCo refuses the Surface)
     contact = SurfaceContact("panda_hand", normal)
     slide = FramePositionTask("panda_hand", Sinusoid(hand[1:], [0.08, 0.0], period=4.0), kp=100, axes="yz",
                               name="slide")
     press = ContactForceTask(contact, MinimumJerk([0.0], [10.0], 1.0), name="press")
     ctrl = Controller(robot, [slide, press], metric="M^-1", joint_law=paper_joint_law(), contacts=[contact],
                       constraints=[TorqueBounds()])
-    res = simulate(ctrl, duration, plant=on_wall, q0=q0)
+    res = simulate(ctrl, duration, plant=stepped, q0=q0)
     scene = MeshcatScene(robot, scene_vis)
     scene.vis["overlays/wall"].set_object(g.Box([0.004, 0.5, 0.4]), g.MeshLambertMaterial(color=0x909090, opacity=0.5))
     scene.vis["overlays/wall"].set_transform(tf.translation_matrix(hand + [0.004, 0.0, 0.0]))
@@ -180,14 +180,14 @@ def legged(scenario_name: str, camera: list[float] | None = None) -> Callable:
 
         scenario = scenario_on(load_scenario(scenario_name), plant)
         res = scenario.run(duration=duration)
-        plant = scenario.plant
-        scene = MeshcatScene(plant, scene_vis)
-        contacts = contacts_of(plant)
+        stepped = scenario.plant  # the own floor or MuJoCo
+        scene = MeshcatScene(stepped, scene_vis)
+        contacts = contacts_of(stepped)
         assert res.constraint_forces is not None  # a floor plant reports its contact forces
         forces = res.constraint_forces.reshape(len(res.t), len(contacts), 3)
-        data = plant.model.createData()
-        pin.framesForwardKinematics(plant.model, data, res.q[0])
-        start = [data.oMf[plant.frame_id(c.frame)].act(c.offset) for c in contacts]  # world contact points
+        data = stepped.model.createData()
+        pin.framesForwardKinematics(stepped.model, data, res.q[0])
+        start = [data.oMf[stepped.frame_id(c.frame)].act(c.offset) for c in contacts]  # world contact points
         feet = []  # the start points of the one-point feet: together, their support polygon
         for foot in dict.fromkeys(c.group or c.frame for c in contacts):
             idx = [i for i, c in enumerate(contacts) if (c.group or c.frame) == foot]
@@ -199,7 +199,7 @@ def legged(scenario_name: str, camera: list[float] | None = None) -> Callable:
         if len(feet) >= 3:
             scene.path(_outline(feet), name="support")
         com = res.task_position["com"] if "com" in res.task_position and res.task_position["com"].shape[1] == 3 \
-            else _com_track(plant, res)
+            else _com_track(stepped, res)
         ground = np.column_stack([com[:, 0], com[:, 1], np.zeros(len(com))])
         scene.marker(ground, name="com on the ground", colour=MEASURED_COM)
         if isinstance(scenario.walk, Walk):  # a footstep plan to draw
@@ -208,7 +208,7 @@ def legged(scenario_name: str, camera: list[float] | None = None) -> Callable:
             foothold_overlays(scene, scenario.walk)
         scene.animate(res)
         scene.camera(camera or ([2.2, -2.2, 1.4] if scenario.walk is None else [1.0, -2.6, 2.8]))
-        contact_report(res, plant)  # the page shows what the report says: a run that stood
+        contact_report(res, stepped)  # the page shows what the report says: a run that stood
         return scene, res
 
     return build
