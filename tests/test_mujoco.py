@@ -262,8 +262,8 @@ def test_a_start_a_fraction_of_a_micrometre_up_stands_on_mujoco():
     """g1_walk's q0 (6 decimals) puts the soles 0.23 µm above the floor. With MuJoCo's contacts acting
     from MARGIN (1 µm) the first tick carries the weight and the start is the own floor's: measured
     (0.3 s) first-tick normal force 312.5 N (own 324.1 N), smallest sole forces 146.8 and 156.3 N
-    (own 146.8 and 162.1 N), CoP margins 22.05 and 23.66 mm (own 22.0 and 23.7 mm); with margin 0 the robot dropped for one step (no force: "fell"), and
-    the landing put the CoP on a sole's edge."""
+    (own 146.8 and 162.1 N), CoP margins 22.05 and 23.66 mm (own 22.0 and 23.7 mm); with margin 0
+    the robot dropped for one step (no force: "fell"), and the landing put the CoP on a sole's edge."""
     from gaussqp.apps.plants import scenario_on
 
     runs = {}
