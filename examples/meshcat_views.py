@@ -1,8 +1,9 @@
 """The Meshcat visual examples: the figure-eight on the Panda, the muscle arm (colour = activation),
 the five-bar closed chain, the hand sliding on a wall while pressing (force arrow), and the
 Talos scenes (each sole's force, the CoM's ground projection; the walk also its footstep plan, the
-planned ZMP and CoM paths and the measured centre of pressure), the acrobot's swing-up and go2
-trotting on four point feet (each foot's force, the planned footholds).
+planned ZMP and CoM paths and the measured centre of pressure), the acrobot's swing-up, go2
+trotting on four point feet (each foot's force, the planned footholds) and the Panda on a
+differential-drive base reaching out of its arm's reach (the hand's path).
 
 Run: python examples/meshcat_views.py [--out DIR]      # writes one standalone animated page each
      python examples/meshcat_views.py --live wall      # serves one scene in meshcat's own viewer

@@ -68,7 +68,7 @@ def test_example_runs_from_a_clean_folder(script, args, expect, tmp_path):
     out = run([sys.executable, str(ROOT / "examples" / script), *args], tmp_path).stdout
     assert expect in out
     if script == "meshcat_views.py":
-        assert len(list((tmp_path / "pages").glob("*.html"))) == 11
+        assert len(list((tmp_path / "pages").glob("*.html"))) == 12
 
 
 #: One short invocation of every command of the README's table (same options, small sizes).
