@@ -51,6 +51,8 @@ class JointTrajectoryTask(Task):
             self._rows = np.array(rows)
             self._iq = np.array([model.idx_qs[model.getJointId(j)] for j in self.joints])
             self._A = np.eye(robot.nv)[self._rows]
+            kinds = {model.joints[model.getJointId(j)].shortname()[len("JointModel"):][0] for j in self.joints}
+            self.unit = {"R": "rad", "P": "m"}.get(kinds.pop(), self.unit) if len(kinds) == 1 else self.unit
             return
         if robot.nq != robot.nv:
             raise DefinitionError(f"task {self.name!r}: robot {robot.name!r} has nq = {robot.nq} ≠ nv = {robot.nv} "
