@@ -601,6 +601,9 @@ class MujocoDynamics:
         self._last: tuple[np.ndarray, np.ndarray] | None = None  # the (q, v) step returned last
         self._f6 = np.zeros(6)
         self.settings = dict(plant.settings, timestep=dt, integrator=integrator)
+        #: an elliptic cone's contact rows hold the force in the contact frame as they are (normal,
+        #: then the two tangents: what ``mj_contactForce`` copies); a pyramid's need converting
+        self._elliptic = self.m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
 
     @property
     def n_constraints(self) -> int:
@@ -624,16 +627,13 @@ class MujocoDynamics:
 
     def forces(self) -> np.ndarray:
         """Force of each contact on the robot (world axes) over the last step [N], from MuJoCo's contacts."""
-        mujoco, m, d = self.mujoco, self.m, self.d
+        d = self.d
         forces = np.zeros((len(self.contacts), 3))
         n = d.ncon
         if n:
             on_second = self._foot_index[d.contact.geom2[:n]]
             foot = np.where(on_second >= 0, on_second, self._foot_index[d.contact.geom1[:n]])
-            local = np.empty((n, 3))
-            for k in range(n):
-                mujoco.mj_contactForce(m, d, k, self._f6)
-                local[k] = self._f6[:3]
+            local = self._local_forces(n)
             world = np.einsum("kji,kj->ki", d.contact.frame[:n].reshape(n, 3, 3), local)
             world[on_second < 0] *= -1.0  # MuJoCo's force acts on geom2, along the normal geom1 → geom2 (row 0)
             positions = d.contact.pos[:n]
@@ -652,6 +652,22 @@ class MujocoDynamics:
                 weights = 0.25 * (1.0 + signs[:, :1] * x) * (1.0 + signs[:, 1:] * y)  # corners × contacts
                 forces[spec.contacts] += weights @ world[mine]
         return forces.reshape(-1)
+
+    def _local_forces(self, n: int) -> np.ndarray:
+        """The first ``n`` contacts' forces in their contact frames (n × 3): ``mj_contactForce``'s
+        answer — read from the constraint rows at once for an elliptic cone (condim 3 here), a
+        contact outside the constraint (``efc_address < 0``) exerting none."""
+        mujoco, m, d = self.mujoco, self.m, self.d
+        if self._elliptic:
+            address = d.contact.efc_address[:n]
+            local = d.efc_force[np.maximum(address, 0)[:, None] + np.arange(3)]
+            local[address < 0] = 0.0
+            return local
+        local = np.empty((n, 3))
+        for k in range(n):
+            mujoco.mj_contactForce(m, d, k, self._f6)
+            local[k] = self._f6[:3]
+        return local
 
     def gaps(self, q: np.ndarray) -> np.ndarray:
         """Signed distance of each contact point above its surface [m] (Pinocchio's kinematics)."""

@@ -153,6 +153,32 @@ def test_talos_sways_on_mujoco_as_on_the_own_floor():
 
 
 @needs_mujoco
+def test_contact_forces_read_at_once_are_mujocos(talos_on_floor):
+    """The elliptic cone's contact forces read from the constraint rows at once equal
+    ``mj_contactForce``'s, contact by contact, on Talos standing (and a contact outside the
+    constraint exerts none)."""
+    import mujoco
+
+    from gaussqp.mujoco_plant import MujocoPlant
+
+    dynamics = MujocoPlant(talos_on_floor).dynamics(1e-3, "euler")
+    q, v = talos_on_floor.q_rest.copy(), np.zeros(talos_on_floor.nv)
+    state = talos_on_floor.update(q, v)
+    tau = np.concatenate([np.zeros(6), state.h[6:]])  # the joints hold the posture; the floor the weight
+    for _ in range(50):
+        q, v = dynamics.step(q, v, tau, 1e-3)
+    n = dynamics.d.ncon
+    assert n >= 4  # (box–plane: the soles touch at their corners)
+    f6 = np.zeros(6)
+    expected = []
+    for k in range(n):
+        mujoco.mj_contactForce(dynamics.m, dynamics.d, k, f6)
+        expected.append(f6[:3].copy())
+    np.testing.assert_array_equal(dynamics._local_forces(n), np.array(expected))
+    assert np.all(np.array(expected)[:, 0] > 1.0)  # loaded contacts (85 N in all, 50 ms after the drop)
+
+
+@needs_mujoco
 def test_scenario_environment_mujoco(tmp_path):
     """``[environment] type = "mujoco"``: on a floor with the soles for Talos, without one for an arm."""
     from gaussqp.mujoco_plant import MujocoPlant
