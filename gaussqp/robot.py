@@ -279,7 +279,7 @@ class Robot:
         other = Robot(pin.Model(self.model), self.name, self.q_rest, D, u_max, end_effector=self.end_effector,
                       visual_model=self.visual_model, actuator_names=names)
         other.loop_closures = list(self.loop_closures)
-        other.nonholonomic = list(self.nonholonomic)
+        other.nonholonomic = [copy.copy(c) for c in self.nonholonomic]
         return other
 
     def with_payload(self, mass: float, frame: str | None = None) -> Robot:
@@ -516,7 +516,7 @@ class Robot:
         other.q_rest = self.q_rest.copy()
         other._fresh_data()
         other.loop_closures = list(self.loop_closures)
-        other.nonholonomic = list(self.nonholonomic)
+        other.nonholonomic = [copy.copy(c) for c in self.nonholonomic]  # (their own, bound alike)
         return other
 
     def __repr__(self) -> str:

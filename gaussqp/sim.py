@@ -387,7 +387,8 @@ def simulate(
     body = body_of(plant)
     nq_c, nv_c = controller.robot.nq, controller.robot.nv
     if body.nv != nv_c or body.nq != nq_c or plant.nu != controller.robot.nu:
-        raise DefinitionError(f"plant {plant.name!r} and controller model {controller.robot.name!r} differ in size")
+        raise DefinitionError(f"plant {plant.name!r} and controller model {controller.robot.name!r} differ in size: nq "
+                              f"{body.nq} / {nq_c}, nv {body.nv} / {nv_c}, actuators {plant.nu} / {controller.robot.nu}")
     if not isinstance(integrator, str) or integrator not in INTEGRATORS:
         raise DefinitionError(f"unknown integrator {integrator!r}; choose one of {INTEGRATORS}")
     ratio = int(round(control_dt / dt))

@@ -41,6 +41,10 @@ class ContactSet:
 
     def __init__(self, robot: Robot, contacts: list) -> None:
         self.robot = robot
+        for item in robot.nonholonomic:
+            if not all(hasattr(item, attr) for attr in ("bind", "equation", "n_forces", "name", "wrench")):
+                raise DefinitionError(f"robot {robot.name!r}: nonholonomic holds {item!r:.80}, not a constraint "
+                                      "(gaussqp.DifferentialDrive)")
         self.closures = [LoopClosure(a, b) for a, b in robot.loop_closures] + list(robot.nonholonomic)
         for closure in self.closures:
             closure.bind(robot)

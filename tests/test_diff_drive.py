@@ -215,8 +215,8 @@ def test_bad_definitions_are_refused(mobile):
     with pytest.raises(ScenarioError, match=r"\[\[tasks\]\] #2: joints must be a non-empty list"):
         scenario_from_data(path, data)
     data["tasks"][1]["joints"] = ["base_yow"]
-    with pytest.raises(UnknownFrameError, match="diff_drive_reach.toml: task 'heading': no joint 'base_yow'.*did you "
-                                                "mean 'base_yaw'"):
+    with pytest.raises(UnknownFrameError, match=r"diff_drive_reach.toml: \[\[tasks\]\] #2: no joint 'base_yow'.*did "
+                                                "you mean 'base_yaw'"):
         scenario_from_data(path, data)
 
 
@@ -249,3 +249,57 @@ def test_joint_tasks_on_some_joints(mobile):
     at_target = q.copy()
     at_target[2] = 0.3
     assert np.abs(heading.evaluate(mobile.update(at_target, np.zeros(mobile.nv)), 0.0).error).max() == 0.0
+
+
+def test_a_drive_that_does_not_fit_or_is_not_bound_is_refused(mobile):
+    """Found by a hostile run: a wheel named twice, the wheels swapped, a half-track or radius the
+    URDF does not have, a drive used before bind or bound to a non-robot, junk in
+    ``Robot.nonholonomic``, rows asked with the wrong sizes or NaN, a report of no ticks — each a
+    gaussqp error naming it; and a robot's copy has its own drive."""
+    from gaussqp import NonFiniteError, ShapeError
+
+    with pytest.raises(DefinitionError, match=r"\['wheel_right'\] named more than once"):
+        DifferentialDrive(R, W, wheels=("wheel_right", "wheel_right"))
+    with pytest.raises(DefinitionError, match="wheel 'wheel_left' is at .*the right wheel at y = −half_track"):
+        DifferentialDrive(R, W, wheels=("wheel_left", "wheel_right")).bind(mobile)
+    for radius, half in ((R, 5.0), (0.2, W)):
+        with pytest.raises(DefinitionError, match="the rows need"):
+            DifferentialDrive(radius, half).bind(mobile)
+    fresh = DifferentialDrive(R, W)
+    with pytest.raises(DefinitionError, match="used before bind"):
+        fresh.rows(mobile.q_rest, np.zeros(mobile.nv))
+    with pytest.raises(DefinitionError, match="needs a gaussqp.Robot, got str"):
+        fresh.bind("panda")
+    drive = mobile.nonholonomic[0]
+    with pytest.raises(ShapeError, match="12 and 12 entries"):
+        drive.rows(np.zeros(3), np.zeros(3))
+    with pytest.raises(NonFiniteError, match="NaN"):
+        drive.rows(np.full(12, np.nan), np.zeros(12))
+    with pytest.raises(DefinitionError, match="no rows"):
+        drive.report(np.zeros((0, 12)), np.zeros((0, 12)))
+    with pytest.raises(ShapeError, match="3 reactions"):
+        drive.wrench([1.0, 2.0])
+    junk = mobile.copy()
+    junk.nonholonomic.append("junk")
+    with pytest.raises(DefinitionError, match="nonholonomic holds 'junk', not a constraint"):
+        Controller(junk, [PostureTask(joints=["panda_joint1"])], metric="I")
+    copy = mobile.with_armature(0.01)
+    copy.nonholonomic[0].radius = 0.5
+    assert mobile.nonholonomic[0].radius == R and copy.nonholonomic[0] is not drive
+
+
+def test_joint_task_targets_and_the_free_flyer():
+    """An empty target is refused naming the task; a posture on talos's free-flyer is refused (a
+    posture never moves the base); a scenario's joint target may start at ``"start"``."""
+    from gaussqp import ShapeError
+    from gaussqp.trajectories import MinimumJerk
+
+    with pytest.raises(ShapeError, match="task 'joints': its target has 0 entries"):
+        JointTrajectoryTask(MinimumJerk(np.zeros(0), np.zeros(0), 1.0))
+    talos = load_robot("talos")
+    with pytest.raises(DefinitionError, match="joints name the free-flyer 'root_joint'"):
+        Controller(talos, [PostureTask(joints=["root_joint", "torso_1_joint"])], metric="I")
+    path, data = read_scenario("diff_drive_reach")
+    data["tasks"][1]["target"] = {"type": "minimum_jerk", "start": "start", "goal": [1.0], "duration": 2.0}
+    heading = scenario_from_data(path, data).controller.tasks[1]
+    assert heading.trajectory(0.0).pos.tolist() == [0.0] and heading.unit == "rad"

@@ -23,7 +23,7 @@ from ..joint_laws import GravityCompensation, JointLaw, RestPosture
 from ..linalg import as_scalar
 from ..mujoco_plant import MujocoPlant
 from ..qp import RELAX_WEIGHT
-from ..robot import Robot, load_robot
+from ..robot import Robot, joint_velocities, load_robot
 from ..sim import INTEGRATORS, Push, SimulationResult, simulate, tick_count
 from ..tasks import (
     AngularMomentumTask,
@@ -181,20 +181,25 @@ def _vector(value, size: int | None, where: str, scalar: bool = False) -> np.nda
 
 
 def _position(value, robot: Robot, frame: str, q0: np.ndarray, axes: str, shift, where: str,
-              com: bool = False) -> np.ndarray:
+              com: bool = False, start: np.ndarray | None = None) -> np.ndarray:
+    """A position: numbers, or ``"start"`` — the frame's (or the CoM's, ``com``) at ``q0`` along
+    ``axes``, or the given ``start`` (a joint task's joints at ``q0``)."""
     if isinstance(value, str):
         if value != "start":
             raise ScenarioError(f"{where}: a position is a list of numbers or \"start\", got {value!r}")
-        robot.update(q0, np.zeros(robot.nv))
-        point = robot.com() if com else robot.frame_placement(robot.frame_id(frame)).translation
-        value = point[["xyz".index(a) for a in axes]]
+        if start is not None:
+            value = start.copy()
+        else:
+            robot.update(q0, np.zeros(robot.nv))
+            point = robot.com() if com else robot.frame_placement(robot.frame_id(frame)).translation
+            value = point[["xyz".index(a) for a in axes]]
     else:
         value = _vector(value, len(axes) if axes else None, where)
     return value + (0.0 if shift is None else shift)
 
 
 def _trajectory(spec: dict, robot: Robot, frame: str | None, q0: np.ndarray, axes: str, where: str,
-                com: bool = False) -> Trajectory:
+                com: bool = False, start: np.ndarray | None = None) -> Trajectory:
     s = _Section(spec, where)
     kind = s.string("type", required=True, choices=("constant", "figure_eight", "sinusoid", "minimum_jerk",
                                                     "waypoints"))
@@ -202,7 +207,7 @@ def _trajectory(spec: dict, robot: Robot, frame: str | None, q0: np.ndarray, axe
 
     def pos(key: str):
         return _position(s.get(key, required=True), robot, frame or "", q0, axes,
-                         s.vector("shift", dim, scalar=True), f"{where}.{key}", com)
+                         s.vector("shift", dim, scalar=True), f"{where}.{key}", com, start)
 
     traj: Trajectory
     if kind == "constant":
@@ -330,8 +335,12 @@ def _task(spec: dict, robot: Robot, q0: np.ndarray, where: str, contacts: dict |
                                  else 1e-3, priority=common["priority"])
     elif kind == "joint_trajectory":  # all joints, or `joints` (one-coordinate ones): a base's heading
         joints = _joints(s, where)
-        if isinstance(s.data.get("target"), dict):
-            target = _trajectory(s.get("target"), robot, None, q0, "", f"{where}.target")
+        if isinstance(s.data.get("target"), dict):  # "start": the joints' values at the start
+            if joints is not None:
+                joint_velocities(robot.model, joints, where, "joints")  # (unknown names said before the target)
+            start = q0 if joints is None else np.array([q0[robot.model.idx_qs[robot.model.getJointId(j)]]
+                                                         for j in joints])
+            target = _trajectory(s.get("target"), robot, None, q0, "", f"{where}.target", start=start)
         else:
             target = s.vector("target", robot.nv if joints is None else len(joints), required=True)
         task = JointTrajectoryTask(target, name=s.string("name", "joints"), joints=joints, **common)

@@ -29,8 +29,9 @@ from __future__ import annotations
 import difflib
 
 import numpy as np
+import pinocchio as pin
 
-from ..errors import DefinitionError
+from ..errors import DefinitionError, NonFiniteError, ShapeError
 from ..linalg import as_scalar
 from ..robot import Robot, RobotState
 from .closure import ClosureEquation
@@ -39,6 +40,8 @@ from .closure import ClosureEquation
 #: world coordinates), and the wheels' (revolute about the chassis's y axis).
 BASE_JOINT_TYPES = ("JointModelPX", "JointModelPY", "JointModelRZ")
 WHEEL_JOINT_TYPE = "JointModelRY"
+#: How far [m] a wheel's centre may be from where the rows put it (the URDF's numbers, to rounding).
+GEOMETRY_TOL = 1e-6
 
 
 class DifferentialDrive:
@@ -67,11 +70,22 @@ class DifferentialDrive:
         if len(base) != 3 or len(wheels) != 2:
             raise DefinitionError(f"{name}: base names 3 joints (x, y, yaw) and wheels 2 (right, left), "
                                   f"got {len(base)} and {len(wheels)}")
+        joints = list(base) + list(wheels)
+        twice = sorted({j for j in joints if joints.count(j) > 1})
+        if twice:
+            raise DefinitionError(f"{name}: joint(s) {twice} named more than once in base and wheels")
+        if not isinstance(name, str) or not name:
+            raise DefinitionError(f"a differential drive's name must be a non-empty string, got {name!r:.80}")
         self.base, self.wheels, self.name = tuple(base), tuple(wheels), name
 
     def bind(self, robot: Robot) -> None:
         """Find the joints in ``robot`` and check the mechanism is the one the rows describe: a
-        fixed-base model whose first three joints are the planar base, the wheels on its chassis."""
+        fixed-base model whose first three joints are the planar base, the wheels on its chassis
+        where the rows put them: on the chassis's y axis through the yaw axis, the right one at
+        ``y = −w``, the left at ``+w``, their centres ``r`` above the floor the base moves on
+        (``z = 0``; within :data:`GEOMETRY_TOL`)."""
+        if not isinstance(robot, Robot):
+            raise DefinitionError(f"{self.name}: bind() needs a gaussqp.Robot, got {type(robot).__name__}")
         model = robot.model
         known = [model.names[j] for j in range(1, model.njoints)]
         ids = []
@@ -93,12 +107,35 @@ class DifferentialDrive:
             raise DefinitionError(f"{self.name} on robot {robot.name!r}: the wheels {list(self.wheels)} must be "
                                   f"revolute about the chassis's y axis ({WHEEL_JOINT_TYPE}) on the yaw joint "
                                   f"{self.base[2]!r}, got {kinds[3:]}")
+        data = model.createData()
+        pin.forwardKinematics(model, data, pin.neutral(model))
+        chassis = data.oMi[ids[2]]
+        for wheel, side in zip(self.wheels, (-1.0, 1.0)):
+            centre = chassis.actInv(data.oMi[model.getJointId(wheel)].translation)
+            want = np.array([0.0, side * self.half_track, self.radius])
+            if np.abs(centre - want).max() > GEOMETRY_TOL:
+                raise DefinitionError(f"{self.name} on robot {robot.name!r}: wheel {wheel!r} is at {centre.round(4).tolist()} "
+                                      f"m from the yaw axis at the floor; the rows need {want.tolist()} (the right wheel "
+                                      f"at y = −half_track, the left at +half_track, the centre a radius up)")
         self._iv = np.array([model.idx_vs[j] for j in ids])  # x, y, θ, φ_R, φ_L in v
         self._iq = np.array([model.idx_qs[j] for j in ids])
-        self._nv = model.nv
+        self._nq, self._nv = model.nq, model.nv
+
+    def _bound(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``q``, ``v`` as arrays of the bound robot's sizes (rows: 1-D; a log: 2-D)."""
+        if not hasattr(self, "_iv"):
+            raise DefinitionError(f"{self.name}: used before bind(robot) (a controller or load_robot binds it)")
+        q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        if q.shape[-1:] != (self._nq,) or v.shape[-1:] != (self._nv,) or q.shape[:-1] != v.shape[:-1]:
+            raise ShapeError(f"{self.name}: q and v must have {self._nq} and {self._nv} entries (per row), got shapes "
+                             f"{q.shape} and {v.shape}")
+        if not (np.isfinite(q).all() and np.isfinite(v).all()):
+            raise NonFiniteError(f"{self.name}: q or v contains NaN or inf")
+        return q, v
 
     def rows(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(a(q), γ)``: the three rows and their right-hand side ``−ȧ q̇`` (module docstring)."""
+        q, v = self._bound(q, v)
         x, y, th = self._iv[:3]
         theta = q[self._iq[2]]
         c, s = np.cos(theta), np.sin(theta)
@@ -120,6 +157,7 @@ class DifferentialDrive:
     def lateral_velocity(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """``−sin θ ẋ + cos θ ẏ`` [m/s]: the base's velocity across its wheels' plane (per row of
         ``q``, ``v`` when they are 2-D: a run's log)."""
+        q, v = self._bound(q, v)
         q, v = np.atleast_2d(q), np.atleast_2d(v)
         theta = q[:, self._iq[2]]
         return -np.sin(theta) * v[:, self._iv[0]] + np.cos(theta) * v[:, self._iv[1]]
@@ -127,6 +165,9 @@ class DifferentialDrive:
     def wrench(self, lam: np.ndarray) -> np.ndarray:
         """The floor's force on the base through the wheels, in the chassis's axes (x forward, y
         left), about the yaw axis: force ``(λ_R + λ_L, λ_lat, 0)``, torque ``(0, 0, w (λ_R − λ_L))``."""
+        lam = np.asarray(lam, dtype=float).reshape(-1)
+        if lam.shape != (3,):
+            raise ShapeError(f"{self.name}: a wrench is made of its 3 reactions (lateral, right, left), got {lam.size}")
         lat, right, left = lam
         return np.array([right + left, lat, 0.0, 0.0, 0.0, self.half_track * (right - left)])
 
@@ -134,6 +175,8 @@ class DifferentialDrive:
         """What a run's log says of the drive: ``max_lateral_velocity_mps`` (the largest
         ``|−sin θ ẋ + cos θ ẏ|``), the distance the base drove and its net turn."""
         lateral = self.lateral_velocity(q, v)
+        if lateral.size == 0:
+            raise DefinitionError(f"{self.name}: a report needs a run's states (q and v have no rows)")
         x, y, th = (np.atleast_2d(q)[:, i] for i in self._iq[:3])
         return {"max_lateral_velocity_mps": float(np.abs(lateral).max()),
                 "base": {"distance_m": float(np.hypot(np.diff(x), np.diff(y)).sum()),

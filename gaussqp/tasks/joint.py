@@ -45,7 +45,8 @@ class JointTrajectoryTask(Task):
             several = [j for j in self.joints if model.nqs[model.getJointId(j)] != 1 or model.nvs[model.getJointId(j)] != 1]
             if several:
                 raise DefinitionError(f"task {self.name!r}: joints {several} are not one-coordinate joints "
-                                      "(nq = nv = 1): track them with all the joints")
+                                      "(nq = nv = 1): a free-flyer's pose is a frame or orientation task's, a "
+                                      "continuous joint's angle is not tracked by this task")
             if self.dim != len(rows):
                 raise DefinitionError(f"task {self.name!r}: target has {self.dim} values for joints {names}")
             self._rows = np.array(rows)

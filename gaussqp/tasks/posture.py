@@ -42,6 +42,9 @@ class PostureTask(Task):
         first = 6 if robot.floating else 0
         rows = list(range(first, robot.nv)) if self.joints is None else \
             joint_velocities(robot.model, self.joints, f"task {self.name!r}", "joints")[0]
+        if min(rows) < first:
+            raise DefinitionError(f"task {self.name!r}: joints name the free-flyer {robot.model.names[1]!r}; a posture "
+                                  "never moves the floating base (a CoM, frame or orientation task does)")
         self.dim = len(rows)
         self.Kp = gain_matrix(self._kp, self.dim, f"task {self.name!r} kp")
         self.Kd = gain_matrix(2.0 * np.sqrt(np.diag(self.Kp)) if self._kd is None else self._kd, self.dim,
