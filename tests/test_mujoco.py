@@ -279,8 +279,10 @@ def test_cli_refuses_a_closed_chain_on_mujoco_in_one_line():
     out = subprocess.run(argv + ["run", "five_bar_circle", "--plant", "mujoco", "--no-progress"],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and out.stdout == "" and "Traceback" not in out.stderr, out.stderr
-    assert out.stderr.startswith("gaussqp: error: scenario 'five_bar_circle' cannot run on MuJoCo")
-    assert "closed chain" in out.stderr and out.stderr.count("\n") == 1
+    # (on a fresh install the kernels' first compile announces itself on the line before)
+    lines = [line for line in out.stderr.splitlines() if not line.startswith("gaussqp: compiling the control kernels")]
+    assert len(lines) == 1 and lines[0].startswith("gaussqp: error: scenario 'five_bar_circle' cannot run on MuJoCo")
+    assert "closed chain" in lines[0]
 
 
 @needs_mujoco
