@@ -1,8 +1,8 @@
 """Mobile manipulators: the Panda (example-robot-data, fingers locked) on a wheeled base.
 
-The base is ``robots/diff_drive_base.urdf``: a chassis moving in the floor's plane through
-world-axis joints ``base_x``, ``base_y``, ``base_yaw`` (``q = (x, y, θ, φ_L, φ_R, panda…)``, Pinocchio's
-order), two wheels of radius :data:`WHEEL_RADIUS` on an axle through the yaw axis, each
+The base is ``robots/parts/diff_drive_base.urdf`` (a part: ``load_robot`` does not load it alone),
+a chassis moving in the floor's plane through world-axis joints ``base_x``, ``base_y``,
+``base_yaw`` (``q = (x, y, θ, φ_L, φ_R, panda…)``, Pinocchio's order), two wheels of radius :data:`WHEEL_RADIUS` on an axle through the yaw axis, each
 :data:`HALF_TRACK` from it; the Panda stands on its frame ``mount``.
 
 * ``"panda_diff_drive"``: the nonholonomic robot. Actuated: the two wheels (20 N·m each) and the
@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .robot import Robot, actuation, shipped_robot_path
+from .robot import SHIPPED_ROBOT_DIRS, Robot, actuation
 
 WHEEL_RADIUS = 0.1  #: [m] (the URDF's wheel cylinders)
 HALF_TRACK = 0.25  #: [m] each wheel's distance from the yaw axis (the URDF's wheel joints)
@@ -35,8 +35,7 @@ def mobile_panda(name: str) -> Robot:
     from .constraints.rolling import DifferentialDrive
     from .robot import load_robot
 
-    path = shipped_robot_path("diff_drive_base")
-    assert path is not None  # (shipped in robots/)
+    path = next(p for d in SHIPPED_ROBOT_DIRS if (p := d / "parts" / "diff_drive_base.urdf").is_file())
     base = pin.buildModelFromUrdf(str(path))
     base_visual = pin.buildGeomFromUrdf(base, str(path), pin.GeometryType.VISUAL)
     arm = load_robot("panda")
