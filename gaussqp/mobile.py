@@ -2,8 +2,9 @@
 
 The base is ``robots/parts/diff_drive_base.urdf`` (a part: ``load_robot`` does not load it alone),
 a chassis moving in the floor's plane through world-axis joints ``base_x``, ``base_y``,
-``base_yaw`` (``q = (x, y, θ, φ_L, φ_R, panda…)``, Pinocchio's order), two wheels of radius :data:`WHEEL_RADIUS` on an axle through the yaw axis, each
-:data:`HALF_TRACK` from it; the Panda stands on its frame ``mount``.
+``base_yaw`` (``q = (x, y, θ, φ_L, φ_R, panda…)``, Pinocchio's order), two wheels of radius
+:data:`WHEEL_RADIUS` on an axle through the yaw axis, each :data:`HALF_TRACK` from it; the Panda
+stands on its frame ``mount``.
 
 * ``"panda_diff_drive"``: the nonholonomic robot. Actuated: the two wheels (20 N·m each) and the
   Panda's seven joints; the base joints are passive, moved only through the wheels' rolling
