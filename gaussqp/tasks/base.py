@@ -72,7 +72,7 @@ def as_trajectory(target, dim: int, name: str) -> Trajectory:
         traj = target if isinstance(target, Trajectory) else Constant(target)
     except (DefinitionError, NonFiniteError, ShapeError) as exc:  # (a NaN, an empty list …: said for this task)
         raise type(exc)(f"task {name!r}: {exc}") from None
-    if not isinstance(traj.dim, int) or traj.dim < 1:
+    if not isinstance(traj.dim, (int, np.integer)) or traj.dim < 1:
         raise ShapeError(f"task {name!r}: its target has {traj.dim} entries; a task needs at least one")
     if traj.dim != dim:
         raise ShapeError(f"task {name!r}: target has dimension {traj.dim}, the task needs {dim}")
