@@ -161,7 +161,8 @@ class _Plant:
         ``a q̇ = 0``), Gauss's principle of least constraint — the acceleration closest to the
         unconstrained one ``q̈_f = aba(q, q̇, τ)`` in the metric ``M`` that meets them (Udwadia &
         Kalaba 1992; the paper's footnote 1, whose weight is ``M``):
-        ``q̈ = q̈_f + M⁻¹aᵀ (a M⁻¹ aᵀ)⁻¹ (γ − k a q̇ − a q̈_f)``, with the drift of ``a q̇`` (integration error) damped at ``k`` = :data:`BAUMGARTE_KD`."""
+        ``q̈ = q̈_f + M⁻¹aᵀ (a M⁻¹ aᵀ)⁻¹ (γ − k a q̇ − a q̈_f)``, with the drift of
+        ``a q̇`` (integration error) damped at ``k`` = :data:`BAUMGARTE_KD`."""
         if self.drives:
             free = pin.aba(self.model, self.data, q, v, tau)
             pin.crba(self.model, self.data, q)
