@@ -94,15 +94,26 @@ class SolverOptions:
     answer past a torque bound by more would reach the motors);
     ``backend_settings`` — per backend name (``"daqp-native"``, ``"proxsuite"``, ``"osqp"``, …),
     keyword settings over :data:`gaussqp.solvers.SETTINGS` (tolerances, iteration and time caps),
-    e.g. ``{"osqp": {"eps_abs": 1e-8}}``; DAQP's and proxsuite's names are checked.
-    (A prioritised stack's cascade keeps its own per-level tolerances, :mod:`gaussqp.hierarchy`.)"""
+    e.g. ``{"osqp": {"eps_abs": 1e-8}}``; DAQP's and proxsuite's names are checked;
+    ``hierarchy`` — how a prioritised stack is solved: ``"active-set"`` (our own, warm-started,
+    :mod:`gaussqp.active_set`) or ``"daqp"`` (DAQP's hierarchical mode, to compare);
+    ``max_iter`` — active-set iterations per priority level before it returns its last feasible
+    iterate, reported as ``"iteration cap"`` (:attr:`gaussqp.hierarchy.LevelReport.status`)."""
 
     time_budget_s: float = solvers.SOLVE_BUDGET_S
     relax_weight: float = qpmod.RELAX_WEIGHT
     feasibility_tol: float = qpmod.FEASIBILITY_TOL
     backend_settings: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    max_iter: int = hierarchy.MAX_ITER
+    hierarchy: str = "active-set"
 
     def __post_init__(self) -> None:
+        if self.hierarchy not in hierarchy.METHODS:
+            raise DefinitionError(f"SolverOptions: hierarchy must be one of {list(hierarchy.METHODS)}, got "
+                                  f"{self.hierarchy!r:.80}")
+        if isinstance(self.max_iter, (bool, np.bool_)) or not isinstance(self.max_iter, (int, np.integer)) \
+                or not 1 <= self.max_iter <= 100_000:
+            raise DefinitionError(f"SolverOptions: max_iter must be an integer from 1 to 100000, got {self.max_iter!r:.80}")
         as_scalar(self.time_budget_s, "SolverOptions: time_budget_s [s]", lo=0.0, lo_open=True)
         as_scalar(self.relax_weight, "SolverOptions: relax_weight", lo=0.0, lo_open=True)
         as_scalar(self.feasibility_tol, "SolverOptions: feasibility_tol", lo=0.0, lo_open=True, hi=MAX_FEASIBILITY_TOL)
@@ -442,7 +453,8 @@ class Controller:
             raise DefinitionError(f"options must be a gaussqp.SolverOptions, got {type(options).__name__}")
         old = getattr(self, "_options", None)
         self._options = options
-        if old is None or old.backend_settings != options.backend_settings:
+        if old is None or (old.backend_settings, old.hierarchy, old.max_iter) != (
+                options.backend_settings, options.hierarchy, options.max_iter):
             self._backends()  # (their warm starts go with them)
 
     def _backends(self) -> None:
@@ -451,7 +463,9 @@ class Controller:
         :attr:`SolverOptions.backend_settings`' entry for it."""
         self._backend: solvers.Backend | None = None
         self._fallback: solvers.Backend | None = None
-        self._level_fallback: solvers.Backend | None = None
+        self._hierarchy = hierarchy.Hierarchy(self._options.hierarchy, self._options.max_iter)
+        self._labels_key: tuple | None = None
+        self._labels: list[str] = []
         if self._backend_name is not None:
             given = self._options.backend_settings
             self._backend = solvers.backend(self._backend_name, given.get(self._backend_name))
@@ -487,9 +501,10 @@ class Controller:
         their targets and the contact set are kept as they are."""
         self._last_t = None
         self._bound_active = False
-        for backend in (self._backend, self._fallback, self._level_fallback):
+        for backend in (self._backend, self._fallback):
             if backend is not None:
                 backend.reset()
+        self._hierarchy.reset()
 
     def task(self, name: str) -> Task:
         """The task called ``name`` — to change its target or gains between ticks
@@ -606,34 +621,34 @@ class Controller:
         finds nothing wrong with it. Returns the result, the path that produced it and, per
         backend that failed, what went wrong."""
         notes: list[str] = []
-        # a prioritised stack on DAQP already falls back level by level (hierarchy.solve); on another
-        # backend it falls back to DAQP, not quadprog (no cap: the cascade's many degenerate
-        # proximal passes were seen to keep it for minutes)
-        chain: tuple[solvers.Backend | None, ...]
-        if problem.levels is None:
-            chain = (self._backend, self._fallback)
-        elif self._backend is not None and self._backend.name == solvers.DAQP_NATIVE:
-            chain = (self._backend,)
-        else:
-            if self._level_fallback is None:
-                self._level_fallback = solvers.backend(solvers.DAQP_NATIVE,
-                                                       self._options.backend_settings.get(solvers.DAQP_NATIVE))
-            chain = (self._backend, self._level_fallback)
+        if problem.levels is not None:  # our hierarchical solver: an answer whenever the hard rows have one
+            res = self._hierarchy.solve(problem.P, problem.E, problem.e, problem.G, problem.lo, problem.hi,
+                                        problem.levels, self.rcond, problem.G_offset, self._row_labels(problem.rows))
+            reason = qpmod.rejection(problem, res.z) if res.found else res.status
+            if reason is None:
+                return res, f"hierarchy ({self._hierarchy.method})", notes
+            self._hierarchy.reset()
+            notes.append(f"hierarchy ({self._hierarchy.method}): {reason}")
+            return solvers.BackendResult(None, False, "; ".join(notes), None), "", notes
         with solvers.budget(self._options.time_budget_s):  # every backend call of this solve, fallback included
-            for backend in chain:
+            for backend in (self._backend, self._fallback):
                 assert backend is not None  # the QP path runs only with a backend
-                if problem.levels is None:
-                    res = solvers.run(backend, problem.P, problem.c, problem.E, problem.e, problem.G, problem.lo,
-                                      problem.hi)
-                else:
-                    res = hierarchy.solve(backend, problem.P, problem.E, problem.e, problem.G, problem.lo, problem.hi,
-                                          problem.levels, self.rcond, problem.G_offset)
+                res = solvers.run(backend, problem.P, problem.c, problem.E, problem.e, problem.G, problem.lo,
+                                  problem.hi)
                 reason = qpmod.rejection(problem, res.z) if res.found else res.status
                 if reason is None:
                     path = backend.name if not notes else f"{backend.name} (after {notes[0]})"
                     return res, path, notes
                 notes.append(f"{backend.name}: {reason}")
         return solvers.BackendResult(None, False, "; ".join(notes), None), "", notes
+
+    def _row_labels(self, rows: list[Rows]) -> list[str]:
+        """The names of the tick's stacked inequality rows (:func:`gaussqp.hierarchy.row_labels`),
+        made again only when the rows' structure changes (a contact, a constraint)."""
+        key = tuple((r.labels[0] if r.labels else "", len(r.labels)) for r in rows)
+        if key != self._labels_key:
+            self._labels_key, self._labels = key, hierarchy.row_labels(rows)
+        return self._labels
 
     def _infeasible(self, state, eqs, L, u1, rows, closures, problem, notes, t, start) -> Command:
         """No backend answered: relax the hard tasks, or explain (InfeasibleProblemError / SolverError)."""

@@ -34,16 +34,21 @@ MAX_SWEEPS = 60
 OK, NOT_PD, NOT_FINITE, NO_CONVERGENCE, BAD_SHAPE = 0, 1, 2, 3, 4
 
 
+#: The compiled modules whose caches the first-compile announcement looks for (this one and the
+#: hierarchical active-set solver, :mod:`gaussqp.active_set`, which imports it).
+_COMPILED = ("kernels", "active_set")
+
+
 def _announce_first_compile() -> None:
-    """One line on stderr when numba's cache of this module is empty (the first import after an
-    install): the compile that follows takes seconds, and silence would look like a hang."""
+    """One line on stderr when numba's cache of the compiled modules is empty (the first import
+    after an install): the compile that follows takes seconds, and silence would look like a hang."""
     from numba.core.caching import FunctionCache
 
     try:
         folder = Path(FunctionCache(_announce_first_compile)._cache_path)
     except Exception:  # numba's cache locator is internal API: no announcement rather than no import
         return
-    if not any(folder.glob(f"{Path(__file__).stem}.*.nbi")):
+    if not all(any(folder.glob(f"{stem}.*.nbi")) for stem in _COMPILED):
         print(f"gaussqp: compiling the control kernels once (cache: {folder}); later imports load them",
               file=sys.stderr, flush=True)
 

@@ -184,7 +184,7 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
     forces = None if not nc else ((basis @ Lam, basis @ lam0) if reduced else (Lam, lam0))  # f = f0 + F z
     hierarchy = None
     if levels is not None:
-        from .hierarchy import Level
+        from .hierarchy import Level, row_labels
 
         hierarchy = []
         n_z = Y.shape[1]
@@ -199,6 +199,7 @@ def build(M_solver: SPDSolver, F: np.ndarray, hard: list[TaskEquation], soft: li
             if mine:
                 level.G, level.lo, level.hi, _ = rows_in_z(mine, Y, qdd0, L, m, u1, forces)
                 level.tasks = level.tasks + [r_.labels[0] for r_ in mine]
+                level.labels = row_labels(mine)
             hierarchy.append(level)
     if rows:
         G, lo, hi, offset = rows_in_z(rows, Y, qdd0, L, m, u1, forces)

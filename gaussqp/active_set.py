@@ -1,0 +1,720 @@
+"""The compiled hierarchical least-squares solver: strict priorities with inequalities at any level.
+
+One call per tick (:func:`hlsq`) solves, on the condensed variable ``z`` (:mod:`gaussqp.qp`)::
+
+    hard:     E z = e,   lo ≤ G z ≤ hi       (rows of G with ``level[i] = −1``)
+    level k:  minimise ‖C_k z − e_k‖² + Σ_{i: level[i] = k} dist(G_i z, [lo_i, hi_i])² / ‖G_i‖²
+              among the optima of the levels above
+    last:     minimise ½ zᵀ P z  (the paper's effort, P = 2 I on the metric's coordinates)
+
+Method (Kanoun, Lamiraux & Wieber 2011; Escande, Mansard & Wieber, IJRR 2014, §3–4, here as a
+cascade of primal active-set solves, each on the null space of the levels above):
+
+1. ``z₀ = E⁺ e`` (least norm) and ``Z`` an orthonormal basis of ``null(E)``, from a column-pivoted
+   QR of ``Eᵀ``.
+2. *Phase 1* — if ``z₀`` leaves a hard inequality, the rows it leaves get slack variables and
+   their violation is minimised under the rows it meets (which stay met): the minimum is zero
+   exactly when the hard rows have a common point (a point of the full set keeps the met rows
+   and zeroes the slacks). A positive minimum is returned as ``INFEASIBLE`` with the rows
+   involved flagged; the caller names them.
+3. Each level, then the effort, is one least-squares problem with inequalities on ``y``
+   (``z = z_k + Z_k y``) solved by :func:`_lsi`, a primal active-set method (Nocedal & Wright,
+   *Numerical Optimization*, Alg. 16.3, with least-norm steps for a semi-definite objective,
+   Björck 1996 §5.2): every iterate is feasible for every row kept, the working set is linearly
+   independent, each step is the least-norm minimiser on the working set's null space (a
+   column-pivoted QR of ``C N`` cut at ``rcond`` of the level's scale), and multipliers of the
+   wrong sign leave it. A level's own inequality rows get one slack each (``g y − s ≤ hi``,
+   ``g y + s ≥ lo``, ``s ≥ 0``) weighted by ``1/‖g‖``.
+4. The level's optimal residual ``C_k z − e_k`` is unique (the cost is strictly convex in it), so
+   its optimal set is ``{C_k z = C_k z*}`` inside the feasible set: ``Z_{k+1}`` is the null space
+   of the rows with a positive multiplier (active on that whole set) and then of ``C_k Z``; the
+   level's own inequality rows join the hard ones widened by their optimal violation.
+
+Warm start: per level a guess of the working set (the last tick's, mapped by row names by the
+caller). The guess is tried as equalities first; if that point meets every row it starts the
+primal loop on the guessed set (most ticks: no change at all), else the loop starts from the
+feasible point on the way to it. An iteration cap per level returns the last feasible iterate
+with its status (``CAP``): a level always has an answer once phase 1 has found a point.
+
+Complexity per active-set change on ``d`` free directions with ``w`` rows in the working set:
+one QR of the working rows (``O(d² w)``) and one of ``C N`` (``O(m d (d − w))``); at ``d ≤ 38``
+recomputing these small factors costs a few µs (updating them instead is Escande et al.'s
+refinement for large ``d``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from .kernels import _fast, _full_rank_lstsq, _opts, cholesky, qr_pivoted
+
+#: Status codes: a level solved to optimality, stopped at its iteration cap (the last feasible
+#: iterate), the hard rows without a common point (phase 1's minimum is positive), bad sizes,
+#: non-finite data or an effort Hessian that is not positive definite.
+OPTIMAL, CAP, INFEASIBLE, BAD_SHAPE, NOT_FINITE = 0, 1, 2, 3, 4
+_INF = 1e300
+
+
+@nb.njit(**_fast)
+def _min_norm(M, rhs, cut):  # pragma: no cover - compiled
+    """``w = M⁺ rhs`` (least squares, least norm) with ``M``'s rank decided by a column-pivoted QR
+    of ``Mᵀ`` at ``|R_ii| > cut``; returns ``(w, rank, Q)`` with ``Q[:, rank:]`` an orthonormal
+    basis of ``null(M)``."""
+    m, d = M.shape
+    if m == 0 or d == 0:
+        return np.zeros(d), 0, np.eye(d)
+    q, R, perm = qr_pivoted(np.ascontiguousarray(M.T))
+    rank = 0
+    for i in range(min(d, m)):
+        if abs(R[i, i]) > cut:
+            rank += 1
+        else:
+            break
+    w = np.zeros(d)
+    if rank:
+        a = np.empty((m, rank))
+        b = np.empty(m)
+        for i in range(m):
+            b[i] = rhs[perm[i]]
+            for j in range(rank):
+                a[i, j] = R[j, i]
+        u = _full_rank_lstsq(a, b)
+        for i in range(d):
+            s = 0.0
+            for j in range(rank):
+                s += q[i, j] * u[j]
+            w[i] = s
+    return w, rank, q
+
+
+@nb.njit(**_fast)
+def _working_qr(B, wl, nw):  # pragma: no cover - compiled
+    """QR of the working rows' transpose, ``B[wl]ᵀ Π = Q R``: ``Q`` (``nx × nx``), ``R``, ``Π``."""
+    nx = B.shape[1]
+    X = np.empty((nx, nw))
+    for j in range(nw):
+        for i in range(nx):
+            X[i, j] = B[wl[j], i]
+    return qr_pivoted(X)
+
+
+@nb.njit(**_fast)
+def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult):  # pragma: no cover - compiled
+    """``min ‖A x − r‖²`` subject to ``lo ≤ B x ≤ hi`` by a primal active-set method, from a
+    feasible ``x`` (updated in place) and the working set ``side`` (in/out: 0 not in it, +1 at
+    ``hi``, −1 at ``lo``; rows with ``fixed`` are equalities, always in it). ``cut``: the rank
+    cut of ``A`` on the free directions; ``mtol``: a multiplier below ``−mtol`` (times its row's
+    norm) leaves the set. Writes each working row's multiplier (``side · μ ≥ 0`` at the optimum,
+    ``Aᵀ(A x − r) + Σ μ_i B_i = 0``) into ``mult``. Returns ``(iterations, changes, status, stationarity)``."""
+    nx = x.shape[0]
+    m = B.shape[0]
+    wl = np.empty(nx + 1, dtype=np.int64)
+    nw = 0
+    norms = np.empty(m)
+    for i in range(m):
+        s = 0.0
+        for j in range(nx):
+            s += B[i, j] * B[i, j]
+        norms[i] = math.sqrt(s)
+        mult[i] = 0.0
+    # the working set as given (fixed rows first), each row kept only if independent of those before
+    for sweep in range(2):
+        for i in range(m):
+            if side[i] == 0 or (sweep == 0) != fixed[i]:
+                continue
+            if nw >= nx:
+                side[i] = 0
+                continue
+            wl[nw] = i
+            q, R, _ = _working_qr(B, wl, nw + 1)
+            if abs(R[nw, nw]) <= 1e-10 * norms[i]:
+                side[i] = 0
+            else:
+                nw += 1
+    iterations, changes, status = 0, 0, OPTIMAL
+    need_step = True
+    p = np.zeros(nx)
+    res = np.empty(A.shape[0])
+    while True:
+        if iterations >= max_iter:
+            status = CAP
+            break
+        iterations += 1
+        q, R, perm = _working_qr(B, wl, nw)
+        free = nx - nw
+        if need_step and free > 0:
+            for i in range(A.shape[0]):
+                s = r[i]
+                for j in range(nx):
+                    s -= A[i, j] * x[j]
+                res[i] = s
+            AN = np.empty((A.shape[0], free))
+            for i in range(A.shape[0]):
+                for j in range(free):
+                    s = 0.0
+                    for k in range(nx):
+                        s += A[i, k] * q[k, nw + j]
+                    AN[i, j] = s
+            w, _, _ = _min_norm(AN, res, cut)
+            pn = 0.0
+            xn = 0.0
+            for k in range(nx):
+                s = 0.0
+                for j in range(free):
+                    s += q[k, nw + j] * w[j]
+                p[k] = s
+                pn += s * s
+                xn += x[k] * x[k]
+            if pn > 1e-28 * (1.0 + xn):
+                alpha, block, bside = 1.0, -1, 0
+                pn = math.sqrt(pn)
+                for i in range(m):
+                    if side[i] != 0:
+                        continue
+                    bp, bx = 0.0, 0.0
+                    for j in range(nx):
+                        bp += B[i, j] * p[j]
+                        bx += B[i, j] * x[j]
+                    if bp > 1e-13 * norms[i] * pn and hi[i] < _INF:
+                        a = max(hi[i] - bx, 0.0) / bp
+                        if a < alpha:
+                            alpha, block, bside = a, i, 1
+                    elif bp < -1e-13 * norms[i] * pn and lo[i] > -_INF:
+                        a = min(lo[i] - bx, 0.0) / bp
+                        if a < alpha:
+                            alpha, block, bside = a, i, -1
+                for k in range(nx):
+                    x[k] += alpha * p[k]
+                if block >= 0:
+                    side[block] = bside
+                    wl[nw] = block
+                    nw += 1
+                    changes += 1
+                    need_step = True
+                    continue
+        # a minimiser on the working set: its multipliers, B_Wᵀ μ = −Aᵀ(A x − r)
+        if nw == 0:
+            break
+        g = np.zeros(nx)
+        for i in range(A.shape[0]):
+            s = -r[i]
+            for j in range(nx):
+                s += A[i, j] * x[j]
+            for j in range(nx):
+                g[j] += A[i, j] * s
+        c = np.zeros(nw)
+        for j in range(nw):
+            s = 0.0
+            for k in range(nx):
+                s -= q[k, j] * g[k]
+            c[j] = s
+        mu = np.zeros(nw)
+        for j in range(nw - 1, -1, -1):
+            s = c[j]
+            for k in range(j + 1, nw):
+                s -= R[j, k] * mu[k]
+            mu[j] = s / R[j, j] if R[j, j] != 0.0 else 0.0
+        worst, drop = -mtol, -1
+        for j in range(nw):
+            i = wl[perm[j]]
+            mult[i] = mu[j]
+            if not fixed[i]:
+                signed = side[i] * mu[j] * norms[i]
+                if signed < worst:
+                    worst, drop = signed, j
+        if drop < 0:
+            break
+        i = wl[perm[drop]]
+        side[i] = 0
+        mult[i] = 0.0
+        k = 0
+        for j in range(nw):
+            if wl[j] != i:
+                wl[k] = wl[j]
+                k += 1
+        nw = k
+        changes += 1
+        need_step = True
+    # the KKT stationarity at the answer, ‖Aᵀ(A x − r) + Σ μ_i B_i‖ (relative: the caller's scale)
+    stat = 0.0
+    for j in range(nx):
+        s = 0.0
+        for i in range(A.shape[0]):
+            t = -r[i]
+            for c in range(nx):
+                t += A[i, c] * x[c]
+            s += A[i, j] * t
+        for i in range(m):
+            if side[i] != 0:
+                s += mult[i] * B[i, j]
+        stat += s * s
+    return iterations, changes, status, math.sqrt(stat)
+
+
+@nb.njit(**_fast)
+def _on_free(G, z, Z, lo, hi, rows, tol, offsets):  # pragma: no cover - compiled
+    """Rows ``rows`` of ``lo ≤ G z ≤ hi`` as rows on ``y`` (``z + Z y``): ``(G Z, lo − G z, hi − G z)``,
+    each bound widened to take in ``y = 0`` where the answer so far misses it by at most the
+    tolerance (``tol (1 + |value|)``: it stays feasible), and which rows are equalities (``lo = hi``
+    within it); rows left with no coefficient on ``Z`` (settled above) are dropped. Returns the
+    kept rows' indices too."""
+    n, d = Z.shape
+    k = rows.shape[0]
+    B = np.empty((k, d))
+    blo = np.empty(k)
+    bhi = np.empty(k)
+    fixed = np.zeros(k, dtype=np.bool_)
+    kept = np.empty(k, dtype=np.int64)
+    nk = 0
+    for t in range(k):
+        i = rows[t]
+        gz, gg, bb = 0.0, 0.0, 0.0
+        for j in range(n):
+            gz += G[i, j] * z[j]
+            gg += G[i, j] * G[i, j]
+        for c in range(d):
+            s = 0.0
+            for j in range(n):
+                s += G[i, j] * Z[j, c]
+            B[nk, c] = s
+            bb += s * s
+        if bb <= 1e-12 * gg:
+            continue
+        slack = tol * (1.0 + abs(gz + offsets[i]))
+        lo_i = lo[i] - gz if lo[i] > -_INF else -_INF
+        hi_i = hi[i] - gz if hi[i] < _INF else _INF
+        if lo_i > 0.0 and lo_i <= slack:
+            lo_i = 0.0
+        if hi_i < 0.0 and hi_i >= -slack:
+            hi_i = 0.0
+        blo[nk], bhi[nk] = lo_i, hi_i
+        fixed[nk] = hi_i - lo_i <= slack
+        kept[nk] = i
+        nk += 1
+    return B[:nk].copy(), blo[:nk].copy(), bhi[:nk].copy(), fixed[:nk].copy(), kept[:nk].copy()
+
+
+@nb.njit(**_fast)
+def _level(A, r, cut, B, blo, bhi, bfix, S, slo, shi, soft_all, warm_b, warm_s, mtol, max_iter):
+    # pragma: no cover - compiled
+    """One level on ``y``: ``min ‖A y − r‖² + Σ dist(S_j y, [slo_j, shi_j])² / ‖S_j‖²`` under
+    ``blo ≤ B y ≤ bhi`` (feasible at ``y = 0``). The soft rows get slacks; with ``soft_all`` False
+    only those ``y = 0`` leaves (the others are kept as hard rows: exact when the level has no
+    task row and its rows can all be met, the caller's first try). ``warm_b``/``warm_s``: the
+    guessed working set (sides) of the hard and the soft rows. Returns ``(y, violation², side of
+    B's rows, side of S's rows, multipliers of B's rows, iterations, changes, status, warm kept,
+    relative stationarity)``."""
+    d = A.shape[1]
+    mb, ms = B.shape[0], S.shape[0]
+    snorm = np.empty(ms)
+    slack_of = np.full(ms, -1, dtype=np.int64)
+    ns = 0
+    for j in range(ms):
+        s = 0.0
+        for c in range(d):
+            s += S[j, c] * S[j, c]
+        snorm[j] = max(math.sqrt(s), 1e-300)
+        if soft_all or slo[j] > 0.0 or shi[j] < 0.0:
+            slack_of[j] = ns
+            ns += 1
+    nx = d + ns
+    # rows: B | soft rows as hard (no slack) | soft rows with slack: upper, lower | slacks ≥ 0
+    nrow = mb + ms + 2 * ns + ns
+    Bx = np.zeros((nrow, nx))
+    lx = np.full(nrow, -_INF)
+    hx = np.full(nrow, _INF)
+    fx = np.zeros(nrow, dtype=np.bool_)
+    sx = np.zeros(nrow, dtype=np.int64)
+    x = np.zeros(nx)
+    for i in range(mb):
+        Bx[i, :d] = B[i]
+        lx[i], hx[i], fx[i] = blo[i], bhi[i], bfix[i]
+        sx[i] = 1 if bfix[i] else warm_b[i]
+    for j in range(ms):
+        row = mb + j
+        t = slack_of[j]
+        if t < 0:  # met at y = 0: kept met
+            Bx[row, :d] = S[j]
+            lx[row], hx[row] = slo[j], shi[j]
+            sx[row] = warm_s[j] if warm_s[j] != 2 else 0
+            continue
+        up, down, zero = mb + ms + t, mb + ms + ns + t, mb + ms + 2 * ns + t
+        x[d + t] = max(0.0, slo[j], -shi[j]) / snorm[j]  # the slack at y = 0, in units of the row's norm
+        if shi[j] < _INF:
+            Bx[up, :d] = S[j]
+            Bx[up, d + t] = -snorm[j]
+            hx[up] = shi[j]
+        if slo[j] > -_INF:
+            Bx[down, :d] = S[j]
+            Bx[down, d + t] = snorm[j]
+            lx[down] = slo[j]
+        Bx[zero, d + t] = 1.0
+        lx[zero] = 0.0
+        if warm_s[j] == 2:  # met last tick: its slack at zero
+            sx[zero] = -1
+        elif warm_s[j] == 1 and shi[j] < _INF:
+            sx[up] = 1
+        elif warm_s[j] == -1 and slo[j] > -_INF:
+            sx[down] = -1
+    Ax = np.zeros((A.shape[0] + ns, nx))
+    rx = np.zeros(A.shape[0] + ns)
+    for i in range(A.shape[0]):
+        Ax[i, :d] = A[i]
+        rx[i] = r[i]
+    for t in range(ns):
+        Ax[A.shape[0] + t, d + t] = 1.0
+    mult = np.zeros(nrow)
+    guess = sx.copy()
+    n_guess = 0
+    for i in range(nrow):
+        if sx[i] != 0 and not fx[i]:
+            n_guess += 1
+    # the objective's gradient scale, ‖A‖ times the residual where the level starts: multipliers and
+    # the stationarity are relative to it
+    r0, af = 0.0, 0.0
+    for i in range(Ax.shape[0]):
+        t = -rx[i]
+        for c in range(nx):
+            t += Ax[i, c] * x[c]
+            af += Ax[i, c] * Ax[i, c]
+        r0 += t * t
+    for i in range(Ax.shape[0]):
+        r0 = max(r0, rx[i] * rx[i])
+    scale = math.sqrt(af) * math.sqrt(r0) + 1e-300
+    iterations, changes = 0, 0
+    if n_guess:  # the guess as equalities: where it starts the loop if that point meets every row
+        start = _guess_point(Ax, rx, Bx, lx, hx, sx, cut, x)
+        if start.shape[0] == 0:
+            for i in range(nrow):
+                if not fx[i]:
+                    sx[i] = 0
+            iterations += 1
+        else:
+            x = start
+    its, _, status, stat = _lsi(Ax, rx, Bx, lx, hx, fx, sx, cut, mtol * scale, max_iter, x, mult)
+    iterations += its
+    warm_kept = 0
+    for i in range(nrow):
+        if not fx[i] and guess[i] != 0 and sx[i] == guess[i]:
+            warm_kept += 1
+        if not fx[i] and guess[i] != sx[i]:
+            changes += 1
+    side_b = sx[:mb].copy()
+    mult_b = mult[:mb].copy()
+    side_s = np.zeros(ms, dtype=np.int64)
+    viol = 0.0
+    for j in range(ms):
+        t = slack_of[j]
+        if t < 0:
+            side_s[j] = sx[mb + j] if sx[mb + j] != 0 else 2
+            continue
+        viol += x[d + t] * x[d + t]
+        if sx[mb + ms + t] != 0:
+            side_s[j] = 1
+        elif sx[mb + ms + ns + t] != 0:
+            side_s[j] = -1
+        else:
+            side_s[j] = 2
+    return x[:d].copy(), viol, side_b, side_s, mult_b, iterations, changes, status, warm_kept, stat / scale
+
+
+@nb.njit(**_fast)
+def _guess_point(A, r, B, lo, hi, side, cut, x0):  # pragma: no cover - compiled
+    """The least-squares point on the guessed working set held at its bounds, if it meets every
+    row (else an empty array): ``min ‖A x − r‖`` over ``B_W x = bound_W`` (least norm), from ``x0``."""
+    nx = x0.shape[0]
+    m = B.shape[0]
+    idx = np.empty(m, dtype=np.int64)
+    nw = 0
+    for i in range(m):
+        if side[i] != 0:
+            idx[nw] = i
+            nw += 1
+    BW = np.empty((nw, nx))
+    gap = np.empty(nw)
+    for j in range(nw):
+        i = idx[j]
+        s = 0.0
+        for c in range(nx):
+            BW[j, c] = B[i, c]
+            s += B[i, c] * x0[c]
+        target = hi[i] if side[i] > 0 else lo[i]
+        gap[j] = target - s
+    step, rank, q = _min_norm(BW, gap, 1e-10)
+    if rank < nw:
+        return np.zeros(0)
+    x = x0 + step
+    free = nx - rank
+    if free > 0:
+        res = r.copy()
+        for i in range(A.shape[0]):
+            for c in range(nx):
+                res[i] -= A[i, c] * x[c]
+        AN = np.empty((A.shape[0], free))
+        for i in range(A.shape[0]):
+            for j in range(free):
+                s = 0.0
+                for c in range(nx):
+                    s += A[i, c] * q[c, rank + j]
+                AN[i, j] = s
+        w, _, _ = _min_norm(AN, res, cut)
+        for c in range(nx):
+            s = 0.0
+            for j in range(free):
+                s += q[c, rank + j] * w[j]
+            x[c] += s
+    for i in range(m):
+        if side[i] != 0:
+            continue
+        s = 0.0
+        sc = 0.0
+        for c in range(nx):
+            s += B[i, c] * x[c]
+            sc += abs(B[i, c] * x[c])
+        tol = 1e-12 * (1.0 + sc)
+        if s > hi[i] + tol or s < lo[i] - tol:
+            return np.zeros(0)
+    return x
+
+
+@nb.njit(**_opts)
+def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, rcond, tol, mtol, ptol, max_iter,
+         z_out, rep, act, mult):  # pragma: no cover - compiled
+    """The whole hierarchy in one call (module docstring). ``C``/``ce``: the levels' task rows
+    stacked (level ``k``: rows ``offsets[k]:offsets[k+1]``), ``scales[k]`` their size without
+    cancellation (rank cut ``rcond · scales[k]``); ``P``: the effort's Hessian; ``G, lo, hi``:
+    every inequality row, ``go`` its offset (tolerances relative to ``1 + |G z + go|``),
+    ``level[i]``: −1 hard, else the level whose cost holds its violation; ``warm[k, i]``: the
+    guessed side of row ``i`` in level ``k``'s working set (0 none, ±1 at hi / lo, 2 met with its
+    slack at zero); level ``K`` (= len(scales)) is the effort. Writes ``z_out``; ``rep[k]`` =
+    (residual, violation, rank, iterations, changes, status, warm kept) for ``k ≤ K`` and
+    (and the relative stationarity at 7), ``rep[K + 1]`` = phase 1's (violation, iterations, status); ``act[k, i]`` the final side of row
+    ``i`` at level ``k`` (phase 1 at ``K + 1``; rows it needed are flagged 3 when infeasible) and
+    ``mult[k, i]`` its multiplier. Returns a status."""
+    n = E.shape[1]
+    K = scales.shape[0]
+    mg = G.shape[0]
+    if (e.shape[0] != E.shape[0] or C.shape[1] != n or ce.shape[0] != C.shape[0] or offsets.shape[0] != K + 1
+            or offsets[K] != C.shape[0] or P.shape[0] != n or P.shape[1] != n or G.shape[1] != n
+            or lo.shape[0] != mg or hi.shape[0] != mg or go.shape[0] != mg or level.shape[0] != mg
+            or warm.shape[0] != K + 2 or warm.shape[1] != mg or z_out.shape[0] != n or rep.shape[0] != K + 2
+            or act.shape[0] != K + 2 or act.shape[1] != mg or mult.shape[0] != K + 2 or mult.shape[1] != mg):
+        return BAD_SHAPE
+    for k in range(K + 2):
+        for i in range(mg):
+            act[k, i] = 0
+            mult[k, i] = 0.0
+        for j in range(rep.shape[1]):
+            rep[k, j] = 0.0
+    # 1. the hard equalities: z = E⁺ e, Z = null(E)
+    escale = 0.0
+    for i in range(E.shape[0]):
+        for j in range(n):
+            escale += E[i, j] * E[i, j]
+    z, rank, q = _min_norm(E, e, rcond * math.sqrt(escale))
+    Z = np.ascontiguousarray(q[:, rank:])
+    for j in range(n):
+        if not math.isfinite(z[j]):
+            return NOT_FINITE
+    # 2. phase 1: the hard inequalities' common point
+    hard = np.empty(mg, dtype=np.int64)
+    nh = 0
+    for i in range(mg):
+        if level[i] < 0:
+            hard[nh] = i
+            nh += 1
+    hard = hard[:nh].copy()
+    B, blo, bhi, bfix, kept = _on_free(G, z, Z, lo, hi, hard, tol, go)
+    violated = np.zeros(B.shape[0], dtype=np.bool_)
+    nv = 0
+    for t in range(B.shape[0]):
+        if blo[t] > 0.0 or bhi[t] < 0.0:
+            violated[t] = True
+            nv += 1
+    if nv:
+        keep_idx = np.empty(B.shape[0] - nv, dtype=np.int64)
+        soft_idx = np.empty(nv, dtype=np.int64)
+        a, b = 0, 0
+        for t in range(B.shape[0]):
+            if violated[t]:
+                soft_idx[b] = t
+                b += 1
+            else:
+                keep_idx[a] = t
+                a += 1
+        wb = np.zeros(keep_idx.shape[0], dtype=np.int64)
+        ws = np.zeros(nv, dtype=np.int64)
+        for t in range(keep_idx.shape[0]):
+            wb[t] = warm[K + 1, kept[keep_idx[t]]]
+        y, viol, sb, ss, mb_, its, ch, st, wk, _ = _level(np.zeros((0, Z.shape[1])), np.zeros(0), 0.0,
+                                                       B[keep_idx], blo[keep_idx], bhi[keep_idx], bfix[keep_idx],
+                                                       B[soft_idx], blo[soft_idx], bhi[soft_idx], False, wb, ws,
+                                                       mtol, max_iter)
+        for c in range(n):
+            s = 0.0
+            for j in range(Z.shape[1]):
+                s += Z[c, j] * y[j]
+            z[c] += s
+        rep[K + 1, 0] = math.sqrt(viol)
+        rep[K + 1, 1] = its
+        rep[K + 1, 2] = st
+        for t in range(keep_idx.shape[0]):
+            act[K + 1, kept[keep_idx[t]]] = sb[t]
+            mult[K + 1, kept[keep_idx[t]]] = mb_[t]
+        # infeasible when a violated row is still missed beyond the tolerance
+        B2, blo2, bhi2, _, kept2 = _on_free(G, z, Z, lo, hi, hard, tol, go)
+        bad = False
+        for t in range(B2.shape[0]):
+            if blo2[t] > 0.0 or bhi2[t] < 0.0:
+                bad = True
+                act[K + 1, kept2[t]] = 3
+        if bad:
+            for t in range(keep_idx.shape[0]):
+                if sb[t] != 0 and abs(mb_[t]) > 0.0:
+                    act[K + 1, kept[keep_idx[t]]] = 3
+            for c in range(n):
+                z_out[c] = z[c]
+            return INFEASIBLE
+    # 3. the levels, then the effort
+    widen_lo = lo.copy()
+    widen_hi = hi.copy()
+    for k in range(K + 1):
+        d = Z.shape[1]
+        if k < K:
+            Ck = np.ascontiguousarray(C[offsets[k]:offsets[k + 1]])
+            ek = ce[offsets[k]:offsets[k + 1]]
+            cut = rcond * scales[k]
+        else:  # the effort ½ zᵀPz = ‖Rᵀ z‖² with P/2 = R Rᵀ
+            half = 0.5 * P
+            Rl, status = cholesky(half)
+            if status != 0:
+                return NOT_FINITE
+            Ck = np.ascontiguousarray(Rl.T)
+            ek = np.zeros(n)
+            cut = 0.0
+        m_k = Ck.shape[0]
+        Ak = np.empty((m_k, d))
+        rk = np.empty(m_k)
+        for i in range(m_k):
+            s = ek[i]
+            for j in range(n):
+                s -= Ck[i, j] * z[j]
+            rk[i] = s
+            for c in range(d):
+                t = 0.0
+                for j in range(n):
+                    t += Ck[i, j] * Z[j, c]
+                Ak[i, c] = t
+        nrows_above, nrows_own = 0, 0
+        for i in range(mg):
+            if level[i] < k:
+                nrows_above += 1
+            elif level[i] == k:
+                nrows_own += 1
+        above = np.empty(nrows_above, dtype=np.int64)
+        own = np.empty(nrows_own, dtype=np.int64)
+        a, b = 0, 0
+        for i in range(mg):
+            if level[i] < k:
+                above[a] = i
+                a += 1
+            elif level[i] == k:
+                own[b] = i
+                b += 1
+        if d == 0:
+            y = np.zeros(0)
+            rank = 0
+        else:
+            B, blo, bhi, bfix, kept = _on_free(G, z, Z, widen_lo, widen_hi, above, tol, go)
+            S, slo, shi, _, kept_s = _on_free(G, z, Z, lo, hi, own, 0.0, go)
+            wb = np.zeros(B.shape[0], dtype=np.int64)
+            for t in range(B.shape[0]):
+                wb[t] = warm[k, kept[t]]
+            ws = np.zeros(S.shape[0], dtype=np.int64)
+            for t in range(S.shape[0]):
+                ws[t] = warm[k, kept_s[t]]
+            # a level of inequality rows only: first with the rows it meets kept met (exact when it
+            # can meet them all), else every one of its rows with a slack
+            tasks_free = m_k == 0
+            y, viol, sb, ss, mb_, its, ch, st, wk, stat = _level(Ak, rk, cut, B, blo, bhi, bfix, S, slo, shi,
+                                                                 not tasks_free, wb, ws, mtol, max_iter)
+            if tasks_free and viol > 0.0:
+                y, viol, sb, ss, mb_, its2, ch2, st, wk, stat = _level(Ak, rk, cut, B, blo, bhi, bfix, S, slo,
+                                                                       shi, True, wb, ws, mtol, max_iter)
+                its += its2
+                ch += ch2
+            for t in range(B.shape[0]):
+                act[k, kept[t]] = sb[t]
+                mult[k, kept[t]] = mb_[t]
+            for t in range(S.shape[0]):
+                act[k, kept_s[t]] = ss[t]
+            for c in range(n):
+                s = 0.0
+                for j in range(d):
+                    s += Z[c, j] * y[j]
+                z[c] += s
+            rep[k, 1] = math.sqrt(viol)
+            rep[k, 3] = its
+            rep[k, 4] = ch
+            rep[k, 5] = st
+            rep[k, 6] = wk
+            rep[k, 7] = stat
+            # the level's optimal set for the levels below: its own rows widened by their violation,
+            # the rows with a positive multiplier pinned, then the null space of C_k Z
+            for t in range(S.shape[0]):
+                i = kept_s[t]
+                g = 0.0
+                for j in range(n):
+                    g += G[i, j] * z[j]
+                extra = 1e-9 * (1.0 + abs(g))
+                widen_lo[i] = min(lo[i], g) - extra if lo[i] > -_INF else lo[i]
+                widen_hi[i] = max(hi[i], g) + extra if hi[i] < _INF else hi[i]
+            if k == K:
+                break
+            gscale = 0.0
+            for i in range(m_k):
+                gscale += rk[i] * rk[i]
+            gscale = math.sqrt(gscale) * scales[k] + 1e-300
+            bn = np.empty(B.shape[0])
+            pin = np.zeros(B.shape[0], dtype=np.bool_)
+            npin = 0
+            for t in range(B.shape[0]):
+                nn = 0.0
+                for c in range(d):
+                    nn += B[t, c] * B[t, c]
+                bn[t] = math.sqrt(nn)
+                pin[t] = bfix[t] or (sb[t] != 0 and sb[t] * mb_[t] * bn[t] > ptol * gscale)
+                if pin[t]:
+                    npin += 1
+            Zn = Z
+            if npin:
+                F = np.empty((npin, d))
+                a = 0
+                for t in range(B.shape[0]):
+                    if pin[t]:
+                        for c in range(d):
+                            F[a, c] = B[t, c] / bn[t]
+                        a += 1
+                _, prank, pq = _min_norm(F, np.zeros(npin), 1e-9)
+                Np = np.ascontiguousarray(pq[:, prank:])
+                Zn = np.ascontiguousarray(Z @ Np)
+                Ak = np.ascontiguousarray(Ak @ Np)
+            _, rank, q2 = _min_norm(Ak, np.zeros(m_k), cut)
+            Z = np.ascontiguousarray(Zn @ np.ascontiguousarray(q2[:, rank:]))
+        if k < K:
+            res = 0.0
+            for i in range(m_k):
+                s = -ek[i]
+                for j in range(n):
+                    s += Ck[i, j] * z[j]
+                res += s * s
+            rep[k, 0] = math.sqrt(res)
+            rep[k, 2] = rank
+    for j in range(n):
+        if not math.isfinite(z[j]):
+            return NOT_FINITE
+        z_out[j] = z[j]
+    return OPTIMAL
