@@ -102,13 +102,18 @@ def _working_qr(B, wl, nw):  # pragma: no cover - compiled
 
 
 @nb.njit(**_fast)
-def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult):  # pragma: no cover - compiled
+def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult, at_minimiser, N0, Q0, rank0):
+    # pragma: no cover - compiled
     """``min ‖A x − r‖²`` subject to ``lo ≤ B x ≤ hi`` by a primal active-set method, from a
     feasible ``x`` (updated in place) and the working set ``side`` (in/out: 0 not in it, +1 at
     ``hi``, −1 at ``lo``; rows with ``fixed`` are equalities, always in it). ``cut``: the rank
     cut of ``A`` on the free directions; ``mtol``: a multiplier below ``−mtol`` (times its row's
     norm) leaves the set. Writes each working row's multiplier (``side · μ ≥ 0`` at the optimum,
-    ``Aᵀ(A x − r) + Σ μ_i B_i = 0``) into ``mult``. Returns ``(iterations, changes, status, stationarity)``."""
+    ``Aᵀ(A x − r) + Σ μ_i B_i = 0``) into ``mult``. ``at_minimiser``: ``x`` already minimises on
+    the given set, whose null space ``N0`` and ``Q0``, ``rank0`` (the pivoted QR of ``(A N0)ᵀ``)
+    come with it. Returns ``(iterations, changes, status, stationarity, N, Q, rank, valid)``: the
+    last step's factors, valid when they belong to the final working set (the null space of the
+    level's optimal set is then ``N Q[:, rank:]`` when every working row is held below)."""
     nx = x.shape[0]
     m = B.shape[0]
     wl = np.empty(nx + 1, dtype=np.int64)
@@ -123,21 +128,26 @@ def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult):  # pragma:
     # the working set as given (fixed rows first), each row kept only if independent of those before
     for sweep in range(2):
         for i in range(m):
-            if side[i] == 0 or (sweep == 0) != fixed[i]:
-                continue
-            if nw >= nx:
-                side[i] = 0
-                continue
-            wl[nw] = i
-            q, R, _ = _working_qr(B, wl, nw + 1)
-            if abs(R[nw, nw]) <= 1e-10 * norms[i]:
-                side[i] = 0
-            else:
+            if side[i] != 0 and (sweep == 0) == fixed[i] and nw < nx:
+                wl[nw] = i
                 nw += 1
+            elif side[i] != 0 and (sweep == 0) == fixed[i]:
+                side[i] = 0
+    if nw:
+        q, R, _ = _working_qr(B, wl, nw)
+        if abs(R[nw - 1, nw - 1]) <= 1e-10 * abs(R[0, 0]):  # a dependent row among them: one by one
+            given = wl[:nw].copy()
+            nw = 0
+            for i in given:
+                wl[nw] = i
+                q, R, _ = _working_qr(B, wl, nw + 1)
+                if abs(R[nw, nw]) <= 1e-10 * norms[i]:
+                    side[i] = 0
+                else:
+                    nw += 1
     iterations, changes, status = 0, 0, OPTIMAL
-    need_step = True
-    p = np.zeros(nx)
-    res = np.empty(A.shape[0])
+    need_step = not at_minimiser
+    Nl, Ql, rankl, valid = N0, Q0, rank0, at_minimiser
     while True:
         if iterations >= max_iter:
             status = CAP
@@ -146,38 +156,20 @@ def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult):  # pragma:
         q, R, perm = _working_qr(B, wl, nw)
         free = nx - nw
         if need_step and free > 0:
-            for i in range(A.shape[0]):
-                s = r[i]
-                for j in range(nx):
-                    s -= A[i, j] * x[j]
-                res[i] = s
-            AN = np.empty((A.shape[0], free))
-            for i in range(A.shape[0]):
-                for j in range(free):
-                    s = 0.0
-                    for k in range(nx):
-                        s += A[i, k] * q[k, nw + j]
-                    AN[i, j] = s
-            w, _, _ = _min_norm(AN, res, cut)
-            pn = 0.0
-            xn = 0.0
-            for k in range(nx):
-                s = 0.0
-                for j in range(free):
-                    s += q[k, nw + j] * w[j]
-                p[k] = s
-                pn += s * s
-                xn += x[k] * x[k]
-            if pn > 1e-28 * (1.0 + xn):
+            res = r - A @ x
+            N = np.ascontiguousarray(q[:, nw:])
+            w, rankl, Ql = _min_norm(np.ascontiguousarray(A @ N), res, cut)
+            Nl, valid = N, True
+            p = N @ w
+            pn = math.sqrt(np.sum(p * p))
+            if pn * pn > 1e-28 * (1.0 + np.sum(x * x)):
                 alpha, block, bside = 1.0, -1, 0
-                pn = math.sqrt(pn)
+                Bp = B @ p
+                Bx = B @ x
                 for i in range(m):
                     if side[i] != 0:
                         continue
-                    bp, bx = 0.0, 0.0
-                    for j in range(nx):
-                        bp += B[i, j] * p[j]
-                        bx += B[i, j] * x[j]
+                    bp, bx = Bp[i], Bx[i]
                     if bp > 1e-13 * norms[i] * pn and hi[i] < _INF:
                         a = max(hi[i] - bx, 0.0) / bp
                         if a < alpha:
@@ -186,31 +178,21 @@ def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult):  # pragma:
                         a = min(lo[i] - bx, 0.0) / bp
                         if a < alpha:
                             alpha, block, bside = a, i, -1
-                for k in range(nx):
-                    x[k] += alpha * p[k]
+                x += alpha * p
                 if block >= 0:
                     side[block] = bside
                     wl[nw] = block
                     nw += 1
                     changes += 1
-                    need_step = True
+                    valid = False
                     continue
+        elif need_step:
+            Nl, Ql, rankl, valid = np.zeros((nx, 0)), np.eye(0), 0, True
         # a minimiser on the working set: its multipliers, B_Wᵀ μ = −Aᵀ(A x − r)
         if nw == 0:
             break
-        g = np.zeros(nx)
-        for i in range(A.shape[0]):
-            s = -r[i]
-            for j in range(nx):
-                s += A[i, j] * x[j]
-            for j in range(nx):
-                g[j] += A[i, j] * s
-        c = np.zeros(nw)
-        for j in range(nw):
-            s = 0.0
-            for k in range(nx):
-                s -= q[k, j] * g[k]
-            c[j] = s
+        g = A.T @ (A @ x - r)
+        c = -(np.ascontiguousarray(q[:, :nw]).T @ g)
         mu = np.zeros(nw)
         for j in range(nw - 1, -1, -1):
             s = c[j]
@@ -238,30 +220,20 @@ def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult):  # pragma:
         nw = k
         changes += 1
         need_step = True
+        valid = False
     # the KKT stationarity at the answer, ‖Aᵀ(A x − r) + Σ μ_i B_i‖ (relative: the caller's scale)
-    stat = 0.0
-    for j in range(nx):
-        s = 0.0
-        for i in range(A.shape[0]):
-            t = -r[i]
-            for c in range(nx):
-                t += A[i, c] * x[c]
-            s += A[i, j] * t
-        for i in range(m):
-            if side[i] != 0:
-                s += mult[i] * B[i, j]
-        stat += s * s
-    return iterations, changes, status, math.sqrt(stat)
+    kkt = A.T @ (A @ x - r) + B.T @ mult
+    return iterations, changes, status, math.sqrt(np.sum(kkt * kkt)), Nl, Ql, rankl, valid
 
 
 @nb.njit(**_fast)
-def _on_free(G, z, Z, lo, hi, rows, tol, offsets):  # pragma: no cover - compiled
-    """Rows ``rows`` of ``lo ≤ G z ≤ hi`` as rows on ``y`` (``z + Z y``): ``(G Z, lo − G z, hi − G z)``,
-    each bound widened to take in ``y = 0`` where the answer so far misses it by at most the
-    tolerance (``tol (1 + |value|)``: it stays feasible), and which rows are equalities (``lo = hi``
-    within it); rows left with no coefficient on ``Z`` (settled above) are dropped. Returns the
-    kept rows' indices too."""
-    n, d = Z.shape
+def _on_free(GZ, gz, gnorm, lo, hi, rows, tol, offsets):  # pragma: no cover - compiled
+    """Rows ``rows`` of ``lo ≤ G z ≤ hi`` as rows on ``y`` (``z + Z y``), from ``GZ = G Z`` and
+    ``gz = G z``: ``(G Z, lo − G z, hi − G z)``, each bound widened to take in ``y = 0`` where the
+    answer so far misses it by at most the tolerance (``tol (1 + |value|)``: it stays feasible),
+    and which rows are equalities (``lo = hi`` within it); rows left with no coefficient on ``Z``
+    (``‖g Z‖ ≤ 1e-6 ‖g‖``: settled above) are dropped. Returns the kept rows' indices too."""
+    d = GZ.shape[1]
     k = rows.shape[0]
     B = np.empty((k, d))
     blo = np.empty(k)
@@ -271,21 +243,16 @@ def _on_free(G, z, Z, lo, hi, rows, tol, offsets):  # pragma: no cover - compile
     nk = 0
     for t in range(k):
         i = rows[t]
-        gz, gg, bb = 0.0, 0.0, 0.0
-        for j in range(n):
-            gz += G[i, j] * z[j]
-            gg += G[i, j] * G[i, j]
+        bb = 0.0
         for c in range(d):
-            s = 0.0
-            for j in range(n):
-                s += G[i, j] * Z[j, c]
-            B[nk, c] = s
-            bb += s * s
-        if bb <= 1e-12 * gg:
+            bb += GZ[i, c] * GZ[i, c]
+        if bb <= 1e-12 * gnorm[i] * gnorm[i]:
             continue
-        slack = tol * (1.0 + abs(gz + offsets[i]))
-        lo_i = lo[i] - gz if lo[i] > -_INF else -_INF
-        hi_i = hi[i] - gz if hi[i] < _INF else _INF
+        for c in range(d):
+            B[nk, c] = GZ[i, c]
+        slack = tol * (1.0 + abs(gz[i] + offsets[i]))
+        lo_i = lo[i] - gz[i] if lo[i] > -_INF else -_INF
+        hi_i = hi[i] - gz[i] if hi[i] < _INF else _INF
         if lo_i > 0.0 and lo_i <= slack:
             lo_i = 0.0
         if hi_i < 0.0 and hi_i >= -slack:
@@ -306,7 +273,7 @@ def _level(A, r, cut, B, blo, bhi, bfix, S, slo, shi, soft_all, warm_b, warm_s, 
     task row and its rows can all be met, the caller's first try). ``warm_b``/``warm_s``: the
     guessed working set (sides) of the hard and the soft rows. Returns ``(y, violation², side of
     B's rows, side of S's rows, multipliers of B's rows, iterations, changes, status, warm kept,
-    relative stationarity)``."""
+    relative stationarity, and the factors of :func:`_lsi`)``."""
     d = A.shape[1]
     mb, ms = B.shape[0], S.shape[0]
     snorm = np.empty(ms)
@@ -385,8 +352,10 @@ def _level(A, r, cut, B, blo, bhi, bfix, S, slo, shi, soft_all, warm_b, warm_s, 
         r0 = max(r0, rx[i] * rx[i])
     scale = math.sqrt(af) * math.sqrt(r0) + 1e-300
     iterations, changes = 0, 0
+    at_min = False
+    N0, Q0, rank0 = np.zeros((nx, 0)), np.eye(0), 0
     if n_guess:  # the guess as equalities: where it starts the loop if that point meets every row
-        start = _guess_point(Ax, rx, Bx, lx, hx, sx, cut, x)
+        start, N0, Q0, rank0 = _guess_point(Ax, rx, Bx, lx, hx, sx, cut, x)
         if start.shape[0] == 0:
             for i in range(nrow):
                 if not fx[i]:
@@ -394,7 +363,9 @@ def _level(A, r, cut, B, blo, bhi, bfix, S, slo, shi, soft_all, warm_b, warm_s, 
             iterations += 1
         else:
             x = start
-    its, _, status, stat = _lsi(Ax, rx, Bx, lx, hx, fx, sx, cut, mtol * scale, max_iter, x, mult)
+            at_min = True
+    its, _, status, stat, Nl, Ql, rankl, valid = _lsi(Ax, rx, Bx, lx, hx, fx, sx, cut, mtol * scale, max_iter, x,
+                                                      mult, at_min, N0, Q0, rank0)
     iterations += its
     warm_kept = 0
     for i in range(nrow):
@@ -418,13 +389,17 @@ def _level(A, r, cut, B, blo, bhi, bfix, S, slo, shi, soft_all, warm_b, warm_s, 
             side_s[j] = -1
         else:
             side_s[j] = 2
-    return x[:d].copy(), viol, side_b, side_s, mult_b, iterations, changes, status, warm_kept, stat / scale
+    if ns:  # the factors are of (y, s): not the level's null space on y
+        valid = False
+    return (x[:d].copy(), viol, side_b, side_s, mult_b, iterations, changes, status, warm_kept, stat / scale,
+            Nl, Ql, rankl, valid)
 
 
 @nb.njit(**_fast)
 def _guess_point(A, r, B, lo, hi, side, cut, x0):  # pragma: no cover - compiled
     """The least-squares point on the guessed working set held at its bounds, if it meets every
-    row (else an empty array): ``min ‖A x − r‖`` over ``B_W x = bound_W`` (least norm), from ``x0``."""
+    row (else an empty array): ``min ‖A x − r‖`` over ``B_W x = bound_W`` (least norm), from ``x0``;
+    with the null space ``N`` of ``B_W`` and the pivoted QR (``Q``, rank) of ``(A N)ᵀ``."""
     nx = x0.shape[0]
     m = B.shape[0]
     idx = np.empty(m, dtype=np.int64)
@@ -445,27 +420,16 @@ def _guess_point(A, r, B, lo, hi, side, cut, x0):  # pragma: no cover - compiled
         gap[j] = target - s
     step, rank, q = _min_norm(BW, gap, 1e-10)
     if rank < nw:
-        return np.zeros(0)
+        return np.zeros(0), np.zeros((nx, 0)), np.eye(0), 0
     x = x0 + step
     free = nx - rank
+    N = np.ascontiguousarray(q[:, rank:])
+    Q = np.eye(0)
+    rank_an = 0
     if free > 0:
-        res = r.copy()
-        for i in range(A.shape[0]):
-            for c in range(nx):
-                res[i] -= A[i, c] * x[c]
-        AN = np.empty((A.shape[0], free))
-        for i in range(A.shape[0]):
-            for j in range(free):
-                s = 0.0
-                for c in range(nx):
-                    s += A[i, c] * q[c, rank + j]
-                AN[i, j] = s
-        w, _, _ = _min_norm(AN, res, cut)
-        for c in range(nx):
-            s = 0.0
-            for j in range(free):
-                s += q[c, rank + j] * w[j]
-            x[c] += s
+        res = r - A @ x
+        w, rank_an, Q = _min_norm(np.ascontiguousarray(A @ N), res, cut)
+        x += N @ w
     for i in range(m):
         if side[i] != 0:
             continue
@@ -476,12 +440,28 @@ def _guess_point(A, r, B, lo, hi, side, cut, x0):  # pragma: no cover - compiled
             sc += abs(B[i, c] * x[c])
         tol = 1e-12 * (1.0 + sc)
         if s > hi[i] + tol or s < lo[i] - tol:
-            return np.zeros(0)
-    return x
+            return np.zeros(0), N, Q, rank_an
+    return x, N, Q, rank_an
+
+
+@nb.njit(**_fast)
+def _select(level, lo_level, hi_level):  # pragma: no cover - compiled
+    """Indices of the rows with ``lo_level ≤ level[i] < hi_level``."""
+    count = 0
+    for i in range(level.shape[0]):
+        if lo_level <= level[i] < hi_level:
+            count += 1
+    out = np.empty(count, dtype=np.int64)
+    count = 0
+    for i in range(level.shape[0]):
+        if lo_level <= level[i] < hi_level:
+            out[count] = i
+            count += 1
+    return out
 
 
 @nb.njit(**_opts)
-def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, rcond, tol, mtol, ptol, max_iter,
+def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, z_hint, rcond, tol, mtol, ptol, max_iter,
          z_out, rep, act, mult):  # pragma: no cover - compiled
     """The whole hierarchy in one call (module docstring). ``C``/``ce``: the levels' task rows
     stacked (level ``k``: rows ``offsets[k]:offsets[k+1]``), ``scales[k]`` their size without
@@ -489,94 +469,91 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, rcond, tol
     every inequality row, ``go`` its offset (tolerances relative to ``1 + |G z + go|``),
     ``level[i]``: −1 hard, else the level whose cost holds its violation; ``warm[k, i]``: the
     guessed side of row ``i`` in level ``k``'s working set (0 none, ±1 at hi / lo, 2 met with its
-    slack at zero); level ``K`` (= len(scales)) is the effort. Writes ``z_out``; ``rep[k]`` =
-    (residual, violation, rank, iterations, changes, status, warm kept) for ``k ≤ K`` and
-    (and the relative stationarity at 7), ``rep[K + 1]`` = phase 1's (violation, iterations, status); ``act[k, i]`` the final side of row
-    ``i`` at level ``k`` (phase 1 at ``K + 1``; rows it needed are flagged 3 when infeasible) and
-    ``mult[k, i]`` its multiplier. Returns a status."""
+    slack at zero); ``z_hint``: where to start (the last tick's answer; the answer does not depend
+    on it), projected onto ``E z = e``. Level ``K`` (= len(scales)) is the effort. Writes
+    ``z_out``; ``rep[k]`` = (residual, violation, rank, iterations, changes, status, warm kept,
+    relative stationarity) for ``k ≤ K`` and ``rep[K + 1]`` = phase 1's (violation, iterations,
+    status); ``act[k, i]`` the final side of row ``i`` at level ``k`` (phase 1 at ``K + 1``; the
+    rows in conflict are flagged 3 when the hard rows have no common point) and ``mult[k, i]`` its
+    multiplier. Returns a status."""
     n = E.shape[1]
     K = scales.shape[0]
     mg = G.shape[0]
     if (e.shape[0] != E.shape[0] or C.shape[1] != n or ce.shape[0] != C.shape[0] or offsets.shape[0] != K + 1
             or offsets[K] != C.shape[0] or P.shape[0] != n or P.shape[1] != n or G.shape[1] != n
             or lo.shape[0] != mg or hi.shape[0] != mg or go.shape[0] != mg or level.shape[0] != mg
-            or warm.shape[0] != K + 2 or warm.shape[1] != mg or z_out.shape[0] != n or rep.shape[0] != K + 2
-            or act.shape[0] != K + 2 or act.shape[1] != mg or mult.shape[0] != K + 2 or mult.shape[1] != mg):
+            or warm.shape[0] != K + 2 or warm.shape[1] != mg or z_hint.shape[0] != n or z_out.shape[0] != n
+            or rep.shape[0] != K + 2 or rep.shape[1] < 8 or act.shape[0] != K + 2 or act.shape[1] != mg
+            or mult.shape[0] != K + 2 or mult.shape[1] != mg):
         return BAD_SHAPE
-    for k in range(K + 2):
-        for i in range(mg):
-            act[k, i] = 0
-            mult[k, i] = 0.0
-        for j in range(rep.shape[1]):
-            rep[k, j] = 0.0
-    # 1. the hard equalities: z = E⁺ e, Z = null(E)
+    act[:, :] = 0
+    mult[:, :] = 0.0
+    rep[:, :] = 0.0
+    # 1. the hard equalities: z = z_hint + E⁺(e − E z_hint), Z = null(E)
     escale = 0.0
     for i in range(E.shape[0]):
         for j in range(n):
             escale += E[i, j] * E[i, j]
-    z, rank, q = _min_norm(E, e, rcond * math.sqrt(escale))
+    gap = e - E @ z_hint if E.shape[0] else np.zeros(0)
+    step, rank, q = _min_norm(E, gap, rcond * math.sqrt(escale))
+    z = z_hint + step
     Z = np.ascontiguousarray(q[:, rank:])
     for j in range(n):
         if not math.isfinite(z[j]):
             return NOT_FINITE
-    # 2. phase 1: the hard inequalities' common point
-    hard = np.empty(mg, dtype=np.int64)
-    nh = 0
+    gnorm = np.empty(mg)
     for i in range(mg):
-        if level[i] < 0:
-            hard[nh] = i
-            nh += 1
-    hard = hard[:nh].copy()
-    B, blo, bhi, bfix, kept = _on_free(G, z, Z, lo, hi, hard, tol, go)
-    violated = np.zeros(B.shape[0], dtype=np.bool_)
+        s = 0.0
+        for j in range(n):
+            s += G[i, j] * G[i, j]
+        gnorm[i] = math.sqrt(s)
+    GZ = G @ Z  # the rows on the free directions, and their values, kept up to date below
+    gz = G @ z
+    # 2. phase 1: the hard inequalities' common point
+    hard = _select(level, -1, 0)
+    B, blo, bhi, bfix, kept = _on_free(GZ, gz, gnorm, lo, hi, hard, tol, go)
     nv = 0
     for t in range(B.shape[0]):
         if blo[t] > 0.0 or bhi[t] < 0.0:
-            violated[t] = True
             nv += 1
     if nv:
         keep_idx = np.empty(B.shape[0] - nv, dtype=np.int64)
         soft_idx = np.empty(nv, dtype=np.int64)
         a, b = 0, 0
         for t in range(B.shape[0]):
-            if violated[t]:
+            if blo[t] > 0.0 or bhi[t] < 0.0:
                 soft_idx[b] = t
                 b += 1
             else:
                 keep_idx[a] = t
                 a += 1
         wb = np.zeros(keep_idx.shape[0], dtype=np.int64)
-        ws = np.zeros(nv, dtype=np.int64)
         for t in range(keep_idx.shape[0]):
             wb[t] = warm[K + 1, kept[keep_idx[t]]]
-        y, viol, sb, ss, mb_, its, ch, st, wk, _ = _level(np.zeros((0, Z.shape[1])), np.zeros(0), 0.0,
-                                                       B[keep_idx], blo[keep_idx], bhi[keep_idx], bfix[keep_idx],
-                                                       B[soft_idx], blo[soft_idx], bhi[soft_idx], False, wb, ws,
-                                                       mtol, max_iter)
-        for c in range(n):
-            s = 0.0
-            for j in range(Z.shape[1]):
-                s += Z[c, j] * y[j]
-            z[c] += s
+        y, viol, sb, ss, mb_, its, ch, st, wk, _, _, _, _, _ = _level(np.zeros((0, Z.shape[1])), np.zeros(0), 0.0,
+                                                          B[keep_idx], blo[keep_idx], bhi[keep_idx], bfix[keep_idx],
+                                                          B[soft_idx], blo[soft_idx], bhi[soft_idx], False, wb,
+                                                          np.zeros(nv, dtype=np.int64), mtol, max_iter)
+        z += Z @ y
+        gz += GZ @ y
         rep[K + 1, 0] = math.sqrt(viol)
         rep[K + 1, 1] = its
         rep[K + 1, 2] = st
         for t in range(keep_idx.shape[0]):
             act[K + 1, kept[keep_idx[t]]] = sb[t]
             mult[K + 1, kept[keep_idx[t]]] = mb_[t]
-        # infeasible when a violated row is still missed beyond the tolerance
-        B2, blo2, bhi2, _, kept2 = _on_free(G, z, Z, lo, hi, hard, tol, go)
+        # no common point when a row is still missed beyond the tolerance: it and the rows that held it back
+        _, blo2, bhi2, _, kept2 = _on_free(GZ, gz, gnorm, lo, hi, hard, tol, go)
         bad = False
-        for t in range(B2.shape[0]):
+        for t in range(kept2.shape[0]):
             if blo2[t] > 0.0 or bhi2[t] < 0.0:
                 bad = True
                 act[K + 1, kept2[t]] = 3
         if bad:
             for t in range(keep_idx.shape[0]):
-                if sb[t] != 0 and abs(mb_[t]) > 0.0:
+                if sb[t] != 0 and mb_[t] != 0.0:
                     act[K + 1, kept[keep_idx[t]]] = 3
-            for c in range(n):
-                z_out[c] = z[c]
+            z_out[:] = z
             return INFEASIBLE
     # 3. the levels, then the effort
     widen_lo = lo.copy()
@@ -585,51 +562,24 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, rcond, tol
         d = Z.shape[1]
         if k < K:
             Ck = np.ascontiguousarray(C[offsets[k]:offsets[k + 1]])
-            ek = ce[offsets[k]:offsets[k + 1]]
+            ek = np.ascontiguousarray(ce[offsets[k]:offsets[k + 1]])
             cut = rcond * scales[k]
         else:  # the effort ½ zᵀPz = ‖Rᵀ z‖² with P/2 = R Rᵀ
-            half = 0.5 * P
-            Rl, status = cholesky(half)
+            Rl, status = cholesky(0.5 * P)
             if status != 0:
                 return NOT_FINITE
             Ck = np.ascontiguousarray(Rl.T)
             ek = np.zeros(n)
             cut = 0.0
         m_k = Ck.shape[0]
-        Ak = np.empty((m_k, d))
-        rk = np.empty(m_k)
-        for i in range(m_k):
-            s = ek[i]
-            for j in range(n):
-                s -= Ck[i, j] * z[j]
-            rk[i] = s
-            for c in range(d):
-                t = 0.0
-                for j in range(n):
-                    t += Ck[i, j] * Z[j, c]
-                Ak[i, c] = t
-        nrows_above, nrows_own = 0, 0
-        for i in range(mg):
-            if level[i] < k:
-                nrows_above += 1
-            elif level[i] == k:
-                nrows_own += 1
-        above = np.empty(nrows_above, dtype=np.int64)
-        own = np.empty(nrows_own, dtype=np.int64)
-        a, b = 0, 0
-        for i in range(mg):
-            if level[i] < k:
-                above[a] = i
-                a += 1
-            elif level[i] == k:
-                own[b] = i
-                b += 1
-        if d == 0:
-            y = np.zeros(0)
-            rank = 0
-        else:
-            B, blo, bhi, bfix, kept = _on_free(G, z, Z, widen_lo, widen_hi, above, tol, go)
-            S, slo, shi, _, kept_s = _on_free(G, z, Z, lo, hi, own, 0.0, go)
+        Ak = Ck @ Z
+        rk = ek - Ck @ z
+        rank = 0
+        if d > 0:
+            above = _select(level, -1, k)
+            own = _select(level, k, k + 1)
+            B, blo, bhi, bfix, kept = _on_free(GZ, gz, gnorm, widen_lo, widen_hi, above, tol, go)
+            S, slo, shi, _, kept_s = _on_free(GZ, gz, gnorm, lo, hi, own, 0.0, go)
             wb = np.zeros(B.shape[0], dtype=np.int64)
             for t in range(B.shape[0]):
                 wb[t] = warm[k, kept[t]]
@@ -639,11 +589,11 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, rcond, tol
             # a level of inequality rows only: first with the rows it meets kept met (exact when it
             # can meet them all), else every one of its rows with a slack
             tasks_free = m_k == 0
-            y, viol, sb, ss, mb_, its, ch, st, wk, stat = _level(Ak, rk, cut, B, blo, bhi, bfix, S, slo, shi,
-                                                                 not tasks_free, wb, ws, mtol, max_iter)
+            y, viol, sb, ss, mb_, its, ch, st, wk, stat, Nl, Ql, rankl, valid = _level(
+                Ak, rk, cut, B, blo, bhi, bfix, S, slo, shi, not tasks_free, wb, ws, mtol, max_iter)
             if tasks_free and viol > 0.0:
-                y, viol, sb, ss, mb_, its2, ch2, st, wk, stat = _level(Ak, rk, cut, B, blo, bhi, bfix, S, slo,
-                                                                       shi, True, wb, ws, mtol, max_iter)
+                y, viol, sb, ss, mb_, its2, ch2, st, wk, stat, Nl, Ql, rankl, valid = _level(
+                    Ak, rk, cut, B, blo, bhi, bfix, S, slo, shi, True, wb, ws, mtol, max_iter)
                 its += its2
                 ch += ch2
             for t in range(B.shape[0]):
@@ -651,70 +601,67 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, rcond, tol
                 mult[k, kept[t]] = mb_[t]
             for t in range(S.shape[0]):
                 act[k, kept_s[t]] = ss[t]
-            for c in range(n):
-                s = 0.0
-                for j in range(d):
-                    s += Z[c, j] * y[j]
-                z[c] += s
+            z += Z @ y
+            gz += GZ @ y
             rep[k, 1] = math.sqrt(viol)
             rep[k, 3] = its
             rep[k, 4] = ch
             rep[k, 5] = st
             rep[k, 6] = wk
             rep[k, 7] = stat
-            # the level's optimal set for the levels below: its own rows widened by their violation,
-            # the rows with a positive multiplier pinned, then the null space of C_k Z
+            # the level's own rows join the hard ones, widened by their (unique) optimal violation
             for t in range(S.shape[0]):
                 i = kept_s[t]
-                g = 0.0
-                for j in range(n):
-                    g += G[i, j] * z[j]
-                extra = 1e-9 * (1.0 + abs(g))
-                widen_lo[i] = min(lo[i], g) - extra if lo[i] > -_INF else lo[i]
-                widen_hi[i] = max(hi[i], g) + extra if hi[i] < _INF else hi[i]
+                extra = 1e-9 * (1.0 + abs(gz[i]))
+                widen_lo[i] = min(lo[i], gz[i]) - extra if lo[i] > -_INF else lo[i]
+                widen_hi[i] = max(hi[i], gz[i]) + extra if hi[i] < _INF else hi[i]
             if k == K:
                 break
-            gscale = 0.0
-            for i in range(m_k):
-                gscale += rk[i] * rk[i]
-            gscale = math.sqrt(gscale) * scales[k] + 1e-300
+            # the level's optimal set for the levels below: the rows with a positive multiplier
+            # pinned (active on all of it), then the null space of C_k Z
+            gscale = math.sqrt(np.sum(rk * rk)) * scales[k] + 1e-300
             bn = np.empty(B.shape[0])
             pin = np.zeros(B.shape[0], dtype=np.bool_)
             npin = 0
             for t in range(B.shape[0]):
-                nn = 0.0
-                for c in range(d):
-                    nn += B[t, c] * B[t, c]
-                bn[t] = math.sqrt(nn)
+                bn[t] = math.sqrt(np.sum(B[t] * B[t]))
                 pin[t] = bfix[t] or (sb[t] != 0 and sb[t] * mb_[t] * bn[t] > ptol * gscale)
                 if pin[t]:
                     npin += 1
-            Zn = Z
+            same = valid
+            for t in range(B.shape[0]):
+                if pin[t] != (sb[t] != 0):
+                    same = False
+            if same:  # every working row held: the last step's factors give the null space at once
+                T = np.ascontiguousarray(Nl @ np.ascontiguousarray(Ql[:, rankl:])) if Nl.shape[1] else Nl
+                rank = rankl
+                Z = np.ascontiguousarray(Z @ T)
+                GZ = np.ascontiguousarray(GZ @ T)
+                res = Ck @ z - ek
+                rep[k, 0] = math.sqrt(np.sum(res * res))
+                rep[k, 2] = rank
+                continue
+            T = np.eye(d)
             if npin:
                 F = np.empty((npin, d))
                 a = 0
                 for t in range(B.shape[0]):
                     if pin[t]:
-                        for c in range(d):
-                            F[a, c] = B[t, c] / bn[t]
+                        F[a] = B[t] / bn[t]
                         a += 1
                 _, prank, pq = _min_norm(F, np.zeros(npin), 1e-9)
-                Np = np.ascontiguousarray(pq[:, prank:])
-                Zn = np.ascontiguousarray(Z @ Np)
-                Ak = np.ascontiguousarray(Ak @ Np)
+                T = np.ascontiguousarray(pq[:, prank:])
+                Ak = np.ascontiguousarray(Ak @ T)
             _, rank, q2 = _min_norm(Ak, np.zeros(m_k), cut)
-            Z = np.ascontiguousarray(Zn @ np.ascontiguousarray(q2[:, rank:]))
+            T = np.ascontiguousarray(T @ np.ascontiguousarray(q2[:, rank:]))
+            Z = np.ascontiguousarray(Z @ T)
+            GZ = np.ascontiguousarray(GZ @ T)
         if k < K:
-            res = 0.0
-            for i in range(m_k):
-                s = -ek[i]
-                for j in range(n):
-                    s += Ck[i, j] * z[j]
-                res += s * s
-            rep[k, 0] = math.sqrt(res)
+            res = Ck @ z - ek
+            rep[k, 0] = math.sqrt(np.sum(res * res))
             rep[k, 2] = rank
     for j in range(n):
         if not math.isfinite(z[j]):
             return NOT_FINITE
-        z_out[j] = z[j]
+    z_out[:] = z
     return OPTIMAL

@@ -134,6 +134,7 @@ class Hierarchy:
         self._keys: tuple | None = None  # (level priorities, row names) of the last tick
         self._act: np.ndarray | None = None  # its working sets, (levels + 2) × rows
         self._by_name: dict = {}
+        self._z: np.ndarray | None = None  # the last answer: the next tick starts there
 
     def solve(self, P, E, e, G, lo, hi, levels: list[Level], rcond: float = RCOND, G_offset=None,
               labels: list[str] | None = None) -> Solution:
@@ -163,8 +164,10 @@ class Hierarchy:
         mult = np.zeros((K + 2, mg))
         E_ = np.zeros((0, n)) if E is None else np.ascontiguousarray(E)
         e_ = np.zeros(0) if e is None else np.ascontiguousarray(e)
+        hint = self._z if self._z is not None and self._z.shape == (n,) else z  # where the last tick ended
         status = active_set.hlsq(E_, e_, C, ce, offsets, scales, np.ascontiguousarray(P), G, lo, hi, go, level,
-                                 warm, rcond, ACTIVE_TOL, MULTIPLIER_TOL, PIN_TOL, self.max_iter, z, rep, act, mult)
+                                 warm, hint, rcond, ACTIVE_TOL, MULTIPLIER_TOL, PIN_TOL, self.max_iter, z, rep, act,
+                                 mult)
         if status == active_set.INFEASIBLE:
             self.reset()
             conflict = [names[i] for i in np.flatnonzero(act[K + 1] == 3)]
@@ -174,7 +177,7 @@ class Hierarchy:
             self.reset()
             return Solution(None, False, "the hierarchy's arithmetic failed (non-finite rows, or an effort Hessian "
                             "that is not positive definite)", None)
-        self._keys, self._act = keys, act
+        self._keys, self._act, self._z = keys, act, z
         self._by_name = {}
         reports = []
         for k, lv in enumerate(levels):

@@ -331,7 +331,7 @@ def _replayed(name: str, states, repeats: int):
             update.append((t3 - t2) / 1e3)
             build.append((t4 - t3) / 1e3)
             if rep == 0:
-                needed_qp.append(cmd.path != "closed-form" and (not cmd.levels or any(r.qp for r in cmd.levels)))
+                needed_qp.append(cmd.path != "closed-form" and (not cmd.levels or any(r.active for r in cmd.levels)))
     return tick, floor, update, build, needed_qp, problem
 
 
