@@ -76,6 +76,13 @@ def claim(robot: Robot, items: list, mark: bool = False) -> None:
             pass
 
 
+#: A prioritised stack's default continuity bound [N·m/s] (:attr:`SolverOptions.torque_rate`):
+#: 1.5 N·m per 1 ms tick — libfranka rejects more than 1000 N·m/s on a Panda; a humanoid's
+#: contact transfers need more than that (docs/design.md, "Continuity").
+TORQUE_RATE = 1500.0
+#: The priorities of the levels the controller adds in front of a user's: the hard tasks turned
+#: soft by ``on_infeasible="relax"``, then the continuity rows (:attr:`SolverOptions.torque_rate`).
+RELAX_LEVEL, RATE_LEVEL = -2, -1
 #: The loosest :attr:`SolverOptions.feasibility_tol` accepted (relative to ``1 + |row|``).
 MAX_FEASIBILITY_TOL = 1e-3
 
@@ -98,7 +105,12 @@ class SolverOptions:
     ``hierarchy`` — how a prioritised stack is solved: ``"active-set"`` (our own, warm-started,
     :mod:`gaussqp.active_set`) or ``"daqp"`` (DAQP's hierarchical mode, to compare);
     ``max_iter`` — active-set iterations per priority level before it returns its last feasible
-    iterate, reported as ``"iteration cap"`` (:attr:`gaussqp.hierarchy.LevelReport.status`)."""
+    iterate, reported as ``"iteration cap"`` (:attr:`gaussqp.hierarchy.LevelReport.status`);
+    ``torque_rate`` — a prioritised stack's continuity [N·m/s, N/s for linear actuators]: each
+    command stays within ``torque_rate · dt`` of the last one sent, as a level of its own right
+    below the hard rows (it yields only to them; its violation and rows are on
+    :attr:`Command.levels`, priority :data:`RATE_LEVEL`) — a strict hierarchy's answer jumps where
+    a level's optimal set changes shape (docs/design.md, "Continuity"); ``None``: off."""
 
     time_budget_s: float = solvers.SOLVE_BUDGET_S
     relax_weight: float = qpmod.RELAX_WEIGHT
@@ -106,8 +118,11 @@ class SolverOptions:
     backend_settings: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
     max_iter: int = hierarchy.MAX_ITER
     hierarchy: str = "active-set"
+    torque_rate: float | None = TORQUE_RATE
 
     def __post_init__(self) -> None:
+        if self.torque_rate is not None:
+            as_scalar(self.torque_rate, "SolverOptions: torque_rate [N·m/s]", lo=0.0, lo_open=True)
         if self.hierarchy not in hierarchy.METHODS:
             raise DefinitionError(f"SolverOptions: hierarchy must be one of {list(hierarchy.METHODS)}, got "
                                   f"{self.hierarchy!r:.80}")
@@ -349,6 +364,8 @@ class Controller:
         self._stack()
         self._bound_active = False  # "auto": an inequality was active at the last QP answer
         self._last_t: float | None = None  # time of the last compute()
+        self._sent: tuple[float, np.ndarray] | None = None  # (t, u) of the last command
+        self._rate_labels: list[str] | None = None
         self.exact = bool(exact)
         self.rcond = as_rcond(rcond)
         self.options = SolverOptions() if options is None else options
@@ -389,6 +406,7 @@ class Controller:
         cmd.origins = {item.name: robot.frame_placement(item._fid).translation.copy()
                        for item, _ in cmd.layout if isinstance(item, SoleContact)}
         cmd.stage_times = {"update": read - start, "tasks": posed - read, "solve": time.perf_counter() - posed}
+        self._sent = (t, cmd.u)  # (the continuity rows of the next tick start from it)
         return cmd
 
     def _answer(self, state, eqs, L, u1, rows, closures, t: float, start: float) -> Command:
@@ -424,7 +442,7 @@ class Controller:
         eqs = [task.evaluate(state, t) for task in self.tasks]
         u1 = None if self.joint_law is None else self._u1(state, closures, activities)
         rows = [con.rows(state) for con in self.constraints] + force_rows
-        return self._build(state, eqs, self.metric.factor(state), u1, rows, closures)
+        return self._build(state, eqs, self.metric.factor(state), u1, rows, closures, t=t)
 
     def _stack(self) -> None:
         """The stack's structure from its tasks' weights and priorities: which tasks are hard, the
@@ -501,6 +519,7 @@ class Controller:
         their targets and the contact set are kept as they are."""
         self._last_t = None
         self._bound_active = False
+        self._sent = None
         for backend in (self._backend, self._fallback):
             if backend is not None:
                 backend.reset()
@@ -574,15 +593,20 @@ class Controller:
                        for task, e in zip(self.tasks, eqs) if task.priority == k]) for k in self._levels]
         return hard, [], levels
 
-    def _build(self, state, eqs, L, u1, rows, closures, relax: bool = False) -> qpmod.CondensedQP:
+    def _build(self, state, eqs, L, u1, rows, closures, relax: bool = False, t: float | None = None
+               ) -> qpmod.CondensedQP:
         hard, soft, levels = self._split(eqs)
+        level_rows = [(c.priority, c.rows(state)) for c in self._level_constraints]
+        rate = None if levels is None or t is None else self._rate_rows(t)
+        if rate is not None:  # continuity: the command near the last one sent, first after the hard rows
+            levels = [(RATE_LEVEL, [])] + levels
+            level_rows.append((RATE_LEVEL, rate))
         if relax:  # the hard tasks become soft: heavily weighted, or the first level of a hierarchy
-            names = [t.name for t, h in zip(self.tasks, self._hard) if h]
+            names = [task.name for task, h in zip(self.tasks, self._hard) if h]
             if levels is None:
                 hard, soft = [], soft + [(self._options.relax_weight, e) for e in hard]
             else:
-                hard, levels = [], [(-1, [(n, 1.0, e) for n, e in zip(names, hard)])] + levels
-        level_rows = [(c.priority, c.rows(state)) for c in self._level_constraints]
+                hard, levels = [], [(RELAX_LEVEL, [(n, 1.0, e) for n, e in zip(names, hard)])] + levels
         problem = qpmod.build(state.M_solver, state.F, hard, soft, L, u1, self._D, rows, closures, self.rcond, levels,
                               level_rows)
         problem.feasibility_tol = self._options.feasibility_tol
@@ -590,7 +614,7 @@ class Controller:
 
     def _solve_qp(self, state: RobotState, eqs, L, u1, rows: list[Rows], closures, t: float, start: float,
                   closed_form_tried: bool = False) -> Command:
-        problem = self._build(state, eqs, L, u1, rows, closures)
+        problem = self._build(state, eqs, L, u1, rows, closures, t=t)
         # a prioritised stack goes to the cascade directly: it takes each level's least-squares
         # step itself wherever no bound blocks it (hierarchy.solve)
         if (self._closed_form_first and not self._bound_active and not closed_form_tried
@@ -642,6 +666,19 @@ class Controller:
                 notes.append(f"{backend.name}: {reason}")
         return solvers.BackendResult(None, False, "; ".join(notes), None), "", notes
 
+    def _rate_rows(self, t: float) -> Rows | None:
+        """The continuity rows of a prioritised stack, ``u_prev − r·dt ≤ u ≤ u_prev + r·dt`` with
+        ``r`` :attr:`SolverOptions.torque_rate` and ``u_prev`` the command sent at the last tick,
+        ``dt`` before (None on the first tick, after :meth:`reset`, or with the rate off)."""
+        rate = self._options.torque_rate
+        if rate is None or self._sent is None or not t > self._sent[0]:
+            return None
+        step = rate * (t - self._sent[0])
+        unit = self.robot.actuator_unit
+        if self._rate_labels is None:
+            self._rate_labels = [f"torque rate of {name!r} [{unit}]" for name in self.robot.actuator_names]
+        return Rows(None, "identity", self._sent[1] - step, self._sent[1] + step, self._rate_labels)
+
     def _row_labels(self, rows: list[Rows]) -> list[str]:
         """The names of the tick's stacked inequality rows (:func:`gaussqp.hierarchy.row_labels`),
         made again only when the rows' structure changes (a contact, a constraint)."""
@@ -674,7 +711,7 @@ class Controller:
         violations = [(label, value, lo, hi, culprits.get(label, [])) for label, value, lo, hi in found]
         relaxed_notes: list[str] = []
         if self.on_infeasible == "relax" and hard_eqs:
-            relaxed = self._build(state, eqs, L, u1, rows, closures, relax=True)
+            relaxed = self._build(state, eqs, L, u1, rows, closures, relax=True, t=t)
             again, path, relaxed_notes = self._solve(relaxed)
             if again.found and again.z is not None:
                 u, qdd = relaxed.answer(again.z)
