@@ -56,6 +56,8 @@ from .kernels import _fast, _full_rank_lstsq, _opts, cholesky, qr_pivoted
 #: non-finite data or an effort Hessian that is not positive definite.
 OPTIMAL, CAP, INFEASIBLE, BAD_SHAPE, NOT_FINITE = 0, 1, 2, 3, 4
 _INF = 1e300
+#: Rounds of :func:`_meet` before the exact, slack-variable minimisation of a violation takes over.
+MEET_ROUNDS = 6
 
 
 @nb.njit(**_fast)
@@ -265,25 +267,24 @@ def _on_free(GZ, gz, gnorm, lo, hi, rows, tol, offsets):  # pragma: no cover - c
 
 
 @nb.njit(**_fast)
-def _level(A, r, cut, B, blo, bhi, bfix, S, slo, shi, soft_all, warm_b, warm_s, mtol, max_iter):
+def _level(A, r, cut, size, B, blo, bhi, bfix, S, slo, shi, snorm, soft_all, warm_b, warm_s, mtol, max_iter):
     # pragma: no cover - compiled
     """One level on ``y``: ``min ‖A y − r‖² + Σ dist(S_j y, [slo_j, shi_j])² / ‖S_j‖²`` under
-    ``blo ≤ B y ≤ bhi`` (feasible at ``y = 0``). The soft rows get slacks; with ``soft_all`` False
+    ``blo ≤ B y ≤ bhi`` (feasible at ``y = 0``), ``snorm`` the soft rows' norms on ``z`` (their
+    violations' unit), ``size`` the level's own scale (``A``'s size without cancellation:
+    multipliers and the stationarity are relative to it times the residual, never to a rounding
+    ``‖A‖`` when the levels above left the level nothing to move). The soft rows get slacks; with ``soft_all`` False
     only those ``y = 0`` leaves (the others are kept as hard rows: exact when the level has no
     task row and its rows can all be met, the caller's first try). ``warm_b``/``warm_s``: the
     guessed working set (sides) of the hard and the soft rows. Returns ``(y, violation², side of
     B's rows, side of S's rows, multipliers of B's rows, iterations, changes, status, warm kept,
-    relative stationarity, and the factors of :func:`_lsi`)``."""
+    relative stationarity, the factors of :func:`_lsi`, the gradient scale: 0 when the level's
+    cost is zero where it starts)``."""
     d = A.shape[1]
     mb, ms = B.shape[0], S.shape[0]
-    snorm = np.empty(ms)
     slack_of = np.full(ms, -1, dtype=np.int64)
     ns = 0
     for j in range(ms):
-        s = 0.0
-        for c in range(d):
-            s += S[j, c] * S[j, c]
-        snorm[j] = max(math.sqrt(s), 1e-300)
         if soft_all or slo[j] > 0.0 or shi[j] < 0.0:
             slack_of[j] = ns
             ns += 1
@@ -341,15 +342,15 @@ def _level(A, r, cut, B, blo, bhi, bfix, S, slo, shi, soft_all, warm_b, warm_s, 
             n_guess += 1
     # the objective's gradient scale, ‖A‖ times the residual where the level starts: multipliers and
     # the stationarity are relative to it
-    r0, af = 0.0, 0.0
+    r0, af = 0.0, size * size
     for i in range(Ax.shape[0]):
         t = -rx[i]
         for c in range(nx):
             t += Ax[i, c] * x[c]
-            af += Ax[i, c] * Ax[i, c]
         r0 += t * t
-    for i in range(Ax.shape[0]):
-        r0 = max(r0, rx[i] * rx[i])
+    for t in range(ns):
+        af += 1.0
+    r0 = max(r0, np.sum(rx * rx))
     scale = math.sqrt(af) * math.sqrt(r0) + 1e-300
     iterations, changes = 0, 0
     at_min = False
@@ -392,7 +393,7 @@ def _level(A, r, cut, B, blo, bhi, bfix, S, slo, shi, soft_all, warm_b, warm_s, 
     if ns:  # the factors are of (y, s): not the level's null space on y
         valid = False
     return (x[:d].copy(), viol, side_b, side_s, mult_b, iterations, changes, status, warm_kept, stat / scale,
-            Nl, Ql, rankl, valid)
+            Nl, Ql, rankl, valid, scale if r0 > 0.0 else 0.0)
 
 
 @nb.njit(**_fast)
@@ -445,6 +446,82 @@ def _guess_point(A, r, B, lo, hi, side, cut, x0):  # pragma: no cover - compiled
 
 
 @nb.njit(**_fast)
+def _meet(B, blo, bhi, bfix, S, slo, shi, snorm, wb, mtol, max_iter, tol):  # pragma: no cover - compiled
+    """The quick way to a point that meets every row of ``S`` under ``blo ≤ B y ≤ bhi`` (met at
+    ``y = 0``), in rounds: the rows of ``S`` the point leaves become least-squares targets at the
+    bound they miss, the rows it meets are held met (hard), one least-squares problem with
+    inequalities each, no slack variable; a round ends with more rows met. Returns ``(y, met, side
+    of B's rows, their multipliers, iterations)``; ``met`` False when rows are still left after
+    :data:`MEET_ROUNDS` rounds or a round met none more — the caller then minimises the
+    violation exactly, with slacks (:func:`_level`)."""
+    d = B.shape[1]
+    mb, ms = B.shape[0], S.shape[0]
+    y = np.zeros(d)
+    sb = np.zeros(mb, dtype=np.int64)
+    mb_ = np.zeros(mb)
+    its = 0
+    held = np.zeros(ms, dtype=np.bool_)  # rows of S met so far: held met from then on
+    for j in range(ms):
+        held[j] = not (slo[j] > 0.0 or shi[j] < 0.0)
+    far = 0.0
+    for j in range(ms):
+        far = max(far, slo[j] / snorm[j], -shi[j] / snorm[j])
+    for _ in range(MEET_ROUNDS):
+        sv = S @ y
+        bv = B @ y
+        nv = 0
+        for j in range(ms):
+            if not held[j]:
+                nv += 1
+        if nv == 0:
+            return y, True, sb, mb_, its
+        nm = ms - nv
+        A = np.empty((nv, d))
+        r = np.empty(nv)
+        H = np.empty((mb + nm, d))
+        hlo = np.empty(mb + nm)
+        hhi = np.empty(mb + nm)
+        hfix = np.zeros(mb + nm, dtype=np.bool_)
+        hw = np.zeros(mb + nm, dtype=np.int64)
+        H[:mb] = B
+        hfix[:mb], hw[:mb] = bfix, sb
+        for i in range(mb):  # (bounds relative to where the round starts, which meets them)
+            hlo[i] = min(blo[i] - bv[i], 0.0) if blo[i] > -_INF else -_INF
+            hhi[i] = max(bhi[i] - bv[i], 0.0) if bhi[i] < _INF else _INF
+        a, b = 0, mb
+        for j in range(ms):
+            if held[j]:
+                H[b] = S[j]
+                hlo[b] = min(slo[j] - sv[j], 0.0) if slo[j] > -_INF else -_INF
+                hhi[b] = max(shi[j] - sv[j], 0.0) if shi[j] < _INF else _INF
+                b += 1
+            else:
+                A[a] = S[j] / snorm[j]
+                r[a] = ((slo[j] if sv[j] < slo[j] else shi[j]) - sv[j]) / snorm[j]
+                a += 1
+        size = math.sqrt(np.sum(A * A))
+        step, _, side, _, mult, n_its, _, _, _, _, _, _, _, _, _ = _level(
+            A, r, 1e-12 * size, size, H, hlo, hhi, hfix, np.zeros((0, d)), np.zeros(0), np.zeros(0), np.zeros(0),
+            False, hw, np.zeros(0, dtype=np.int64), mtol, max_iter)
+        its += n_its
+        y += step
+        sb, mb_ = side[:mb].copy(), mult[:mb].copy()
+        sv = S @ y
+        more = 0
+        for j in range(ms):
+            if not held[j] and sv[j] >= slo[j] - tol * (1.0 + far) * snorm[j] and \
+                    sv[j] <= shi[j] + tol * (1.0 + far) * snorm[j]:
+                held[j] = True
+                more += 1
+        if more == 0:
+            break
+    for j in range(ms):
+        if not held[j]:
+            return y, False, sb, mb_, its
+    return y, True, sb, mb_, its
+
+
+@nb.njit(**_fast)
 def _select(level, lo_level, hi_level):  # pragma: no cover - compiled
     """Indices of the rows with ``lo_level ≤ level[i] < hi_level``."""
     count = 0
@@ -460,7 +537,9 @@ def _select(level, lo_level, hi_level):  # pragma: no cover - compiled
     return out
 
 
-@nb.njit(**_opts)
+@nb.njit("i8(f8[:, ::1], f8[::1], f8[:, ::1], f8[::1], i8[::1], f8[::1], f8[:, ::1], f8[:, ::1], f8[::1], f8[::1],"
+         " f8[::1], i8[::1], i8[:, ::1], f8[::1], f8, f8, f8, f8, i8, f8[::1], f8[:, ::1], i8[:, ::1], f8[:, ::1])",
+         **_opts)
 def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, z_hint, rcond, tol, mtol, ptol, max_iter,
          z_out, rep, act, mult):  # pragma: no cover - compiled
     """The whole hierarchy in one call (module docstring). ``C``/``ce``: the levels' task rows
@@ -530,10 +609,16 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, z_hint, rc
         wb = np.zeros(keep_idx.shape[0], dtype=np.int64)
         for t in range(keep_idx.shape[0]):
             wb[t] = warm[K + 1, kept[keep_idx[t]]]
-        y, viol, sb, ss, mb_, its, ch, st, wk, _, _, _, _, _ = _level(np.zeros((0, Z.shape[1])), np.zeros(0), 0.0,
-                                                          B[keep_idx], blo[keep_idx], bhi[keep_idx], bfix[keep_idx],
-                                                          B[soft_idx], blo[soft_idx], bhi[soft_idx], False, wb,
-                                                          np.zeros(nv, dtype=np.int64), mtol, max_iter)
+        vnorm = np.maximum(gnorm[kept[soft_idx]], 1e-300)
+        y, met, sb, mb_, its = _meet(B[keep_idx], blo[keep_idx], bhi[keep_idx], bfix[keep_idx], B[soft_idx],
+                                     blo[soft_idx], bhi[soft_idx], vnorm, wb, mtol, max_iter, tol)
+        viol, st = 0.0, 0
+        if not met:  # the least violation exactly: it is zero if and only if the hard rows have a common point
+            y, viol, sb, ss, mb_, its2, ch, st, wk, _, _, _, _, _, _ = _level(
+                np.zeros((0, Z.shape[1])), np.zeros(0), 0.0, 0.0, B[keep_idx], blo[keep_idx], bhi[keep_idx],
+                bfix[keep_idx], B[soft_idx], blo[soft_idx], bhi[soft_idx], vnorm, False, wb,
+                np.zeros(nv, dtype=np.int64), mtol, max_iter)
+            its += its2
         z += Z @ y
         gz += GZ @ y
         rep[K + 1, 0] = math.sqrt(viol)
@@ -579,7 +664,7 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, z_hint, rc
             above = _select(level, -1, k)
             own = _select(level, k, k + 1)
             B, blo, bhi, bfix, kept = _on_free(GZ, gz, gnorm, widen_lo, widen_hi, above, tol, go)
-            S, slo, shi, _, kept_s = _on_free(GZ, gz, gnorm, lo, hi, own, 0.0, go)
+            S, slo, shi, _, kept_s = _on_free(GZ, gz, gnorm, lo, hi, own, tol, go)
             wb = np.zeros(B.shape[0], dtype=np.int64)
             for t in range(B.shape[0]):
                 wb[t] = warm[k, kept[t]]
@@ -589,13 +674,19 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, z_hint, rc
             # a level of inequality rows only: first with the rows it meets kept met (exact when it
             # can meet them all), else every one of its rows with a slack
             tasks_free = m_k == 0
-            y, viol, sb, ss, mb_, its, ch, st, wk, stat, Nl, Ql, rankl, valid = _level(
-                Ak, rk, cut, B, blo, bhi, bfix, S, slo, shi, not tasks_free, wb, ws, mtol, max_iter)
-            if tasks_free and viol > 0.0:
-                y, viol, sb, ss, mb_, its2, ch2, st, wk, stat, Nl, Ql, rankl, valid = _level(
-                    Ak, rk, cut, B, blo, bhi, bfix, S, slo, shi, True, wb, ws, mtol, max_iter)
+            snorm = np.maximum(gnorm[kept_s], 1e-300)
+            size = scales[k] if k < K else math.sqrt(np.sum(Ak * Ak))
+            met, its = False, 0
+            Nl, Ql, rankl = np.zeros((d, 0)), np.eye(0), 0
+            if tasks_free:  # its rows met where they can all be: its cost is then zero (no guess needed)
+                y, met, sb, mb_, its = _meet(B, blo, bhi, bfix, S, slo, shi, snorm, np.zeros(B.shape[0], dtype=np.int64),
+                                             mtol, max_iter, tol)
+                viol, ch, st, wk, stat, valid, gscale = 0.0, 0, 0, 0, 0.0, False, 0.0
+                ss = np.full(S.shape[0], 2, dtype=np.int64)
+            if not met:
+                y, viol, sb, ss, mb_, its2, ch, st, wk, stat, Nl, Ql, rankl, valid, gscale = _level(
+                    Ak, rk, cut, size, B, blo, bhi, bfix, S, slo, shi, snorm, True, wb, ws, mtol, max_iter)
                 its += its2
-                ch += ch2
             for t in range(B.shape[0]):
                 act[k, kept[t]] = sb[t]
                 mult[k, kept[t]] = mb_[t]
@@ -617,15 +708,15 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, z_hint, rc
                 widen_hi[i] = max(hi[i], gz[i]) + extra if hi[i] < _INF else hi[i]
             if k == K:
                 break
-            # the level's optimal set for the levels below: the rows with a positive multiplier
-            # pinned (active on all of it), then the null space of C_k Z
-            gscale = math.sqrt(np.sum(rk * rk)) * scales[k] + 1e-300
+            # the level's optimal set for the levels below: the rows with a clearly positive
+            # multiplier pinned (active on all of it; none where the level's cost is zero from the
+            # start: its multipliers are rounding), then the null space of C_k Z
             bn = np.empty(B.shape[0])
             pin = np.zeros(B.shape[0], dtype=np.bool_)
             npin = 0
             for t in range(B.shape[0]):
                 bn[t] = math.sqrt(np.sum(B[t] * B[t]))
-                pin[t] = bfix[t] or (sb[t] != 0 and sb[t] * mb_[t] * bn[t] > ptol * gscale)
+                pin[t] = bfix[t] or (gscale > 0.0 and sb[t] != 0 and sb[t] * mb_[t] * bn[t] > ptol * gscale)
                 if pin[t]:
                     npin += 1
             same = valid

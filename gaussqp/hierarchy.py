@@ -35,6 +35,7 @@ import numpy as np
 from . import active_set
 from .errors import DefinitionError
 from .linalg import RCOND
+from .qp import consistent_equalities
 from .solvers import SETTINGS, BackendResult
 
 #: A row's bound may be missed by this (relative to ``1 + |value|`` in the row's units) where a
@@ -286,8 +287,10 @@ def _daqp(P, E, e, rows, levels: list[Level]) -> Solution:
         if own.any():
             norms = np.maximum(np.sqrt(np.sum(G[own] ** 2, axis=1)), 1e-300)
             add(G[own] / norms[:, None], hi[own] / norms, lo[own] / norms, 0)
-        if lv.C.shape[0]:
-            add(lv.C, lv.e, lv.e, 5)
+        if lv.C.shape[0]:  # as independent rows with the same least-squares cost up to a constant (DAQP
+            # refuses dependent ones: "overdetermined initial working set")
+            C_k, e_k = consistent_equalities(lv.C, lv.e, RCOND, lv.scale)
+            add(C_k, e_k, e_k, 5)
         breaks.append(sum(b.shape[0] for b in blocks))
     A = np.vstack(blocks) if blocks else np.zeros((0, n))
     x, _, flag, info = daqp.solve(0.5 * P, np.zeros(n), A, np.concatenate(upper), np.concatenate(lower),

@@ -1,8 +1,8 @@
 """The compiled arithmetic of a control tick (numba, cached): Cholesky, its solves, a one-sided
 Jacobi SVD for the rank-revealing pseudo-inverse, Theorem 3, the task attractor, the figure
 eight, the inertia-shaped PD, the RK4 sums, the condensation of the QP (:func:`condense`), and the
-strict-priority cascade's column-pivoted QR and least-squares steps (:func:`qr_pivoted`,
-:func:`lex_levels`).
+column-pivoted QR and full-rank least squares that the strict-priority solver builds on
+(:func:`qr_pivoted`; the solver itself: :mod:`gaussqp.active_set`).
 
 These are *the* implementations — :class:`gaussqp.linalg.SPDSolver`, :func:`gaussqp.linalg.pinv_solve`,
 :func:`gaussqp.closed_form.solve` and :meth:`gaussqp.tasks.Task.attractor` call them — not a fast
@@ -393,7 +393,7 @@ def finite(x):  # pragma: no cover - compiled
     return True
 
 
-# -- strict priorities: the null-space cascade's least-squares steps (gaussqp.hierarchy) -------
+# -- Householder QR with column pivoting, least squares (gaussqp.active_set builds on them) -----
 @nb.njit(**_fast)
 def _reflector(x, j, v):  # pragma: no cover - compiled
     """The Householder vector ``v[j:]`` that maps ``x[j:]`` onto ``∓‖x[j:]‖ e_j`` (sign against
@@ -502,120 +502,6 @@ def _full_rank_lstsq(a, b):  # pragma: no cover - compiled
             s -= r[i, j] * w[j]
         w[i] = s / r[i, i]
     return w
-
-
-@nb.njit(**_opts)
-def _level_step(C, e, z, Z, cut):  # pragma: no cover - compiled
-    """One level's least-squares, least-norm step on ``C Z``: ``(y, rank, Q₂)`` with ``y`` in
-    ``Z``'s coordinates and ``Q₂`` an orthonormal basis of the null space of ``C Z``."""
-    m = C.shape[0]
-    d = Z.shape[1]
-    CZ = _matmul(np.ascontiguousarray(C), np.ascontiguousarray(Z))
-    if m == 0 or d == 0:
-        return np.zeros(d), 0, np.eye(d)
-    r = e - _matvec(C, z)
-    q, R, perm = qr_pivoted(np.ascontiguousarray(CZ.T))
-    rank = 0
-    for i in range(min(d, m)):
-        if abs(R[i, i]) > cut:
-            rank += 1
-        else:
-            break
-    y = np.zeros(d)
-    if rank:
-        a = np.empty((m, rank))  # R₁ᵀ
-        rp = np.empty(m)
-        for i in range(m):
-            rp[i] = r[perm[i]]
-            for j in range(rank):
-                a[i, j] = R[j, i]
-        w = _full_rank_lstsq(a, rp)
-        for i in range(d):
-            s = 0.0
-            for j in range(rank):
-                s += q[i, j] * w[j]
-            y[i] = s
-    return y, rank, np.ascontiguousarray(q[:, rank:])
-
-
-@nb.njit(**_opts)
-def _leaves(A, x, x0, lo, hi, o, tol):  # pragma: no cover - compiled
-    """Whether some row of ``A x`` leaves ``[lo, hi]`` by more than ``tol (1 + |A x + o|)`` (``o``:
-    the rows' offsets: the tolerance is relative to their values in their own units). A bound
-    that ``A x0``, where the step starts, misses by no more than that tolerance (an answer the
-    levels above left within it) is widened to take it in: staying put never counts as leaving."""
-    for i in range(A.shape[0]):
-        s = 0.0
-        s0 = 0.0
-        for j in range(A.shape[1]):
-            s += A[i, j] * x[j]
-            s0 += A[i, j] * x0[j]
-        t0 = tol * (1.0 + abs(s0 + o[i]))
-        up = s0 if hi[i] < s0 <= hi[i] + t0 else hi[i]
-        down = s0 if lo[i] - t0 <= s0 < lo[i] else lo[i]
-        t = tol * (1.0 + abs(s + o[i]))
-        if s > up + t or s < down - t:
-            return True
-    return False
-
-
-@nb.njit("Tuple((f8[::1], f8[:, ::1], f8[:, ::1], i8, i8))(f8[:, :], f8[:], i8[:], f8[:], i8[:], f8[:, :], f8[:],"
-         " f8[:, :], f8[:, :], f8[:], f8[:], f8[:], i8, f8, f8, i8[:], f8[:])", **_opts)
-def lex_levels(C, e, offsets, scales, mode, P, z, Z, A, lo, hi, o, first, rcond, tol, ranks, residuals):
-    # pragma: no cover - compiled
-    """The cascade's least-squares steps from level ``first`` on, until a bound blocks one.
-
-    ``C``, ``e``: every level's rows stacked (level ``k``: rows ``offsets[k]:offsets[k+1]``);
-    ``scales[k]``: the level's own scale (its rank cut is ``rcond · scales[k]``); ``mode[k]``: 0 a
-    least-squares step unless a bound blocks it, 1 always blocked (a QP: the level has inequality
-    rows of its own), 2 never blocked (the hard rows); ``P``: the effort's Hessian;
-    ``z``, ``Z``: the answer so far and the free directions (``n × d``); ``A``, ``lo``, ``hi``: the
-    kept inequalities, ``o`` their offsets (a row's value is ``A z + o``); ``tol``: their slack,
-    relative to ``1 + |value|``. Writes ``ranks[k]`` and ``residuals[k] = ‖C_k z −
-    e_k‖`` for the levels it takes. Returns ``(z, Z, Z_next, level, status)``: ``level`` −1 when
-    every level and the effort ``min ½ zᵀPz`` were taken (``z`` is then the answer); otherwise the
-    blocked level (``len(scales)`` for the effort), with ``z``, ``Z`` before its step and
-    ``Z_next = Z Q₂`` after it."""
-    n_levels = scales.shape[0]
-    n = z.shape[0]
-    if (offsets.shape[0] != n_levels + 1 or mode.shape[0] != n_levels or ranks.shape[0] != n_levels
-            or residuals.shape[0] != n_levels or C.shape[0] != e.shape[0] or C.shape[1] != n or Z.shape[0] != n
-            or P.shape[0] != n or P.shape[1] != n or A.shape[1] != n or lo.shape[0] != A.shape[0]
-            or hi.shape[0] != A.shape[0] or o.shape[0] != A.shape[0] or offsets[n_levels] != C.shape[0]):
-        return z.copy(), np.ascontiguousarray(Z), np.ascontiguousarray(Z), -1, BAD_SHAPE
-    z = z.copy()
-    Z = np.ascontiguousarray(Z)
-    for k in range(first, n_levels):
-        Ck = np.ascontiguousarray(C[offsets[k]:offsets[k + 1]])
-        ek = np.ascontiguousarray(e[offsets[k]:offsets[k + 1]])
-        y, rank, Q2 = _level_step(Ck, ek, z, Z, rcond * scales[k])
-        Zn = _matmul(Z, Q2)
-        step = _matvec(Z, y)
-        trial = z + step
-        if mode[k] == 1 or (mode[k] == 0 and _leaves(A, trial, z, lo, hi, o, tol)):
-            ranks[k] = rank
-            return z, Z, Zn, k, OK
-        z = trial
-        Z = Zn
-        ranks[k] = rank
-        res = _matvec(Ck, z) - ek
-        residuals[k] = math.sqrt(_norm2(res))
-    d = Z.shape[1]
-    if d:
-        PZ = _matmul(np.ascontiguousarray(P), Z)
-        H = _matmul(np.ascontiguousarray(Z.T), PZ)
-        g = _matvec(np.ascontiguousarray(PZ.T), z)
-        rH, status = cholesky(H)
-        if status != OK:
-            return z, Z, Z, n_levels, status
-        y = -cho_solve_vector(rH, g)
-        trial = z + _matvec(Z, y)
-        if _leaves(A, trial, z, lo, hi, o, tol):
-            return z, Z, Z, n_levels, OK
-        z = trial
-    if not finite(z):
-        return z, Z, Z, -1, NOT_FINITE
-    return z, Z, Z, -1, OK
 
 
 # -- the condensation of one tick (gaussqp.qp.build) ---------------------------------------------

@@ -1,7 +1,7 @@
 """Strict priorities: the null-space cascade (hierarchy.solve; without bounds, hierarchy.closed_form)
 is lexicographically optimal — each level's cost equals that of an independent reference
-(tests/lexref.py) level by level, with bounds that bind, on any backend; a lower level never
-worsens a higher one; with weights only, the weighted QP."""
+(tests/lexref.py) level by level, with bounds that bind, by our active-set solver and by DAQP's
+hierarchical mode; a lower level never worsens a higher one; with weights only, the weighted QP."""
 
 import lexref  # the independent reference (tests/lexref.py)
 import numpy as np
@@ -67,11 +67,27 @@ def test_cascade_is_the_nested_pseudo_inverse_without_bounds(problem):
     n, levels = problem
     z_cf, _ = hierarchy.closed_form(levels, None, None, n)
     independent_check(levels, z_cf, 1e-8)
-    for name in ("daqp-native", "quadprog"):
-        res = hierarchy.solve(solvers.backend(name), 2.0 * np.eye(n), None, None, None, None, None, levels)
-        assert res.found, res.status
-        np.testing.assert_allclose(res.z, z_cf, atol=1e-12 * (1 + np.linalg.norm(z_cf)))
-        assert not any(r.qp for r in res.levels)  # nothing blocks a least-squares step
+    res = hierarchy.solve(2.0 * np.eye(n), None, None, None, None, None, levels)
+    assert res.found, res.status
+    np.testing.assert_allclose(res.z, z_cf, atol=1e-12 * (1 + np.linalg.norm(z_cf)))
+    assert not any(r.active for r in res.levels)  # no inequality: no working row
+    # DAQP's hierarchical mode weighs each row's residual by 1/‖row‖: the same answer once every
+    # level's rows have unit norm (where they are independent: dependent ones reach DAQP reduced)
+    if any(np.linalg.matrix_rank(lv.C) < lv.C.shape[0] for lv in levels):
+        return
+    unit = unit_rows(levels)
+    other = hierarchy.Hierarchy("daqp").solve(2.0 * np.eye(n), None, None, None, None, None, unit)
+    z_unit, _ = hierarchy.closed_form(unit, None, None, n)
+    np.testing.assert_allclose(other.z, z_unit, atol=1e-6 * (1 + np.linalg.norm(z_unit)))
+
+
+def unit_rows(levels):
+    """The same levels with every row scaled to unit norm (what DAQP's hierarchical mode minimises)."""
+    out = []
+    for lv in levels:
+        w = 1.0 / np.linalg.norm(lv.C, axis=1)
+        out.append(Level(lv.priority, w[:, None] * lv.C, w * lv.e, lv.tasks))
+    return out
 
 
 def as_reference(levels):
@@ -103,16 +119,23 @@ def binding_box(n, levels):
 @settings(max_examples=examples(40), deadline=None)
 @given(problem=random_hierarchy())
 def test_with_bounds_every_level_is_the_reference_optimum(problem):
-    """Box bounds that bind: on DAQP and on quadprog the cascade stays in the box, every level's
-    cost is the independent reference's, every QP level is certified."""
+    """Box bounds that bind: our active-set solver stays in the box, every level's cost is the
+    independent reference's, every level exact on its working set (stationarity ≤ 1e-12,
+    measured ≤ 1.3e-15 over 150 problems); DAQP's hierarchical mode is the reference's optimum of
+    the levels with unit rows, the problem it poses (levels within 1e-6: its own tolerances)."""
     n, levels = problem
     P, G, lo, hi = binding_box(n, levels)
-    for name in ("daqp-native", "quadprog"):
-        res = hierarchy.solve(solvers.backend(name), P, None, None, G, lo, hi, levels)
-        assert res.found, res.status
-        assert np.all(res.z <= hi + 1e-9) and np.all(res.z >= lo - 1e-9)
-        assert_lexicographic(res.z, n, None, None, G, lo, hi, levels)
-        assert all(r.stationarity <= hierarchy.KKT_TOL for r in res.levels)
+    res = hierarchy.solve(P, None, None, G, lo, hi, levels)
+    assert res.found, res.status
+    assert np.all(res.z <= hi + 1e-9) and np.all(res.z >= lo - 1e-9)
+    assert_lexicographic(res.z, n, None, None, G, lo, hi, levels)
+    assert all(r.stationarity <= 1e-12 and r.status == "optimal" for r in res.levels)
+    if any(np.linalg.matrix_rank(lv.C) < lv.C.shape[0] for lv in levels):
+        return  # (dependent rows reach DAQP reduced: another weighting)
+    unit = unit_rows(levels)  # (DAQP's hierarchical mode: each row's residual over its norm)
+    other = hierarchy.Hierarchy("daqp").solve(P, None, None, G, lo, hi, unit)
+    assert other.found, other.status
+    assert_lexicographic(other.z, n, None, None, G, lo, hi, unit, tol=1e-6)
 
 
 def seeded_hierarchy(seed, n, rows):
@@ -126,15 +149,14 @@ def seeded_hierarchy(seed, n, rows):
     return n, levels
 
 
-@pytest.mark.parametrize("name", ["daqp-native", "quadprog"])
-def test_with_bounds_the_case_the_wide_search_found(name):
+def test_with_bounds_the_case_the_wide_search_found():
     """Found by the wide search (HYPOTHESIS_PROFILE=wide, ~1 run in 85 of the default size hits
     such a case; shrunk to rng seed 2, n = 4, levels of 1, 2 and 4 rows): the cascade's level 2
     cost 7.7520807387 against 7.75207973145 for the best feasible point that keeps levels 0 and 1
     at the answer's values — 1.3e-7 relative, above LEVEL_TOL (3e-8)."""
     n, levels = seeded_hierarchy(2, 4, (1, 2, 4))
     P, G, lo, hi = binding_box(n, levels)
-    res = hierarchy.solve(solvers.backend(name), P, None, None, G, lo, hi, levels)
+    res = hierarchy.solve(P, None, None, G, lo, hi, levels)
     assert res.found, res.status
     assert np.all(res.z <= hi + 1e-9) and np.all(res.z >= lo - 1e-9)
     assert_lexicographic(res.z, n, None, None, G, lo, hi, levels)
@@ -149,7 +171,7 @@ def test_the_published_toy():
     np.testing.assert_allclose(z, [2.0, -1.0], atol=1e-12)
     assert ranks == [1, 1, 0]
     box = np.eye(2), np.full(2, -5.0), np.full(2, 5.0)
-    res = hierarchy.solve(solvers.backend("daqp-native"), 2 * np.eye(2), None, None, *box, levels)
+    res = hierarchy.solve(2 * np.eye(2), None, None, *box, levels)
     np.testing.assert_allclose(res.z, [2.0, -1.0], atol=1e-12)
 
 
@@ -186,19 +208,18 @@ def talos_controller(talos, priorities: bool, solver="auto", reach=(1.2, -0.9, 1
                               contacts=feet, constraints=[TorqueBounds()], solver=solver, on_infeasible="relax")
 
 
-@pytest.mark.parametrize("solver", ["daqp-native", "quadprog"])
-def test_talos_hierarchy_is_the_reference_optimum_on_any_backend(talos, solver):
+def test_talos_hierarchy_is_the_reference_optimum(talos):
     """Balance above an out-of-reach hand above posture, with torque bounds and both wrench cones
     (the closed form of the same levels is infeasible here: the hand pulls the centre of pressure
     out of the soles): no level's cost above the independent reference's exactly feasible bound
-    (``lexref.check_levels``), on DAQP and quadprog."""
+    (``lexref.check_levels``)."""
     rng = np.random.default_rng(3)
     q = talos.configuration(talos.q_rest)
     v = rng.normal(0, 0.05, talos.nv)
-    ctrl = talos_controller(talos, True, solver)
+    ctrl = talos_controller(talos, True)
     cmd = ctrl.compute(q, v, 0.0)
-    assert cmd.path == solver, cmd.path
-    assert [r.tasks for r in cmd.levels] == [["com"], ["hand"], ["posture"]] and any(r.qp for r in cmd.levels)
+    assert cmd.path == "hierarchy (active-set)", cmd.path
+    assert [r.tasks for r in cmd.levels] == [["com"], ["hand"], ["posture"]] and any(r.active for r in cmd.levels)
     assert cmd.residuals["com"] < 1e-6  # balance is met exactly: the hand cannot spoil it
     assert np.all(np.abs(cmd.u) <= talos.u_max * (1 + 1e-9))
     problem = ctrl.problem(q, v, 0.0)
@@ -218,8 +239,7 @@ def test_a_lower_level_never_worsens_a_higher_one(talos):
     assert with_hand.residuals["hand"] > 0.1  # the target is out of reach: the hand does what it can
 
 
-@pytest.mark.parametrize("solver", ["daqp-native", "quadprog"])
-def test_a_level_friction_cannot_meet_keeps_its_best_below_any_lower_level(talos, solver):
+def test_a_level_friction_cannot_meet_keeps_its_best_below_any_lower_level(talos):
     """Balance asked for c̈ = (0, 5, 0) m/s² (the CoM 5 cm off, kp = 100), more than the soles'
     friction (μ = 0.3) gives: the best is c̈_z = a = μ(5 − μg)/(1 + μ²) to press harder and
     c̈_y = μ(g + a) (the moment is free: angular momentum), residual √((5 − μ(g + a))² + a²) =
@@ -240,14 +260,14 @@ def test_a_level_friction_cannot_meet_keeps_its_best_below_any_lower_level(talos
             tasks.append(gaussqp.FramePositionTask("gripper_right_base_link", (1.2, -0.9, 1.5), kp=30, name="hand",
                                                    priority=1))
         ctrl = gaussqp.Controller(talos, tasks, metric="torque-limited", joint_law=gaussqp.GravityCompensation(),
-                                  contacts=feet, constraints=[TorqueBounds()], solver=solver)
+                                  contacts=feet, constraints=[TorqueBounds()])
         return ctrl.compute(talos.q_rest, np.zeros(talos.nv), 0.0)
 
     mu, g = 0.3, 9.81
     a = mu * (5.0 - mu * g) / (1 + mu**2)
     best = np.sqrt((5.0 - mu * (g + a)) ** 2 + a**2)
     with_hand, alone = command(True), command(False)
-    assert with_hand.levels[0].qp and with_hand.residuals["hand"] > 1.0
+    assert with_hand.levels[0].active and with_hand.residuals["hand"] > 1.0
     assert with_hand.residuals["com"] == pytest.approx(best, abs=1e-12)
     assert alone.residuals["com"] == pytest.approx(best, abs=1e-12)
 
@@ -297,13 +317,13 @@ def test_inequalities_can_sit_at_a_level(panda):
 @given(problem=random_hierarchy())
 def test_lower_levels_never_worsen_higher_ones_with_bounds(problem):
     """Each level's residual is the same whether or not the levels below it are in the stack
-    (the cascade on DAQP, with binding box bounds)."""
+    (with binding box bounds)."""
     n, levels = problem
     P, G, lo, hi = binding_box(n, levels)
-    full = hierarchy.solve(solvers.backend("daqp-native"), P, None, None, G, lo, hi, levels)
+    full = hierarchy.solve(P, None, None, G, lo, hi, levels)
     assert full.found, full.status
     for j in range(len(levels)):
-        head = hierarchy.solve(solvers.backend("daqp-native"), P, None, None, G, lo, hi, levels[:j + 1])
+        head = hierarchy.solve(P, None, None, G, lo, hi, levels[:j + 1])
         assert head.found, head.status
         lv = levels[j]
         r_full, r_head = np.linalg.norm(lv.C @ full.z - lv.e), np.linalg.norm(lv.C @ head.z - lv.e)

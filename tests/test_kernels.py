@@ -189,20 +189,41 @@ def test_pivoted_qr_reveals_the_rank_lapack_finds(d, m, deficient, seed):
 
 
 def test_the_least_squares_step_of_a_level_matches_lapack():
-    """kernels.lex_levels on one level and no bound: the least-norm least-squares step and the
-    null space left, against numpy's lstsq and SVD."""
+    """active_set._min_norm: the least-norm least-squares answer of a rank-deficient system and
+    the null space left, against numpy's lstsq and SVD."""
+    from gaussqp import active_set
+
     rng = np.random.default_rng(5)
     n = 8
     C = rng.standard_normal((5, 3)) @ rng.standard_normal((3, n))  # rank 3
     e = rng.standard_normal(5)
-    ranks, residuals = np.zeros(1, dtype=np.int64), np.zeros(1)
-    z, Z, _, level, status = kernels.lex_levels(C, e, np.array([0, 5]), np.array([np.linalg.norm(C)]),
-                                                np.zeros(1, dtype=np.int64), 2.0 * np.eye(n), np.zeros(n), np.eye(n),
-                                                np.zeros((0, n)), np.zeros(0), np.zeros(0), np.zeros(0), 0, 1e-10,
-                                                1e-7, ranks, residuals)
-    assert status == kernels.OK and level == -1 and ranks[0] == 3
-    # (then the effort ½‖z‖² over what is left moves nothing: z is already the least-norm answer)
-    np.testing.assert_allclose(z, np.linalg.lstsq(C, e, rcond=None)[0], atol=1e-10)
-    assert Z.shape == (n, 5)
-    np.testing.assert_allclose(C @ Z, 0.0, atol=1e-12)
-    assert residuals[0] == pytest.approx(np.linalg.norm(C @ z - e))
+    w, rank, q = active_set._min_norm(C, e, 1e-10 * np.linalg.norm(C))
+    assert rank == 3
+    np.testing.assert_allclose(w, np.linalg.lstsq(C, e, rcond=None)[0], atol=1e-10)
+    np.testing.assert_allclose(C @ q[:, rank:], 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_the_active_set_least_squares_is_scipys_bounded_least_squares(seed):
+    """active_set._lsi on ``min ‖A x − r‖²`` in a box that binds, from the box's centre, cold:
+    the optimum of SciPy's bounded least squares (``lsq_linear``, a different method), its
+    working set on the bounds the answer sits on, multipliers of the right sign."""
+    from scipy.optimize import lsq_linear
+
+    from gaussqp import active_set
+
+    rng = np.random.default_rng(seed)
+    n, m = int(rng.integers(2, 8)), int(rng.integers(1, 10))
+    A, r = rng.standard_normal((m, n)), 3.0 * rng.standard_normal(m)
+    lo, hi = -rng.uniform(0.1, 1.0, n), rng.uniform(0.1, 1.0, n)
+    x, side, mult = np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n)
+    its, _, status, stat, *_ = active_set._lsi(A, r, np.eye(n), lo, hi, np.zeros(n, dtype=bool), side, 1e-12,
+                                               1e-12, 100, x, mult, False, np.zeros((n, 0)), np.eye(0), 0)
+    assert status == active_set.OPTIMAL and stat <= 1e-12 * (1 + np.linalg.norm(A) * np.linalg.norm(r))
+    ref = lsq_linear(A, r, bounds=(lo, hi), method="bvls", tol=1e-14)
+    cost = lambda y: np.sum((A @ y - r) ** 2)  # noqa: E731
+    assert cost(x) <= cost(ref.x) + 1e-10 * (1 + cost(ref.x))
+    assert np.all(x >= lo - 1e-12) and np.all(x <= hi + 1e-12)
+    np.testing.assert_allclose(x[side == 1], hi[side == 1], atol=1e-12)
+    np.testing.assert_allclose(x[side == -1], lo[side == -1], atol=1e-12)
+    assert np.all(side * mult >= -1e-9)

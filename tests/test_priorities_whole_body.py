@@ -78,7 +78,7 @@ def test_every_level_is_the_lexicographic_optimum(talos):
                    for k, (g, b) in enumerate(zip(got, best)) if g > b + LEVEL_TOL * (1 + b)]
         assert [r.tasks for r in cmd.levels] == [lv.tasks for lv in problem.levels]
         for report, g in zip(cmd.levels, got):
-            assert report.stationarity <= gaussqp.hierarchy.KKT_TOL, (seed, report)
+            assert report.stationarity <= 1e-9 and report.status == "optimal", (seed, report)
             assert report.residual**2 + report.violation**2 == pytest.approx(g, rel=1e-6, abs=1e-12), (seed, report)
     assert not excess, "\n".join(excess)
     assert np.mean(looked) >= 0.75, f"the reference solved only {np.mean(looked):.0%} of the levels"

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..constraints import Constraint, JointLimits, TorqueBounds
 from ..contacts import PointContact, SoleContact
-from ..controller import Controller, SolverOptions
+from ..controller import TORQUE_RATE, Controller, SolverOptions
 from ..environment import Floor, contacts_of
 from ..errors import GaussQPError, ScenarioError
 from ..joint_laws import GravityCompensation, JointLaw, RestPosture
@@ -501,7 +501,8 @@ def _build(data: dict, path: Path) -> Scenario:
                       solver=cs.string("solver", "auto"), qp_backend=cs.string("qp_backend", "daqp-native"),
                       on_infeasible=cs.string("on_infeasible", "raise", choices=("raise", "relax")),
                       contacts=[c for c in contact_list if not _starts_later(c.name, data)],
-                      options=SolverOptions(relax_weight=cs.number("relax_weight", RELAX_WEIGHT, lo=0.0, lo_open=True)))
+                      options=SolverOptions(relax_weight=cs.number("relax_weight", RELAX_WEIGHT, lo=0.0, lo_open=True),
+                                            torque_rate=_torque_rate(cs)))
     cs.done()
     plant = _environment(data.get("environment"), plant, contact_list)
     v0 = _start_velocity(ss.get("v0", "zero"), plant, ctrl, q0, "[simulation].v0")
@@ -521,6 +522,17 @@ def _build(data: dict, path: Path) -> Scenario:
     return Scenario(path.stem, plant, ctrl, q0, v0, duration, sim, walk,
                     [t.upright_report for t in tasks if isinstance(t, SwingUpTask)]
                     + [lambda result, drive=drive: drive.report(result.q, result.v) for drive in plant.nonholonomic])
+
+
+def _torque_rate(cs: _Section) -> float | None:
+    """``[controller] torque_rate``: a prioritised stack's continuity bound [N·m/s] (a number > 0),
+    ``"off"``, or the library's default when absent (:attr:`gaussqp.SolverOptions.torque_rate`)."""
+    value = cs.get("torque_rate", TORQUE_RATE)
+    if value == "off":
+        return None
+    if isinstance(value, str):
+        raise ScenarioError(f"[controller]: torque_rate must be a number [N·m/s] or \"off\", got {_show(value)}")
+    return cs.number("torque_rate", TORQUE_RATE, lo=0.0, lo_open=True)
 
 
 def _walk(spec, robot: Robot, q0: np.ndarray, contacts: dict) -> Walk:
