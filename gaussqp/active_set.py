@@ -164,7 +164,7 @@ def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult, at_minimise
             Nl, valid = N, True
             p = N @ w
             pn = math.sqrt(np.sum(p * p))
-            if pn * pn > 1e-28 * (1.0 + np.sum(x * x)):
+            if pn > 0.0:  # (any step: it ends at the minimiser on the working set or adds a row)
                 alpha, block, bside = 1.0, -1, 0
                 Bp = B @ p
                 Bx = B @ x
@@ -267,13 +267,15 @@ def _on_free(GZ, gz, gnorm, lo, hi, rows, tol, offsets):  # pragma: no cover - c
 
 
 @nb.njit(**_fast)
-def _level(A, r, cut, size, B, blo, bhi, bfix, S, slo, shi, snorm, soft_all, warm_b, warm_s, mtol, max_iter):
+def _level(A, r, cut, size, terms, B, blo, bhi, bfix, S, slo, shi, snorm, soft_all, warm_b, warm_s, mtol, max_iter):
     # pragma: no cover - compiled
     """One level on ``y``: ``min ‖A y − r‖² + Σ dist(S_j y, [slo_j, shi_j])² / ‖S_j‖²`` under
     ``blo ≤ B y ≤ bhi`` (feasible at ``y = 0``), ``snorm`` the soft rows' norms on ``z`` (their
     violations' unit), ``size`` the level's own scale (``A``'s size without cancellation:
     multipliers and the stationarity are relative to it times the residual, never to a rounding
-    ``‖A‖`` when the levels above left the level nothing to move). The soft rows get slacks; with ``soft_all`` False
+    ``‖A‖`` when the levels above left the level nothing to move), ``terms`` the size of the
+    level's targets (the residual's floor there: a level met where it starts has a residual of
+    rounding). The soft rows get slacks; with ``soft_all`` False
     only those ``y = 0`` leaves (the others are kept as hard rows: exact when the level has no
     task row and its rows can all be met, the caller's first try). ``warm_b``/``warm_s``: the
     guessed working set (sides) of the hard and the soft rows. Returns ``(y, violation², side of
@@ -350,7 +352,7 @@ def _level(A, r, cut, size, B, blo, bhi, bfix, S, slo, shi, snorm, soft_all, war
         r0 += t * t
     for t in range(ns):
         af += 1.0
-    r0 = max(r0, np.sum(rx * rx))
+    r0 = max(r0, np.sum(rx * rx), terms * terms)
     scale = math.sqrt(af) * math.sqrt(r0) + 1e-300
     iterations, changes = 0, 0
     at_min = False
@@ -501,7 +503,7 @@ def _meet(B, blo, bhi, bfix, S, slo, shi, snorm, wb, mtol, max_iter, tol):  # pr
                 a += 1
         size = math.sqrt(np.sum(A * A))
         step, _, side, _, mult, n_its, _, _, _, _, _, _, _, _, _ = _level(
-            A, r, 1e-12 * size, size, H, hlo, hhi, hfix, np.zeros((0, d)), np.zeros(0), np.zeros(0), np.zeros(0),
+            A, r, 1e-12 * size, size, 0.0, H, hlo, hhi, hfix, np.zeros((0, d)), np.zeros(0), np.zeros(0), np.zeros(0),
             False, hw, np.zeros(0, dtype=np.int64), mtol, max_iter)
         its += n_its
         y += step
@@ -615,7 +617,7 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, z_hint, rc
         viol, st = 0.0, 0
         if not met:  # the least violation exactly: it is zero if and only if the hard rows have a common point
             y, viol, sb, ss, mb_, its2, ch, st, wk, _, _, _, _, _, _ = _level(
-                np.zeros((0, Z.shape[1])), np.zeros(0), 0.0, 0.0, B[keep_idx], blo[keep_idx], bhi[keep_idx],
+                np.zeros((0, Z.shape[1])), np.zeros(0), 0.0, 0.0, 0.0, B[keep_idx], blo[keep_idx], bhi[keep_idx],
                 bfix[keep_idx], B[soft_idx], blo[soft_idx], bhi[soft_idx], vnorm, False, wb,
                 np.zeros(nv, dtype=np.int64), mtol, max_iter)
             its += its2
@@ -676,6 +678,8 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, z_hint, rc
             tasks_free = m_k == 0
             snorm = np.maximum(gnorm[kept_s], 1e-300)
             size = scales[k] if k < K else math.sqrt(np.sum(Ak * Ak))
+            cz = np.abs(Ck) @ np.abs(z)  # (the residual's terms without cancellation: its rounding's scale)
+            terms = math.sqrt(np.sum(ek * ek)) + math.sqrt(np.sum(cz * cz))
             met, its = False, 0
             Nl, Ql, rankl = np.zeros((d, 0)), np.eye(0), 0
             if tasks_free:  # its rows met where they can all be: its cost is then zero (no guess needed)
@@ -685,7 +689,7 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, z_hint, rc
                 ss = np.full(S.shape[0], 2, dtype=np.int64)
             if not met:
                 y, viol, sb, ss, mb_, its2, ch, st, wk, stat, Nl, Ql, rankl, valid, gscale = _level(
-                    Ak, rk, cut, size, B, blo, bhi, bfix, S, slo, shi, snorm, True, wb, ws, mtol, max_iter)
+                    Ak, rk, cut, size, terms, B, blo, bhi, bfix, S, slo, shi, snorm, True, wb, ws, mtol, max_iter)
                 its += its2
             for t in range(B.shape[0]):
                 act[k, kept[t]] = sb[t]

@@ -689,7 +689,7 @@ class Controller:
 
     def _infeasible(self, state, eqs, L, u1, rows, closures, problem, notes, t, start) -> Command:
         """No backend answered: relax the hard tasks, or explain (InfeasibleProblemError / SolverError)."""
-        if self._level_constraints:  # the unbounded answer: the levels' task rows, without their inequalities
+        if problem.levels is not None:  # the unbounded answer: the levels' task rows, without their inequalities
             tasks_only = [hierarchy.Level(lv.priority, lv.C, lv.e, lv.tasks, lv.scale) for lv in problem.levels]
             z = hierarchy.closed_form(tasks_only, problem.E, problem.e, problem.P.shape[0], self.rcond)[0]
         else:
