@@ -49,7 +49,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .kernels import _fast, _full_rank_lstsq, _opts, cholesky, qr_pivoted
+from .kernels import _fast, _full_rank_lstsq, _opts, _reflect, _reflector, cholesky, qr_pivoted
 
 #: Status codes: a level solved to optimality, stopped at its iteration cap (the last feasible
 #: iterate), the hard rows without a common point (phase 1's minimum is positive), bad sizes,
@@ -61,13 +61,65 @@ MEET_ROUNDS = 6
 
 
 @nb.njit(**_fast)
+def _tall_lstsq(M, rhs, cut):  # pragma: no cover - compiled
+    """``argmin ‖M w − rhs‖`` for a tall ``M`` (``m ≥ d``) by a Householder QR with column
+    pivoting applied to ``rhs`` as it goes (no ``Q`` formed: ``O(m d²)``); returns ``(w, rank)``,
+    ``w`` valid only when ``rank == d`` (every ``|R_ii| > cut``)."""
+    m, d = M.shape
+    rt = np.ascontiguousarray(M.T).copy()  # rt[c] is column c
+    b = rhs.copy()
+    perm = np.arange(d)
+    norms = np.empty(d)
+    for c in range(d):
+        norms[c] = np.sum(rt[c] * rt[c])
+    v = np.empty(m)
+    for j in range(d):
+        p = j
+        for c in range(j + 1, d):
+            if norms[c] > norms[p]:
+                p = c
+        if p != j:
+            for i in range(m):
+                rt[j, i], rt[p, i] = rt[p, i], rt[j, i]
+            perm[j], perm[p] = perm[p], perm[j]
+            norms[j], norms[p] = norms[p], norms[j]
+        vv = _reflector(rt[j], j, v)
+        if vv == 0.0:
+            return np.zeros(d), j
+        for c in range(j, d):
+            _reflect(v, vv, j, rt[c])
+        _reflect(v, vv, j, b)
+        if abs(rt[j, j]) <= cut:
+            return np.zeros(d), j
+        for c in range(j + 1, d):
+            norms[c] -= rt[c, j] * rt[c, j]
+            if norms[c] < 0.0:
+                norms[c] = np.sum(rt[c, j + 1:] * rt[c, j + 1:])
+    w = np.zeros(d)
+    for i in range(d - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, d):
+            s -= rt[j, i] * w[j]
+        w[i] = s / rt[i, i]
+    out = np.zeros(d)
+    for i in range(d):
+        out[perm[i]] = w[i]
+    return out, d
+
+
+@nb.njit(**_fast)
 def _min_norm(M, rhs, cut):  # pragma: no cover - compiled
     """``w = M⁺ rhs`` (least squares, least norm) with ``M``'s rank decided by a column-pivoted QR
-    of ``Mᵀ`` at ``|R_ii| > cut``; returns ``(w, rank, Q)`` with ``Q[:, rank:]`` an orthonormal
-    basis of ``null(M)``."""
+    at ``|R_ii| > cut``; returns ``(w, rank, Q)`` with ``Q[:, rank:]`` an orthonormal basis of
+    ``null(M)``. A tall ``M`` of full column rank is solved by :func:`_tall_lstsq` (no null space,
+    no ``Q`` to form: ``Q`` is then the identity); otherwise a pivoted QR of ``Mᵀ``."""
     m, d = M.shape
     if m == 0 or d == 0:
         return np.zeros(d), 0, np.eye(d)
+    if m >= d:
+        w, rank = _tall_lstsq(M, rhs, cut)
+        if rank == d:
+            return w, d, np.eye(d)
     q, R, perm = qr_pivoted(np.ascontiguousarray(M.T))
     rank = 0
     for i in range(min(d, m)):

@@ -44,7 +44,7 @@ ACTIVE_TOL = 1e-7
 #: A working row whose multiplier is below ``−MULTIPLIER_TOL`` of the level's gradient scale
 #: leaves the working set; one above ``PIN_TOL`` of it is active on the level's whole optimal set
 #: and is held for the levels below (Escande et al. 2014, §4.2).
-MULTIPLIER_TOL, PIN_TOL = 1e-10, 1e-8
+MULTIPLIER_TOL, PIN_TOL = 1e-12, 1e-8
 #: Active-set iterations per level before it returns its last (feasible) iterate, flagged
 #: ``"iteration cap"`` (:attr:`gaussqp.SolverOptions.max_iter`).
 MAX_ITER = 200

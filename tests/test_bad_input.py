@@ -415,8 +415,11 @@ def _slow_cascade(talos):
     start = time.perf_counter()
     cmd = ctrl.compute(talos.q_rest, np.zeros(talos.nv), 0.0)
     spent = time.perf_counter() - start
+    # the levels are gaussqp's own solver's, capped per level (SolverOptions.max_iter): no backend
+    # call at all, however slow the chosen one
     assert spent < solvers.SOLVE_BUDGET_S + 0.5, (spent, ctrl._backend.calls, cmd.path)
-    assert cmd.path.startswith(solvers.DAQP_NATIVE) and "time budget" in cmd.path, cmd.path  # not quadprog
+    assert cmd.path == "hierarchy (active-set)" and ctrl._backend.calls == 0, cmd.path
+    assert all(r.status == "optimal" for r in cmd.levels)
 
 
 @pytest.mark.parametrize("name", solvers.available() + ["a prioritised stack's many calls"])

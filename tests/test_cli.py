@@ -121,7 +121,7 @@ def test_bench_whole_body_refuses_an_unknown_variant_before_running():
     from gaussqp.errors import ScenarioError
 
     with pytest.raises(ScenarioError, match="reach-4-levels"):
-        bench.bench_whole_body(variants=("walk",))
+        bench.bench_whole_body(variants=("run",))
 
 
 def test_one_spelling_and_close_matches(tmp_path, capsys):

@@ -74,7 +74,7 @@ def main(cases: int = 300) -> None:
             cmd = ctrl.compute(q, v, t)
             assert np.all(np.isfinite(cmd.u))
             assert i % 5 == 0 or np.all(np.abs(cmd.u) <= talos.u_max * (1 + 1e-9) + 1e-9)  # (bounds at a level: soft)
-            assert all(r.stationarity <= gaussqp.hierarchy.KKT_TOL for r in cmd.levels)
+            assert all(r.stationarity <= 1e-9 and r.status == "optimal" for r in cmd.levels)
             outcome["answered"] += 1
         except gaussqp.InfeasibleProblemError:
             outcome[f"InfeasibleProblemError, hard rows {hard_rows_feasible(ctrl.problem(q, v, t))}"] += 1

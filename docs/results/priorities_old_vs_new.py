@@ -1,5 +1,6 @@
 """The old strict-priority solver (DAQP's hierarchical mode, every positive exit flag accepted)
-against today's certified cascade, on the 36 hostile Talos states of
+against the solver of the day (issue 15's certified cascade when this was run; since issue 25
+gaussqp's own active-set solver), on the 36 hostile Talos states of
 tests/test_priorities_whole_body.py (docs/design.md, "Strict priorities"). Needs the old
 ``gaussqp/hierarchy.py``, e.g. from ``git worktree add /tmp/old fc26efb``:
 
@@ -32,7 +33,7 @@ def main(old_path: str) -> None:
     for seed in SEEDS:
         ctrl, q, v = hostile_case(talos, seed)
         pb = ctrl.problem(q, v, 0.0)
-        new = hierarchy.solve(daqp, pb.P, pb.E, pb.e, pb.G, pb.lo, pb.hi, pb.levels, ctrl.rcond, pb.G_offset)
+        new = hierarchy.solve(pb.P, pb.E, pb.e, pb.G, pb.lo, pb.hi, pb.levels, ctrl.rcond, pb.G_offset)
         was = old.solve(daqp, pb.P, pb.E, pb.e, pb.G, pb.lo, pb.hi, pb.levels)
         if not (new.found and was.found):
             counts["old failed" if not was.found else "new failed"] += 1

@@ -243,7 +243,8 @@ def plot_solvers(rows: list[dict], path) -> None:
 #: variant → (scenario, what it adds): two soles weighted and prioritised; one sole with the bounds
 #: binding (the step's single support); 3 and 4 strict levels (the unreachable reach)
 WHOLE_BODY = {"weighted": "talos_com_sway", "priorities": "talos_com_sway_priorities", "step": "talos_shift_and_step",
-              "reach-3-levels": "talos_reach_priorities", "reach-4-levels": "talos_reach_torso_priorities"}
+              "reach-3-levels": "talos_reach_priorities", "reach-4-levels": "talos_reach_torso_priorities",
+              "walk": "talos_walk"}
 
 
 def bench_whole_body(n_states: int = 200, repeats: int = 3, variants: tuple[str, ...] | None = None) -> list[dict]:
@@ -266,6 +267,7 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3, variants: tuple[str,
         if variants is not None and variant not in variants:
             continue
         scenario = load_scenario(name)
+        changes = _recording_changes(scenario.controller)
         run = scenario.run()  # a tick no backend answers raises and stops the benchmark: failures are 0 here
         com = run.task_position["com"] - run.task_target["com"]
         err = np.sum(com**2, axis=1)
@@ -277,6 +279,10 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3, variants: tuple[str,
         tick_med, floor_med = statistics.median(tick), statistics.median(floor)
         rows.append({
             "variant": variant, "scenario": name, "tick_us_median": tick_med, "tick_us_p90": _percentile(tick, 90),
+            "tick_us_p99": _percentile(tick, 99), "tick_us_max": max(tick),
+            "active_set_changes_median": float(np.median(changes)) if changes else 0.0,
+            "active_set_changes_max": int(max(changes)) if changes else 0,
+            "max_torque_step": float(np.max(np.abs(np.diff(run.u, axis=0)))) if len(run.u) > 1 else 0.0,
             "floor_us_median": floor_med, "ratio": tick_med / floor_med,
             "update_us_median": statistics.median(update), "build_us_median": statistics.median(build),
             "solve_us_median": max(tick_med - statistics.median(build), 0.0),
@@ -290,6 +296,22 @@ def bench_whole_body(n_states: int = 200, repeats: int = 3, variants: tuple[str,
             "levels": None if problem.levels is None else len(problem.levels) + 1,
             "sim_realtime_factor": run.realtime_factor, "samples": len(tick)})
     return rows
+
+
+def _recording_changes(ctrl) -> list[int]:
+    """A list that fills, tick by tick of the closed-loop run, with each priority level's
+    active-set changes (:attr:`gaussqp.hierarchy.LevelReport.changes`: rows that entered or left
+    its working set relative to the last tick's) — the controller's ``compute`` wrapped."""
+    changes: list[int] = []
+    compute = ctrl.compute
+
+    def recording(q, v, t, *args, **kwargs):
+        cmd = compute(q, v, t, *args, **kwargs)
+        changes.extend(r.changes for r in cmd.levels)
+        return cmd
+
+    ctrl.compute = recording
+    return changes
 
 
 def _replayed(name: str, states, repeats: int):
@@ -337,20 +359,22 @@ def _replayed(name: str, states, repeats: int):
 
 def format_whole_body(rows: list[dict]) -> str:
     """The whole-body rows as an aligned text table with a legend of the columns."""
-    lines = [f"{'variant':<15} {'tick µs med/p90':>16} {'floor µs':>9} {'ratio':>6} {'update':>7} {'build':>7} "
-             f"{'solve':>7} {'QP share':>8} {'levels':>6} {'CoM RMS mm (2nd half)':>22} {'min fn N':>9} "
-             f"{'QP size (var/eq/in)':>20} {'fails':>5}"]
+    lines = [f"{'variant':<15} {'tick µs med/p99/max':>20} {'floor µs':>9} {'ratio':>6} {'update':>7} {'build':>7} "
+             f"{'solve':>7} {'QP share':>8} {'levels':>6} {'changes med/max':>15} {'max Δu N·m':>10} "
+             f"{'CoM RMS mm (2nd half)':>22} {'min fn N':>9} {'QP size (var/eq/in)':>20} {'fails':>5}"]
     for r in rows:
-        lines.append(f"{r['variant']:<15} {r['tick_us_median']:>7.0f} / {r['tick_us_p90']:<6.0f} "
+        lines.append(f"{r['variant']:<15} {r['tick_us_median']:>6.0f}/{r['tick_us_p99']:.0f}/{r['tick_us_max']:<6.0f} "
                      f"{r['floor_us_median']:>9.1f} {r['ratio']:>6.1f} {r['update_us_median']:>7.0f} "
                      f"{r['build_us_median']:>7.0f} {r['solve_us_median']:>7.0f} {100 * r['qp_share']:>7.0f}% "
-                     f"{r['levels'] or '-':>6} "
+                     f"{r['levels'] or '-':>6} {r['active_set_changes_median']:>9.0f} / {r['active_set_changes_max']:<3d} "
+                     f"{r['max_torque_step']:>10.2f} "
                      f"{1e3 * r['com_rms_m']:>12.3f} ({1e3 * r['com_rms_second_half_m']:.3f})"
                      f" {r['min_normal_force_n']:>9.1f} "
                      f"{r['n_variables']:>8d}/{r['n_equalities']}/{r['n_inequalities']:<6d} {r['qp_failures']:>5d}")
     lines.append("(µs per control tick; update/build/solve: its parts; floor: computeAllTerms + each sole's "
-                 "Jacobian and classical acceleration on the same state; QP share: states whose answer needed a QP; "
-                 "levels: priority levels with the effort)")
+                 "Jacobian and classical acceleration on the same state; QP share: states whose answer had an active "
+                 "inequality; levels: priority levels with the effort; changes: rows entering or leaving a level's "
+                 "working set per level and tick of the closed-loop run; max Δu: its largest one-tick torque change)")
     return "\n".join(lines)
 
 

@@ -452,8 +452,10 @@ def build_parser() -> argparse.ArgumentParser:
                          "states, and the simulation's real-time factor. solvers: every QP backend, auto and the "
                          "closed form on three problems (µs per tick, QP share, iterations, accuracy, failures). "
                          "whole-body: Talos scenarios — the CoM sway weighted and with strict priorities, the step "
-                         "(one sole, bounds binding), the reach with 3 and 4 levels: µs per tick and its parts against "
-                         "the Pinocchio floor, the share of ticks needing a QP, QP size, CoM RMS, min normal force. sweep: "
+                         "(one sole, bounds binding), the reach with 3 and 4 levels, the walk: µs per tick (median, p99, "
+                         "max) and its parts against the Pinocchio floor, the share of ticks with an active inequality, "
+                         "active-set changes per level and tick, the largest one-tick torque change, QP size, CoM RMS, "
+                         "min normal force. sweep: "
                          "12 simulations in a plain loop and on Dask with 1 and 2 workers. sim: the real-time factor of an "
                          "arm and two humanoid scenarios on their own plant and on MuJoCo. plants: every shipped "
                          "scenario on its own plant and on MuJoCo — each task's RMS error on both and the difference, "
@@ -468,7 +470,7 @@ def build_parser() -> argparse.ArgumentParser:
     ben.add_argument("--plot", metavar="PNG", help="solvers: also write a bar chart")
     ben.add_argument("--variant", action="append", metavar="NAME",
                      help="whole-body: only this variant (repeatable; default all: weighted, priorities, step, "
-                     "reach-3-levels, reach-4-levels)")
+                     "reach-3-levels, reach-4-levels, walk)")
     ben.add_argument("--json", metavar="PATH", help="write the rows as JSON")
     ben.add_argument("--states", type=_count, default=400, help="states sampled from a closed-loop run")
     ben.add_argument("--repeats", type=_count, default=3, help="timing passes over the states (median reported)")
