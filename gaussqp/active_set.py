@@ -49,13 +49,16 @@ import math
 import numba as nb
 import numpy as np
 
-from .kernels import _fast, _full_rank_lstsq, _opts, _reflect, _reflector, cholesky, qr_pivoted
+from .kernels import _fast, _full_rank_lstsq, _opts, _reflect, _reflector, cho_solve_vector, cholesky, qr_pivoted
 
 #: Status codes: a level solved to optimality, stopped at its iteration cap (the last feasible
 #: iterate), the hard rows without a common point (phase 1's minimum is positive), bad sizes,
 #: non-finite data or an effort Hessian that is not positive definite.
 OPTIMAL, CAP, INFEASIBLE, BAD_SHAPE, NOT_FINITE = 0, 1, 2, 3, 4
 _INF = 1e300
+#: A tall least-squares matrix whose Gram matrix's squared Cholesky pivots are all at least this
+#: share of its largest diagonal entry is solved by the semi-normal equations (:func:`_min_norm`).
+GRAM_PIVOT = 1e-6
 #: Rounds of :func:`_meet` before the exact, slack-variable minimisation of a violation takes over.
 MEET_ROUNDS = 6
 
@@ -117,6 +120,21 @@ def _min_norm(M, rhs, cut):  # pragma: no cover - compiled
     if m == 0 or d == 0:
         return np.zeros(d), 0, np.eye(d)
     if m >= d:
+        # a clearly well-conditioned tall M (every squared Cholesky pivot of MᵀM at least
+        # GRAM_PIVOT of its largest diagonal entry, κ(M) ≤ 1e3): the corrected semi-normal
+        # equations (Björck 1996, §2.4: one refinement step; as accurate as a QR there), O(m d²)
+        # in BLAS; else the pivoted QR decides the rank
+        gram = M.T @ M
+        rl, status = cholesky(gram)
+        if status == 0:
+            top, low = 0.0, _INF
+            for i in range(d):
+                top = max(top, gram[i, i])
+                low = min(low, rl[i, i] * rl[i, i])
+            if low >= GRAM_PIVOT * top and low > cut * cut:
+                w = cho_solve_vector(rl, M.T @ rhs)
+                w += cho_solve_vector(rl, M.T @ (rhs - M @ w))
+                return w, d, np.eye(d)
         w, rank = _tall_lstsq(M, rhs, cut)
         if rank == d:
             return w, d, np.eye(d)
@@ -187,18 +205,19 @@ def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult, at_minimise
                 nw += 1
             elif side[i] != 0 and (sweep == 0) == fixed[i]:
                 side[i] = 0
-    if nw:
-        q, R, _ = _working_qr(B, wl, nw)
-        if abs(R[nw - 1, nw - 1]) <= 1e-10 * abs(R[0, 0]):  # a dependent row among them: one by one
-            given = wl[:nw].copy()
-            nw = 0
-            for i in given:
-                wl[nw] = i
-                q, R, _ = _working_qr(B, wl, nw + 1)
-                if abs(R[nw, nw]) <= 1e-10 * norms[i]:
-                    side[i] = 0
-                else:
-                    nw += 1
+    q, R, perm = _working_qr(B, wl, nw)
+    if nw and abs(R[nw - 1, nw - 1]) <= 1e-10 * abs(R[0, 0]):  # a dependent row among them: one by one
+        given = wl[:nw].copy()
+        nw = 0
+        for i in given:
+            wl[nw] = i
+            q, R, _ = _working_qr(B, wl, nw + 1)
+            if abs(R[nw, nw]) <= 1e-10 * norms[i]:
+                side[i] = 0
+            else:
+                nw += 1
+        q, R, perm = _working_qr(B, wl, nw)
+    fresh = True  # (q, R, perm) factor the working set as it is
     iterations, changes, status = 0, 0, OPTIMAL
     need_step = not at_minimiser
     Nl, Ql, rankl, valid = N0, Q0, rank0, at_minimiser
@@ -207,7 +226,9 @@ def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult, at_minimise
             status = CAP
             break
         iterations += 1
-        q, R, perm = _working_qr(B, wl, nw)
+        if not fresh:
+            q, R, perm = _working_qr(B, wl, nw)
+            fresh = True
         free = nx - nw
         if need_step and free > 0:
             res = r - A @ x
@@ -239,6 +260,7 @@ def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult, at_minimise
                     nw += 1
                     changes += 1
                     valid = False
+                    fresh = False
                     continue
         elif need_step:
             Nl, Ql, rankl, valid = np.zeros((nx, 0)), np.eye(0), 0, True
@@ -275,6 +297,7 @@ def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult, at_minimise
         changes += 1
         need_step = True
         valid = False
+        fresh = False
     # the KKT stationarity at the answer, ‖Aᵀ(A x − r) + Σ μ_i B_i‖ (relative: the caller's scale)
     kkt = A.T @ (A @ x - r) + B.T @ mult
     return iterations, changes, status, math.sqrt(np.sum(kkt * kkt)), Nl, Ql, rankl, valid
