@@ -674,8 +674,8 @@ class Controller:
         if rate is None or self._sent is None or not t > self._sent[0]:
             return None
         step = rate * (t - self._sent[0])
-        unit = self.robot.actuator_unit
         if self._rate_labels is None:
+            unit = self.robot.actuator_unit
             self._rate_labels = [f"torque rate of {name!r} [{unit}]" for name in self.robot.actuator_names]
         return Rows(None, "identity", self._sent[1] - step, self._sent[1] + step, self._rate_labels)
 
