@@ -126,8 +126,9 @@ def _min_norm(M, rhs, cut):  # pragma: no cover - compiled
         # in BLAS; else the pivoted QR decides the rank
         gram = M.T @ M
         rl, status = cholesky(gram)
+        top, low = 0.0, 0.0
         if status == 0:
-            top, low = 0.0, _INF
+            low = _INF
             for i in range(d):
                 top = max(top, gram[i, i])
                 low = min(low, rl[i, i] * rl[i, i])
@@ -135,9 +136,10 @@ def _min_norm(M, rhs, cut):  # pragma: no cover - compiled
                 w = cho_solve_vector(rl, M.T @ rhs)
                 w += cho_solve_vector(rl, M.T @ (rhs - M @ w))
                 return w, d, np.eye(d)
-        w, rank = _tall_lstsq(M, rhs, cut)
-        if rank == d:
-            return w, d, np.eye(d)
+        if low >= 1e-14 * top > 0.0:  # ill-conditioned but not clearly deficient: the pivoted QR of M
+            w, rank = _tall_lstsq(M, rhs, cut)
+            if rank == d:
+                return w, d, np.eye(d)
     q, R, perm = qr_pivoted(np.ascontiguousarray(M.T))
     rank = 0
     for i in range(min(d, m)):
@@ -425,8 +427,7 @@ def _level(A, r, cut, size, terms, B, blo, bhi, bfix, S, slo, shi, snorm, soft_a
         for c in range(nx):
             t += Ax[i, c] * x[c]
         r0 += t * t
-    for t in range(ns):
-        af += 1.0
+    af += ns
     r0 = max(r0, np.sum(rx * rx), terms * terms)
     scale = math.sqrt(af) * math.sqrt(r0) + 1e-300
     iterations, changes = 0, 0

@@ -157,8 +157,8 @@ class Command:
     iterations: int | None = None  #: QP iterations, where the backend reports them
     relaxed: bool = False  #: hard tasks were turned into heavily weighted soft ones
     constraint_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))  #: predicted closure forces
-    #: one report per priority level (residual, rank, whether a bound made it a QP, its KKT
-    #: certificate; :class:`gaussqp.hierarchy.LevelReport`) — empty without priorities
+    #: one report per priority level (residual, rank, working set, warm start, stationarity,
+    #: status; :class:`gaussqp.hierarchy.LevelReport`) — empty without priorities
     levels: list[hierarchy.LevelReport] = field(default_factory=list)
     #: ``‖J_c q̈ − γ‖`` per loop closure and contact (by name) at the answer: zero within rounding,
     #: unless their rows are dependent and ask for what no acceleration gives (a singular
@@ -204,7 +204,7 @@ class Command:
     def multipliers(self) -> dict[str, float]:
         """The multiplier of each :attr:`active` row, by the same label, where the backend that
         answered gives them (DAQP, proxsuite, the qpsolvers backends; empty after the closed form,
-        which has no active row, and after a prioritised stack's cascade, whose levels each solve
+        which has no active row, and after a prioritised stack's solve, whose levels each solve
         their own problem). ``μ`` is the KKT multiplier of the condensed QP, ``P z + c + Eᵀν + Gᵀμ = 0``:
         the rate at which the tick's optimal cost — the effort ``(u − u1)ᵀ N (u − u1)`` plus the
         weighted soft tasks — falls per unit (the row's own unit) the bound is moved outward;
@@ -268,11 +268,11 @@ class Controller:
         name (``"daqp"``, ``"quadprog"``, ``"proxqp"``, ``"osqp"``, ``"clarabel"`` through
         qpsolvers; ``"proxsuite"`` native and warm-started; ``"daqp-native"``), which always
         solves the QP. ``qp_backend`` is the one ``"auto"`` falls back to. A prioritised stack
-        goes to the certified null-space cascade (:func:`gaussqp.hierarchy.solve`), its level QPs on the
-        chosen backend (DAQP by default); each level is reported on :attr:`Command.levels`.
-        Every answer is checked (:func:`gaussqp.qp.rejection`); a failed one goes to a fallback
-        backend (quadprog; DAQP for quadprog) — except a prioritised stack on DAQP, which falls
-        back level by level inside the cascade (DAQP's passes, Clarabel).
+        goes to gaussqp's own hierarchical active-set solver (:class:`gaussqp.hierarchy.Hierarchy`,
+        warm-started; :attr:`SolverOptions.hierarchy` chooses another), whatever ``solver`` says;
+        each level is reported on :attr:`Command.levels`. Every answer is checked
+        (:func:`gaussqp.qp.rejection`); a failed weighted one goes to a fallback backend
+        (quadprog; DAQP for quadprog).
     on_infeasible: ``"raise"`` an :class:`~gaussqp.InfeasibleProblemError` naming the
         conflicting tasks and bounds, or ``"relax"`` the hard tasks into soft ones of weight
         ``options.relax_weight`` (:class:`SolverOptions`; into a first level of a prioritised stack) and return
@@ -615,8 +615,8 @@ class Controller:
     def _solve_qp(self, state: RobotState, eqs, L, u1, rows: list[Rows], closures, t: float, start: float,
                   closed_form_tried: bool = False) -> Command:
         problem = self._build(state, eqs, L, u1, rows, closures, t=t)
-        # a prioritised stack goes to the cascade directly: it takes each level's least-squares
-        # step itself wherever no bound blocks it (hierarchy.solve)
+        # a prioritised stack goes to its solver directly (hierarchy.Hierarchy), unless its closed
+        # form is tried first (solver "closed-form", or no bound active at the last tick)
         if (self._closed_form_first and not self._bound_active and not closed_form_tried
                 and not self._level_constraints and (problem.levels is None or self._backend is None)):
             # the equality-constrained optimum in closed form (soft tasks, priorities, closures,
@@ -646,11 +646,11 @@ class Controller:
         backend that failed, what went wrong."""
         notes: list[str] = []
         if problem.levels is not None:  # our hierarchical solver: an answer whenever the hard rows have one
-            res = self._hierarchy.solve(problem.P, problem.E, problem.e, problem.G, problem.lo, problem.hi,
+            sol = self._hierarchy.solve(problem.P, problem.E, problem.e, problem.G, problem.lo, problem.hi,
                                         problem.levels, self.rcond, problem.G_offset, self._row_labels(problem.rows))
-            reason = qpmod.rejection(problem, res.z) if res.found else res.status
+            reason = qpmod.rejection(problem, sol.z) if sol.found else sol.status
             if reason is None:
-                return res, f"hierarchy ({self._hierarchy.method})", notes
+                return sol, f"hierarchy ({self._hierarchy.method})", notes
             self._hierarchy.reset()
             notes.append(f"hierarchy ({self._hierarchy.method}): {reason}")
             return solvers.BackendResult(None, False, "; ".join(notes), None), "", notes

@@ -202,10 +202,11 @@ class Hierarchy:
         if keys == self._keys:
             return self._act
         if not self._by_name:  # the last tick's sets by (priority, row name), made once per change
+            assert self._keys is not None  # (set with _act)
             old_levels, old_names = self._keys
             for k, priority in enumerate(list(old_levels) + ["effort", "phase 1"]):
-                for i in np.flatnonzero(self._act[k]):
-                    self._by_name[(priority, old_names[i])] = int(self._act[k, i])
+                for row in np.flatnonzero(self._act[k]):
+                    self._by_name[(priority, old_names[row])] = int(self._act[k, row])
         warm = np.zeros((K + 2, mg), dtype=np.int64)
         for k, priority in enumerate([lv.priority for lv in levels] + ["effort", "phase 1"]):
             for i, name in enumerate(names):

@@ -39,8 +39,8 @@ MAX_ITER, MAX_ITER_INNER, TIME_LIMIT_S = 1000, 200, 0.5
 #: 100 × 50, at most 5000 Newton steps (~0.1–0.2 s on Talos's 29-variable, 98-row QPs) before it
 #: reports a failure and the fallback answers.
 PROXSUITE_MAX_ITER, PROXSUITE_MAX_ITER_INNER = 100, 50
-#: Wall-clock budget [s] of one solve of a tick's problem, over every backend call it makes (a
-#: prioritised stack's cascade makes up to 60 proximal passes per level, each a call): once spent,
+#: Wall-clock budget [s] of one solve of a tick's problem, over every backend call it makes (the
+#: chosen backend, then the fallback): once spent,
 #: :func:`run` answers "budget spent" at once, so a tick's QP work ends within it plus the call in
 #: progress — each call bounded by its backend's own caps; quadprog, which has none, is fast per
 #: call (a few active-set steps) and only a sequence of calls could run long, which the budget
@@ -53,9 +53,9 @@ SETTINGS: dict[str, dict] = {
     "daqp": {"iter_limit": MAX_ITER, "primal_tol": 1e-10, "time_limit": TIME_LIMIT_S},
     # a finite dual active-set method (Goldfarb–Idnani) with neither an iteration nor a time limit
     # to set: each step adds or drops one row, so a call ends after finitely many (in practice a
-    # few, ≤ 2 × rows on the shipped problems). It is the weighted problem's fallback, never a
-    # prioritised stack's (whose cascade makes many calls); chosen by name, its calls are cut by
-    # the solve's budget (SOLVE_BUDGET_S), a single call is not
+    # few, ≤ 2 × rows on the shipped problems). It is the weighted problem's fallback (a
+    # prioritised stack has its own solver); chosen by name, its calls are cut by the solve's
+    # budget (SOLVE_BUDGET_S), a single call is not
     "quadprog": {},
     # proxqp is called on its own dense API (qpsolvers' route takes no inner-iteration cap)
     "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0, "max_iter": PROXSUITE_MAX_ITER,
@@ -86,9 +86,6 @@ class BackendResult:
     found: bool
     status: str
     iterations: int | None
-    #: when not found: the finite point the backend stopped at short of its own tolerances
-    #: (Clarabel's "AlmostSolved"), for a caller that certifies answers itself (:mod:`gaussqp.hierarchy`)
-    candidate: np.ndarray | None = None
     #: the multipliers ``μ`` of the rows ``lo ≤ G z ≤ hi`` at the answer, where the backend gives
     #: them, in one convention for all: ``P z + c + Eᵀν + Gᵀμ = 0`` with ``μ_i ≥ 0`` at an upper
     #: bound, ``≤ 0`` at a lower one, zero where the row is slack (``None`` where not given)
@@ -185,7 +182,7 @@ class QpsolversBackend(Backend):
         found = bool(sol.found) and finite
         self._last = sol.x if found else None
         return BackendResult(sol.x if found else None, found, _status(sol), _iterations(sol),
-                             sol.x if finite and not found else None, _two_sided(sol.z, lo, hi) if found else None)
+                             duals=_two_sided(sol.z, lo, hi) if found else None)
 
     def _proxqp(self, P, c, E, e, G, lo, hi) -> BackendResult:
         """A fresh proxsuite dense QP per call (as qpsolvers makes one), two-sided rows as they are,

@@ -48,7 +48,8 @@ class Constraint(ABC):
     ``priority`` — ``None`` (the default): the rows are hard, above every level. An integer ``k``
     puts them at level ``k`` of a strict hierarchy (:mod:`gaussqp.hierarchy`): their violation is
     minimised there (each row's violation in units of its norm), after the levels above and before
-    those below (the cascade's level QP, with a slack per row). Set it with :meth:`at_level`.
+    those below (a slack per row in that level's least squares, :mod:`gaussqp.active_set`). Set it
+    with :meth:`at_level`.
     """
 
     name = "constraint"
