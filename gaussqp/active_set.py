@@ -49,7 +49,19 @@ import math
 import numba as nb
 import numpy as np
 
-from .kernels import _fast, _full_rank_lstsq, _opts, _reflect, _reflector, cho_solve_vector, cholesky, qr_pivoted
+from .kernels import (
+    _fast,
+    _full_rank_lstsq,
+    _opts,
+    _reflect,
+    _reflector,
+    back_substitute,
+    cho_solve_vector,
+    cholesky,
+    pivot,
+    qr_pivoted,
+    row_norms,
+)
 
 #: Status codes: a level solved to optimality, stopped at its iteration cap (the last feasible
 #: iterate), the hard rows without a common point (phase 1's minimum is positive), bad sizes,
@@ -77,15 +89,7 @@ def _tall_lstsq(M, rhs, cut):  # pragma: no cover - compiled
         norms[c] = np.sum(rt[c] * rt[c])
     v = np.empty(m)
     for j in range(d):
-        p = j
-        for c in range(j + 1, d):
-            if norms[c] > norms[p]:
-                p = c
-        if p != j:
-            for i in range(m):
-                rt[j, i], rt[p, i] = rt[p, i], rt[j, i]
-            perm[j], perm[p] = perm[p], perm[j]
-            norms[j], norms[p] = norms[p], norms[j]
+        pivot(rt, norms, perm, j)
         vv = _reflector(rt[j], j, v)
         if vv == 0.0:
             return np.zeros(d), j
@@ -98,12 +102,7 @@ def _tall_lstsq(M, rhs, cut):  # pragma: no cover - compiled
             norms[c] -= rt[c, j] * rt[c, j]
             if norms[c] < 0.0:
                 norms[c] = np.sum(rt[c, j + 1:] * rt[c, j + 1:])
-    w = np.zeros(d)
-    for i in range(d - 1, -1, -1):
-        s = b[i]
-        for j in range(i + 1, d):
-            s -= rt[j, i] * w[j]
-        w[i] = s / rt[i, i]
+    w = back_substitute(rt.T, b, d)  # (rt holds R's columns as rows)
     out = np.zeros(d)
     for i in range(d):
         out[perm[i]] = w[i]
@@ -192,13 +191,8 @@ def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult, at_minimise
     m = B.shape[0]
     wl = np.empty(nx + 1, dtype=np.int64)
     nw = 0
-    norms = np.empty(m)
-    for i in range(m):
-        s = 0.0
-        for j in range(nx):
-            s += B[i, j] * B[i, j]
-        norms[i] = math.sqrt(s)
-        mult[i] = 0.0
+    norms = row_norms(B)
+    mult[:] = 0.0
     # the working set as given (fixed rows first), each row kept only if independent of those before
     for sweep in range(2):
         for i in range(m):
@@ -658,12 +652,7 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, z_hint, rc
     for j in range(n):
         if not math.isfinite(z[j]):
             return NOT_FINITE
-    gnorm = np.empty(mg)
-    for i in range(mg):
-        s = 0.0
-        for j in range(n):
-            s += G[i, j] * G[i, j]
-        gnorm[i] = math.sqrt(s)
+    gnorm = row_norms(G)
     GZ = G @ Z  # the rows on the free directions, and their values, kept up to date below
     gz = G @ z
     # 2. phase 1: the hard inequalities' common point

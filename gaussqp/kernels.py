@@ -421,6 +421,35 @@ def _reflect(v, vv, j, x):  # pragma: no cover - compiled
         x[i] -= f * v[i]
 
 
+@nb.njit(**_fast)
+def pivot(rt, norms, perm, j):  # pragma: no cover - compiled
+    """Column pivoting at step ``j``: the remaining column of largest (downdated) norm swapped
+    into place ``j`` (columns held as rows of ``rt``, with their norms and the permutation);
+    returns the column it came from."""
+    p = j
+    for c in range(j + 1, norms.shape[0]):
+        if norms[c] > norms[p]:
+            p = c
+    if p != j:
+        for i in range(rt.shape[1]):
+            rt[j, i], rt[p, i] = rt[p, i], rt[j, i]
+        perm[j], perm[p] = perm[p], perm[j]
+        norms[j], norms[p] = norms[p], norms[j]
+    return p
+
+
+@nb.njit(**_fast)
+def row_norms(a):  # pragma: no cover - compiled
+    """The Euclidean norm of each row of ``a``."""
+    out = np.empty(a.shape[0])
+    for i in range(a.shape[0]):
+        s = 0.0
+        for j in range(a.shape[1]):
+            s += a[i, j] * a[i, j]
+        out[i] = math.sqrt(s)
+    return out
+
+
 @nb.njit("Tuple((f8[:, ::1], f8[:, ::1], i8[::1]))(f8[:, ::1])", **_fast)
 def qr_pivoted(x):  # pragma: no cover - compiled
     """Householder QR with column pivoting, ``x Π = Q R`` (``x``: ``d × m``): returns ``Q``
@@ -442,15 +471,8 @@ def qr_pivoted(x):  # pragma: no cover - compiled
     v = np.empty(d)
     w = np.empty(d)
     for j in range(min(d, m)):
-        p = j
-        for c in range(j + 1, m):
-            if norms[c] > norms[p]:
-                p = c
+        p = pivot(rt, norms, perm, j)
         if p != j:
-            for i in range(d):
-                rt[j, i], rt[p, i] = rt[p, i], rt[j, i]
-            perm[j], perm[p] = perm[p], perm[j]
-            norms[j], norms[p] = norms[p], norms[j]
             exact[j], exact[p] = exact[p], exact[j]
         vv = _reflector(rt[j], j, v)
         if vv == 0.0:
@@ -495,9 +517,15 @@ def _full_rank_lstsq(a, b):  # pragma: no cover - compiled
         for col in range(j, k):
             _reflect(v, vv, j, r[:, col])
         _reflect(v, vv, j, c)
+    return back_substitute(r, c, k)
+
+
+@nb.njit(**_fast)
+def back_substitute(r, b, k):  # pragma: no cover - compiled
+    """``w`` with ``R w = b`` for the leading ``k × k`` upper triangle of ``r``."""
     w = np.zeros(k)
     for i in range(k - 1, -1, -1):
-        s = c[i]
+        s = b[i]
         for j in range(i + 1, k):
             s -= r[i, j] * w[j]
         w[i] = s / r[i, i]
