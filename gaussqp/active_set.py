@@ -518,14 +518,14 @@ def _guess_point(A, r, B, lo, hi, side, cut, x0):  # pragma: no cover - compiled
 
 
 @nb.njit(**_fast)
-def _meet(B, blo, bhi, bfix, S, slo, shi, snorm, wb, mtol, max_iter, tol):  # pragma: no cover - compiled
+def _meet(B, blo, bhi, bfix, S, slo, shi, snorm, wb, mtol, max_iter):  # pragma: no cover - compiled
     """The quick way to a point that meets every row of ``S`` under ``blo ≤ B y ≤ bhi`` (met at
     ``y = 0``), in rounds: the rows of ``S`` the point leaves become least-squares targets at the
     bound they miss, the rows it meets are held met (hard), one least-squares problem with
     inequalities each, no slack variable; a round ends with more rows met. Returns ``(y, met, side
-    of B's rows, their multipliers, iterations)``; ``met`` False when rows are still left after
-    :data:`MEET_ROUNDS` rounds or a round met none more — the caller then minimises the
-    violation exactly, with slacks (:func:`_level`)."""
+    of B's rows, their multipliers, iterations)``; ``met`` False when rows are still left (beyond
+    rounding) after :data:`MEET_ROUNDS` rounds or a round met none more — the caller then
+    minimises the violation exactly, with slacks (:func:`_level`)."""
     d = B.shape[1]
     mb, ms = B.shape[0], S.shape[0]
     y = np.zeros(d)
@@ -580,9 +580,9 @@ def _meet(B, blo, bhi, bfix, S, slo, shi, snorm, wb, mtol, max_iter, tol):  # pr
         sb, mb_ = side[:mb].copy(), mult[:mb].copy()
         sv = S @ y
         more = 0
-        for j in range(ms):
-            if not held[j] and sv[j] >= slo[j] - tol * (1.0 + far) * snorm[j] and \
-                    sv[j] <= shi[j] + tol * (1.0 + far) * snorm[j]:
+        for j in range(ms):  # (met to rounding: a compromise between targets that conflict is not met)
+            if not held[j] and sv[j] >= slo[j] - 1e-12 * (1.0 + far) * snorm[j] and \
+                    sv[j] <= shi[j] + 1e-12 * (1.0 + far) * snorm[j]:
                 held[j] = True
                 more += 1
         if more == 0:
@@ -678,7 +678,7 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, z_hint, rc
             wb[t] = warm[K + 1, kept[keep_idx[t]]]
         vnorm = np.maximum(gnorm[kept[soft_idx]], 1e-300)
         y, met, sb, mb_, its = _meet(B[keep_idx], blo[keep_idx], bhi[keep_idx], bfix[keep_idx], B[soft_idx],
-                                     blo[soft_idx], bhi[soft_idx], vnorm, wb, mtol, max_iter, tol)
+                                     blo[soft_idx], bhi[soft_idx], vnorm, wb, mtol, max_iter)
         viol, st = 0.0, 0
         if not met:  # the least violation exactly: it is zero if and only if the hard rows have a common point
             y, viol, sb, ss, mb_, its2, ch, st, wk, _, _, _, _, _, _ = _level(
@@ -749,7 +749,7 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, z_hint, rc
             Nl, Ql, rankl = np.zeros((d, 0)), np.eye(0), 0
             if tasks_free:  # its rows met where they can all be: its cost is then zero (no guess needed)
                 y, met, sb, mb_, its = _meet(B, blo, bhi, bfix, S, slo, shi, snorm, np.zeros(B.shape[0], dtype=np.int64),
-                                             mtol, max_iter, tol)
+                                             mtol, max_iter)
                 viol, ch, st, wk, stat, valid, gscale = 0.0, 0, 0, 0, 0.0, False, 0.0
                 ss = np.full(S.shape[0], 2, dtype=np.int64)
             if not met:
