@@ -171,9 +171,11 @@ class Hierarchy:
                                  mult)
         if status == active_set.INFEASIBLE:
             self.reset()
-            conflict = [names[i] for i in np.flatnonzero(act[K + 1] == 3)]
-            return Solution(None, False, "the hard rows have no common point: " + ", ".join(conflict), None,
-                            conflict=conflict)
+            hard = np.flatnonzero(level < 0)
+            conflict = [names[i] for i in _irreducible(E_, e_, G, lo, hi, go, hard, np.flatnonzero(act[K + 1] == 3),
+                                                       rcond, self.max_iter)]
+            return Solution(None, False, "the hard rows have no common point; these cannot all hold (remove any "
+                            "one and the others can): " + ", ".join(conflict), None, conflict=conflict)
         if status != active_set.OPTIMAL:
             self.reset()
             return Solution(None, False, "the hierarchy's arithmetic failed (non-finite rows, or an effort Hessian "
@@ -212,6 +214,32 @@ class Hierarchy:
             for i, name in enumerate(names):
                 warm[k, i] = self._by_name.get((priority, name), 0)
         return warm
+
+
+def _irreducible(E, e, G, lo, hi, go, hard: np.ndarray, involved: np.ndarray, rcond: float,
+                 max_iter: int) -> np.ndarray:
+    """An irreducible set of hard inequality rows that have no common point with ``E z = e``:
+    removing any one of them leaves a set that has one (a deletion filter, Chinneck & Dravnieks
+    1991, each test one phase 1 of :func:`gaussqp.active_set.hlsq`). It starts from the rows
+    phase 1 found involved (the ones still missed and those holding them back), or from every hard
+    row if those alone have a common point. Only on the error path: a few phase 1s."""
+    n = G.shape[1]
+
+    def conflicting(rows: np.ndarray) -> bool:
+        m = rows.size
+        status = active_set.hlsq(E, e, np.zeros((0, n)), np.zeros(0), np.zeros(1, dtype=np.int64), np.zeros(0),
+                                 2.0 * np.eye(n), np.ascontiguousarray(G[rows]), lo[rows], hi[rows], go[rows],
+                                 np.full(m, -1, dtype=np.int64), np.zeros((2, m), dtype=np.int64), np.zeros(n),
+                                 rcond, ACTIVE_TOL, MULTIPLIER_TOL, PIN_TOL, max_iter, np.zeros(n), np.zeros((2, 8)),
+                                 np.zeros((2, m), dtype=np.int64), np.zeros((2, m)))
+        return status == active_set.INFEASIBLE
+
+    keep = list(involved) if involved.size and conflicting(involved) else list(hard)
+    for row in list(keep):
+        trial = np.array([r for r in keep if r != row], dtype=np.int64)
+        if conflicting(trial):
+            keep = list(trial)
+    return np.array(keep, dtype=np.int64)
 
 
 def solve(P, E, e, G, lo, hi, levels: list[Level], rcond: float = RCOND, G_offset=None,

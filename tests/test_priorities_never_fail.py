@@ -155,6 +155,27 @@ def test_hard_rows_without_a_common_point_are_named(talos):
     with pytest.raises(gaussqp.InfeasibleProblemError, match="no common point") as info:
         ctrl.compute(q, v, 0.0)
     assert "actuator" in str(info.value) and "contact" in str(info.value)
+    # the rows it names are irreducible: they have no common point (LP), and without any one of
+    # them the rest has one
+    labels = hierarchy.row_labels(problem.rows)
+    res = hierarchy.solve(problem.P, problem.E, problem.e, G, lo, hi, problem.levels, ctrl.rcond, problem.G_offset,
+                          labels)
+    assert not res.found and res.conflict and all(name in str(info.value) for name in res.conflict)
+    rows = [labels.index(name) for name in res.conflict]
+
+    def feasible(subset):
+        A, b = [], []
+        for i in subset:
+            if np.isfinite(hi[i]):
+                A.append(G[i]), b.append(hi[i])
+            if np.isfinite(lo[i]):
+                A.append(-G[i]), b.append(-lo[i])
+        res = linprog(np.zeros(G.shape[1]), A_ub=np.array(A), b_ub=np.array(b), bounds=[(None, None)] * G.shape[1],
+                      method="highs")
+        return res.status == 0
+
+    assert not feasible(rows)
+    assert all(feasible([r for r in rows if r != drop]) for drop in rows)
 
 
 def test_the_next_tick_starts_from_the_last_working_sets(talos):
