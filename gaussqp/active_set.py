@@ -624,9 +624,9 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, z_hint, rc
     on it), projected onto ``E z = e``. Level ``K`` (= len(scales)) is the effort. Writes
     ``z_out``; ``rep[k]`` = (residual, violation, rank, iterations, changes, status, warm kept,
     relative stationarity) for ``k ≤ K`` and ``rep[K + 1]`` = phase 1's (violation, iterations,
-    status); ``act[k, i]`` the final side of row ``i`` at level ``k`` (phase 1 at ``K + 1``; the
-    rows in conflict are flagged 3 when the hard rows have no common point) and ``mult[k, i]`` its
-    multiplier. Returns a status."""
+    status, the rank of ``E``); ``act[k, i]`` the final side of row ``i`` at level ``k`` (phase 1
+    at ``K + 1``; the rows in conflict are flagged 3 when the hard rows have no common point) and
+    ``mult[k, i]`` its multiplier. Returns a status."""
     n = E.shape[1]
     K = scales.shape[0]
     mg = G.shape[0]
@@ -647,6 +647,7 @@ def hlsq(E, e, C, ce, offsets, scales, P, G, lo, hi, go, level, warm, z_hint, rc
             escale += E[i, j] * E[i, j]
     gap = e - E @ z_hint if E.shape[0] else np.zeros(0)
     step, rank, q = _min_norm(E, gap, rcond * math.sqrt(escale))
+    rep[K + 1, 3] = rank
     z = z_hint + step
     Z = np.ascontiguousarray(q[:, rank:])
     for j in range(n):

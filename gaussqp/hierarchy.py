@@ -192,7 +192,7 @@ class Hierarchy:
                                        int(rep[k, 6]), int(rep[k, 4]), float(rep[k, 7])))
         iterations = int(rep[:, 3].sum() + rep[K + 1, 1])
         capped = any(r.status != "optimal" for r in reports)
-        hard_rank = 0 if E is None else int(np.linalg.matrix_rank(E)) if E.shape[0] else 0
+        hard_rank = int(rep[K + 1, 3])
         return Solution(z, True, "iteration cap on some level (its last feasible iterate)" if capped else "optimal",
                         iterations, levels=reports, hard_rank=hard_rank)
 
