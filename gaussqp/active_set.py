@@ -184,7 +184,7 @@ def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult, at_minimise
     norm) leaves the set. Writes each working row's multiplier (``side · μ ≥ 0`` at the optimum,
     ``Aᵀ(A x − r) + Σ μ_i B_i = 0``) into ``mult``. ``at_minimiser``: ``x`` already minimises on
     the given set, whose null space ``N0`` and ``Q0``, ``rank0`` (the pivoted QR of ``(A N0)ᵀ``)
-    come with it. Returns ``(iterations, changes, status, stationarity, N, Q, rank, valid)``: the
+    come with it. Returns ``(iterations, status, stationarity, N, Q, rank, valid)``: the
     last step's factors, valid when they belong to the final working set (the null space of the
     level's optimal set is then ``N Q[:, rank:]`` when every working row is held below)."""
     nx = x.shape[0]
@@ -214,7 +214,7 @@ def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult, at_minimise
                 nw += 1
         q, R, perm = _working_qr(B, wl, nw)
     fresh = True  # (q, R, perm) factor the working set as it is
-    iterations, changes, status = 0, 0, OPTIMAL
+    iterations, status = 0, OPTIMAL
     need_step = not at_minimiser
     Nl, Ql, rankl, valid = N0, Q0, rank0, at_minimiser
     while True:
@@ -254,7 +254,6 @@ def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult, at_minimise
                     side[block] = bside
                     wl[nw] = block
                     nw += 1
-                    changes += 1
                     valid = False
                     fresh = False
                     continue
@@ -290,13 +289,12 @@ def _lsi(A, r, B, lo, hi, fixed, side, cut, mtol, max_iter, x, mult, at_minimise
                 wl[k] = wl[j]
                 k += 1
         nw = k
-        changes += 1
         need_step = True
         valid = False
         fresh = False
     # the KKT stationarity at the answer, ‖Aᵀ(A x − r) + Σ μ_i B_i‖ (relative: the caller's scale)
     kkt = A.T @ (A @ x - r) + B.T @ mult
-    return iterations, changes, status, math.sqrt(np.sum(kkt * kkt)), Nl, Ql, rankl, valid
+    return iterations, status, math.sqrt(np.sum(kkt * kkt)), Nl, Ql, rankl, valid
 
 
 @nb.njit(**_fast)
@@ -437,7 +435,7 @@ def _level(A, r, cut, size, terms, B, blo, bhi, bfix, S, slo, shi, snorm, soft_a
         else:
             x = start
             at_min = True
-    its, _, status, stat, Nl, Ql, rankl, valid = _lsi(Ax, rx, Bx, lx, hx, fx, sx, cut, mtol * scale, max_iter, x,
+    its, status, stat, Nl, Ql, rankl, valid = _lsi(Ax, rx, Bx, lx, hx, fx, sx, cut, mtol * scale, max_iter, x,
                                                       mult, at_min, N0, Q0, rank0)
     iterations += its
     warm_kept = 0

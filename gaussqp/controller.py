@@ -406,7 +406,7 @@ class Controller:
         cmd.origins = {item.name: robot.frame_placement(item._fid).translation.copy()
                        for item, _ in cmd.layout if isinstance(item, SoleContact)}
         cmd.stage_times = {"update": read - start, "tasks": posed - read, "solve": time.perf_counter() - posed}
-        self._sent = (t, cmd.u)  # (the continuity rows of the next tick start from it)
+        self._sent = (t, cmd.u.copy())  # (the continuity rows of the next tick start from it)
         return cmd
 
     def _answer(self, state, eqs, L, u1, rows, closures, t: float, start: float) -> Command:
@@ -515,8 +515,9 @@ class Controller:
 
     def reset(self) -> None:
         """Start afresh, as before the first tick: the clock (a contact event may come at any time
-        again), the ``"auto"`` memory of a binding bound, the backends' warm starts. The tasks,
-        their targets and the contact set are kept as they are."""
+        again), the ``"auto"`` memory of a binding bound, the backends' and the hierarchy's warm
+        starts, the last command sent (the next tick has no continuity level). The tasks, their
+        targets and the contact set are kept as they are."""
         self._last_t = None
         self._bound_active = False
         self._sent = None

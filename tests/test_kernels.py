@@ -217,7 +217,7 @@ def test_the_active_set_least_squares_is_scipys_bounded_least_squares(seed):
     A, r = rng.standard_normal((m, n)), 3.0 * rng.standard_normal(m)
     lo, hi = -rng.uniform(0.1, 1.0, n), rng.uniform(0.1, 1.0, n)
     x, side, mult = np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n)
-    its, _, status, stat, *_ = active_set._lsi(A, r, np.eye(n), lo, hi, np.zeros(n, dtype=bool), side, 1e-12,
+    its, status, stat, *_ = active_set._lsi(A, r, np.eye(n), lo, hi, np.zeros(n, dtype=bool), side, 1e-12,
                                                1e-12, 100, x, mult, False, np.zeros((n, 0)), np.eye(0), 0)
     assert status == active_set.OPTIMAL and stat <= 1e-12 * (1 + np.linalg.norm(A) * np.linalg.norm(r))
     ref = lsq_linear(A, r, bounds=(lo, hi), method="bvls", tol=1e-14)
